@@ -1,0 +1,2 @@
+//! modeplan: learn constraint-based planning models from demonstrations.
+pub mod ir;
