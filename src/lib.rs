@@ -1,2 +1,3 @@
 //! modeplan: learn constraint-based planning models from demonstrations.
+pub mod io;
 pub mod ir;

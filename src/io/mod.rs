@@ -1,0 +1,2 @@
+//! File formats of `../shared/FORMATS.md`: demonstrations, models, problems, plans.
+pub mod demos;
