@@ -1,2 +1,3 @@
 //! File formats of `../shared/FORMATS.md`: demonstrations, models, problems, plans.
 pub mod demos;
+pub mod problem;
