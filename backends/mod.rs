@@ -1,0 +1,159 @@
+//! The backend registry: which backends exist, which are compiled in, and
+//! the chooser that picks one from a problem's attributes.
+//!
+//! Upper layers reach backends only through this module ([`solve`],
+//! [`solve_with`], [`backend`], [`choose`]), never by naming a backend's
+//! module.
+use std::fmt;
+use std::str::FromStr;
+
+use crate::ir::{Attribute, Problem};
+use crate::solver::{Settings, Solution, SolveError, Solver, WarmStart};
+
+#[cfg(feature = "clarabel")]
+mod clarabel;
+#[cfg(feature = "osqp")]
+mod osqp;
+
+/// Every backend modeplan knows, compiled in or not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum BackendId {
+    /// Interior point for convex QPs and QCQPs (second-order cones), via the clarabel crate.
+    Clarabel,
+    /// ADMM for convex QPs, via the osqp crate (needs cmake).
+    Osqp,
+}
+
+impl BackendId {
+    /// Every backend, in the chooser's order of preference.
+    pub const ALL: [BackendId; 2] = [BackendId::Clarabel, BackendId::Osqp];
+
+    /// The backend's name as used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendId::Clarabel => "clarabel",
+            BackendId::Osqp => "osqp",
+        }
+    }
+
+    /// The cargo feature that compiles it in (`None`: always compiled).
+    pub fn feature(self) -> Option<&'static str> {
+        match self {
+            BackendId::Clarabel => Some("clarabel"),
+            BackendId::Osqp => Some("osqp"),
+        }
+    }
+
+    /// Whether it is compiled into this build.
+    pub fn is_compiled(self) -> bool {
+        match self {
+            BackendId::Clarabel => cfg!(feature = "clarabel"),
+            BackendId::Osqp => cfg!(feature = "osqp"),
+        }
+    }
+}
+
+impl fmt::Display for BackendId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for BackendId {
+    type Err = SolveError;
+    fn from_str(s: &str) -> Result<Self, SolveError> {
+        BackendId::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .ok_or_else(|| SolveError::UnknownBackend(s.to_string()))
+    }
+}
+
+fn not_compiled(id: BackendId) -> SolveError {
+    SolveError::NotCompiled {
+        backend: id.name(),
+        feature: id.feature().unwrap_or("default"),
+    }
+}
+
+/// An instance of a backend, or "not compiled in".
+pub fn backend(id: BackendId) -> Result<Box<dyn Solver>, SolveError> {
+    match id {
+        #[cfg(feature = "clarabel")]
+        BackendId::Clarabel => Ok(Box::new(clarabel::ClarabelSolver)),
+        #[cfg(feature = "osqp")]
+        BackendId::Osqp => Ok(Box::new(osqp::OsqpSolver)),
+        #[allow(unreachable_patterns)]
+        other => Err(not_compiled(other)),
+    }
+}
+
+/// The best convex QP backend compiled in (for inequality-constrained
+/// convex subproblems), in the order clarabel, osqp.
+pub fn convex_backend_id() -> Option<BackendId> {
+    [BackendId::Clarabel, BackendId::Osqp]
+        .into_iter()
+        .find(|b| b.is_compiled())
+}
+
+/// Picks a backend from the problem's attributes: convex problems go to
+/// clarabel (else osqp when it has no quadratic constraints).
+pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
+    let attrs = problem.attributes();
+    for (attr, wants) in [
+        (Attribute::BinaryVariables, "bnb"),
+        (Attribute::Complementarity, "bnb"),
+        (Attribute::Indicators, "bnb"),
+        (Attribute::NonconvexQuadraticConstraints, "sqp"),
+    ] {
+        if attrs.contains(attr) {
+            return Err(SolveError::UnknownBackend(format!(
+                "{wants} (needed for {attr}) is not available yet"
+            )));
+        }
+    }
+    let candidates: &[BackendId] = if attrs.contains(Attribute::ConvexQuadraticConstraints) {
+        &[BackendId::Clarabel]
+    } else {
+        &[BackendId::Clarabel, BackendId::Osqp]
+    };
+    candidates
+        .iter()
+        .copied()
+        .find(|b| b.is_compiled())
+        .ok_or_else(|| not_compiled(candidates[0]))
+}
+
+/// Solves with the chosen backend and default settings.
+pub fn solve(problem: &Problem) -> Result<Solution, SolveError> {
+    let id = choose(problem)?;
+    solve_with(id, problem, &Settings::default(), None)
+}
+
+/// Solves with a named backend.
+pub fn solve_with(
+    id: BackendId,
+    problem: &Problem,
+    settings: &Settings,
+    warm_start: Option<&WarmStart>,
+) -> Result<Solution, SolveError> {
+    backend(id)?.solve(problem, settings, warm_start)
+}
+
+impl Solver for Box<dyn Solver> {
+    fn name(&self) -> &'static str {
+        self.as_ref().name()
+    }
+    fn capabilities(&self) -> crate::solver::Capabilities {
+        self.as_ref().capabilities()
+    }
+    fn solve(
+        &self,
+        problem: &Problem,
+        settings: &Settings,
+        warm_start: Option<&WarmStart>,
+    ) -> Result<Solution, SolveError> {
+        self.as_ref().solve(problem, settings, warm_start)
+    }
+}
