@@ -10,12 +10,14 @@ use std::time::Instant;
 
 use ::clarabel::algebra::CscMatrix as ClCsc;
 use ::clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus, SupportedConeT,
-    ZeroConeT,
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus,
+    SupportedConeT, ZeroConeT,
 };
 
 use crate::ir::{Attribute, Attributes, Problem, QuadRow};
-use crate::solver::{check_problem, Capabilities, Duals, Settings, Solution, SolveError, Solver, Status, WarmStart};
+use crate::solver::{
+    check_problem, Capabilities, Duals, Settings, Solution, SolveError, Solver, Status, WarmStart,
+};
 
 /// The Clarabel backend.
 #[derive(Debug, Clone, Copy, Default)]
@@ -37,7 +39,13 @@ struct Rows {
 }
 
 impl Rows {
-    fn push(&mut self, coeffs: impl Iterator<Item = (usize, f64)>, scale: f64, rhs: f64, target: Option<RowTarget>) {
+    fn push(
+        &mut self,
+        coeffs: impl Iterator<Item = (usize, f64)>,
+        scale: f64,
+        rhs: f64,
+        target: Option<RowTarget>,
+    ) {
         let r = self.b.len();
         self.triplets.extend(coeffs.map(|(c, v)| (r, c, scale * v)));
         self.b.push(rhs);
@@ -68,7 +76,11 @@ fn psd_factor(q_upper: &[(usize, usize, f64)]) -> Vec<Vec<(usize, f64)>> {
         row[i] = 1.0;
     }
     for _sweep in 0..100 {
-        let off: f64 = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).filter(|(i, j)| i != j).map(|(i, j)| a[i][j] * a[i][j]).sum();
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .filter(|(i, j)| i != j)
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
         if off < 1e-30 {
             break;
         }
@@ -105,7 +117,10 @@ fn psd_factor(q_upper: &[(usize, usize, f64)]) -> Vec<Vec<(usize, f64)>> {
         .filter(|&e| a[e][e] > 1e-14 * scale.max(1e-300))
         .map(|e| {
             let s = a[e][e].sqrt();
-            (0..n).map(|k| (idx[k], s * v[k][e])).filter(|t| t.1 != 0.0).collect()
+            (0..n)
+                .map(|k| (idx[k], s * v[k][e]))
+                .filter(|t| t.1 != 0.0)
+                .collect()
         })
         .collect()
 }
@@ -140,17 +155,33 @@ impl Solver for ClarabelSolver {
         }
     }
 
-    fn solve(&self, problem: &Problem, settings: &Settings, warm: Option<&WarmStart>) -> Result<Solution, SolveError> {
+    fn solve(
+        &self,
+        problem: &Problem,
+        settings: &Settings,
+        warm: Option<&WarmStart>,
+    ) -> Result<Solution, SolveError> {
         check_problem(self, problem, settings, warm)?;
         let start = Instant::now();
         let n = problem.num_vars();
-        let mut rows = Rows { triplets: Vec::new(), b: Vec::new(), targets: Vec::new() };
+        let mut rows = Rows {
+            triplets: Vec::new(),
+            b: Vec::new(),
+            targets: Vec::new(),
+        };
         let mut cones: Vec<SupportedConeT<f64>> = Vec::new();
         // Equalities.
-        let eq: Vec<usize> = (0..problem.linear().len()).filter(|&i| problem.linear()[i].is_equality()).collect();
+        let eq: Vec<usize> = (0..problem.linear().len())
+            .filter(|&i| problem.linear()[i].is_equality())
+            .collect();
         for &i in &eq {
             let r = &problem.linear()[i];
-            rows.push(r.coeffs.iter().copied(), 1.0, r.upper, Some(RowTarget::Linear(i, 1.0)));
+            rows.push(
+                r.coeffs.iter().copied(),
+                1.0,
+                r.upper,
+                Some(RowTarget::Linear(i, 1.0)),
+            );
         }
         if !eq.is_empty() {
             cones.push(ZeroConeT(eq.len()));
@@ -162,18 +193,38 @@ impl Solver for ClarabelSolver {
                 continue;
             }
             if r.upper.is_finite() {
-                rows.push(r.coeffs.iter().copied(), 1.0, r.upper, Some(RowTarget::Linear(i, 1.0)));
+                rows.push(
+                    r.coeffs.iter().copied(),
+                    1.0,
+                    r.upper,
+                    Some(RowTarget::Linear(i, 1.0)),
+                );
             }
             if r.lower.is_finite() {
-                rows.push(r.coeffs.iter().copied(), -1.0, -r.lower, Some(RowTarget::Linear(i, -1.0)));
+                rows.push(
+                    r.coeffs.iter().copied(),
+                    -1.0,
+                    -r.lower,
+                    Some(RowTarget::Linear(i, -1.0)),
+                );
             }
         }
         for (v, var) in problem.vars().iter().enumerate() {
             if var.upper.is_finite() {
-                rows.push(std::iter::once((v, 1.0)), 1.0, var.upper, Some(RowTarget::Bound(v, 1.0)));
+                rows.push(
+                    std::iter::once((v, 1.0)),
+                    1.0,
+                    var.upper,
+                    Some(RowTarget::Bound(v, 1.0)),
+                );
             }
             if var.lower.is_finite() {
-                rows.push(std::iter::once((v, 1.0)), -1.0, -var.lower, Some(RowTarget::Bound(v, -1.0)));
+                rows.push(
+                    std::iter::once((v, 1.0)),
+                    -1.0,
+                    -var.lower,
+                    Some(RowTarget::Bound(v, -1.0)),
+                );
             }
         }
         if rows.b.len() > before {
@@ -193,7 +244,7 @@ impl Solver for ClarabelSolver {
         let a = crate::ir::CscMatrix::from_triplets(m, n, &rows.triplets);
         let ac = ClCsc::new(m, n, a.colptr, a.rowind, a.values);
         let cl_settings = DefaultSettings {
-            max_iter: settings.max_iter.min(u32::MAX as usize) as u32,
+            max_iter: settings.max_iter_or(200).min(u32::MAX as usize) as u32,
             time_limit: settings.time_limit.map_or(f64::INFINITY, |d| d.as_secs_f64()),
             verbose: settings.verbose,
             tol_gap_abs: settings.eps_abs.max(1e-14),
@@ -202,7 +253,10 @@ impl Solver for ClarabelSolver {
             ..DefaultSettings::default()
         };
         let mut solver = DefaultSolver::new(&pc, &problem.objective().q, &ac, &rows.b, &cones, cl_settings)
-            .map_err(|e| SolveError::Setup { backend: NAME, reason: format!("{e:?}") })?;
+            .map_err(|e| SolveError::Setup {
+            backend: NAME,
+            reason: format!("{e:?}"),
+        })?;
         solver.solve();
         let sol = &solver.solution;
         let status = map_status(sol.status);

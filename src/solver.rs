@@ -26,8 +26,10 @@ pub struct Settings {
     pub eps_abs: f64,
     /// Relative tolerance.
     pub eps_rel: f64,
-    /// Iteration limit (interior point / ADMM / SQP iterations; B&B nodes use `node_limit`).
-    pub max_iter: usize,
+    /// Iteration limit (interior-point, ADMM or SQP iterations; B&B nodes
+    /// use `node_limit`). `None`: the backend's own default (see
+    /// [`Settings::max_iter_or`]).
+    pub max_iter: Option<usize>,
     /// Wall-clock limit for one solve.
     pub time_limit: Option<Duration>,
     /// Print backend progress to stderr.
@@ -45,7 +47,7 @@ impl Default for Settings {
         Settings {
             eps_abs: 1e-8,
             eps_rel: 1e-8,
-            max_iter: 200,
+            max_iter: None,
             time_limit: None,
             verbose: false,
             node_limit: 100_000,
@@ -56,6 +58,11 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The iteration limit, or `default` when none is set.
+    pub fn max_iter_or(&self, default: usize) -> usize {
+        self.max_iter.unwrap_or(default)
+    }
+
     /// Checks that every setting is in range.
     pub fn validate(&self) -> Result<(), SolveError> {
         let bad = |m: &str| Err(SolveError::InvalidSettings(m.to_string()));
@@ -68,7 +75,7 @@ impl Settings {
         if self.eps_abs == 0.0 && self.eps_rel == 0.0 {
             return bad("eps_abs and eps_rel cannot both be 0");
         }
-        if self.max_iter == 0 {
+        if self.max_iter == Some(0) {
             return bad("max_iter must be >= 1");
         }
         if self.node_limit == 0 {

@@ -35,7 +35,11 @@ pub enum PsdCheck {
 /// PSD test of a symmetric `n x n` matrix from upper-triangle entries
 /// `(i, j, v)` with `i <= j` (repeated entries are summed).
 pub fn check_psd(n: usize, upper: &[(usize, usize, f64)]) -> PsdCheck {
-    let b = upper.iter().map(|&(i, j, _)| j.saturating_sub(i)).max().unwrap_or(0);
+    let b = upper
+        .iter()
+        .map(|&(i, j, _)| j.saturating_sub(i))
+        .max()
+        .unwrap_or(0);
     let entries = n.saturating_mul(b + 1);
     if entries > MAX_BAND_ENTRIES {
         return PsdCheck::TooLarge { entries };
@@ -65,7 +69,10 @@ pub fn check_psd(n: usize, upper: &[(usize, usize, f64)]) -> PsdCheck {
             }
             if i == j {
                 if !(s > 0.0) {
-                    return PsdCheck::NotPsd { index: j, pivot: s - eps };
+                    return PsdCheck::NotPsd {
+                        index: j,
+                        pivot: s - eps,
+                    };
                 }
                 band[j * w] = s.sqrt();
             } else {
@@ -93,9 +100,15 @@ mod tests {
 
     #[test]
     fn definite_semidefinite_and_indefinite() {
-        assert_eq!(check_psd(2, &[(0, 0, 2.0), (0, 1, 1.0), (1, 1, 2.0)]), PsdCheck::Psd);
+        assert_eq!(
+            check_psd(2, &[(0, 0, 2.0), (0, 1, 1.0), (1, 1, 2.0)]),
+            PsdCheck::Psd
+        );
         // [[1, 1], [1, 1]] is PSD and singular.
-        assert_eq!(check_psd(2, &[(0, 0, 1.0), (0, 1, 1.0), (1, 1, 1.0)]), PsdCheck::Psd);
+        assert_eq!(
+            check_psd(2, &[(0, 0, 1.0), (0, 1, 1.0), (1, 1, 1.0)]),
+            PsdCheck::Psd
+        );
         assert!(matches!(
             check_psd(2, &[(0, 0, 1.0), (0, 1, 2.0), (1, 1, 1.0)]),
             PsdCheck::NotPsd { index: 1, .. }

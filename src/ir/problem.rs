@@ -105,7 +105,13 @@ impl QuadRow {
         let quad: f64 = self
             .q_upper
             .iter()
-            .map(|&(i, j, q)| if i == j { q * x[i] * x[i] } else { 2.0 * q * x[i] * x[j] })
+            .map(|&(i, j, q)| {
+                if i == j {
+                    q * x[i] * x[i]
+                } else {
+                    2.0 * q * x[i] * x[j]
+                }
+            })
             .sum();
         quad + self.coeffs.iter().map(|&(i, c)| c * x[i]).sum::<f64>()
     }
@@ -538,7 +544,10 @@ impl Problem {
         let o = &self.objective;
         let mut v = o.c;
         for &(i, j, p) in &o.p_upper {
-            let (xi, xj) = (x.get(i).copied().unwrap_or(f64::NAN), x.get(j).copied().unwrap_or(f64::NAN));
+            let (xi, xj) = (
+                x.get(i).copied().unwrap_or(f64::NAN),
+                x.get(j).copied().unwrap_or(f64::NAN),
+            );
             v += if i == j { 0.5 * p * xi * xi } else { p * xi * xj };
         }
         v + o.q.iter().zip(x).map(|(q, x)| q * x).sum::<f64>()

@@ -54,7 +54,9 @@ pub enum IrError {
         var: usize,
     },
     /// The objective's `P` is not positive semidefinite.
-    #[error("objective is not convex: P is not positive semidefinite (pivot {pivot:.3e} at variable {index})")]
+    #[error(
+        "objective is not convex: P is not positive semidefinite (pivot {pivot:.3e} at variable {index})"
+    )]
     NonConvexCost {
         /// Variable index where the Cholesky pivot failed.
         index: usize,
@@ -93,8 +95,18 @@ fn check_coeffs(what: &'static str, index: usize, n: usize, coeffs: &[(usize, f6
 }
 
 fn check_range(what: &'static str, index: usize, lower: f64, upper: f64) -> Result<(), IrError> {
-    if lower.is_nan() || upper.is_nan() || lower > upper || lower == f64::INFINITY || upper == f64::NEG_INFINITY {
-        return Err(IrError::InvalidBounds { what, index, lower, upper });
+    if lower.is_nan()
+        || upper.is_nan()
+        || lower > upper
+        || lower == f64::INFINITY
+        || upper == f64::NEG_INFINITY
+    {
+        return Err(IrError::InvalidBounds {
+            what,
+            index,
+            lower,
+            upper,
+        });
     }
     Ok(())
 }
@@ -116,19 +128,36 @@ impl Problem {
         let o = &self.objective;
         for (idx, &(i, j, value)) in o.p_upper.iter().enumerate() {
             if i >= n || j >= n {
-                return Err(IrError::VarOutOfRange { what: "objective P entry", index: idx, var: i.max(j), n });
+                return Err(IrError::VarOutOfRange {
+                    what: "objective P entry",
+                    index: idx,
+                    var: i.max(j),
+                    n,
+                });
             }
             if !value.is_finite() {
-                return Err(IrError::NonFinite { what: "objective P entry", index: idx, value });
+                return Err(IrError::NonFinite {
+                    what: "objective P entry",
+                    index: idx,
+                    value,
+                });
             }
         }
         for (i, &value) in o.q.iter().enumerate() {
             if !value.is_finite() {
-                return Err(IrError::NonFinite { what: "objective q", index: i, value });
+                return Err(IrError::NonFinite {
+                    what: "objective q",
+                    index: i,
+                    value,
+                });
             }
         }
         if !o.c.is_finite() {
-            return Err(IrError::NonFinite { what: "objective constant", index: 0, value: o.c });
+            return Err(IrError::NonFinite {
+                what: "objective constant",
+                index: 0,
+                value: o.c,
+            });
         }
         for (i, r) in self.linear.iter().enumerate() {
             check_coeffs("linear constraint", i, n, &r.coeffs)?;
@@ -140,7 +169,11 @@ impl Problem {
                 check_coeffs("quadratic constraint", i, n, &[(a, value), (b, value)])?;
             }
             if !q.rhs.is_finite() {
-                return Err(IrError::NonFinite { what: "quadratic constraint", index: i, value: q.rhs });
+                return Err(IrError::NonFinite {
+                    what: "quadratic constraint",
+                    index: i,
+                    value: q.rhs,
+                });
             }
         }
         for (i, c) in self.complementarity.iter().enumerate() {
@@ -148,16 +181,28 @@ impl Problem {
             check_coeffs("complementarity", i, n, &c.g.coeffs)?;
             for value in [c.f.constant, c.g.constant] {
                 if !value.is_finite() {
-                    return Err(IrError::NonFinite { what: "complementarity", index: i, value });
+                    return Err(IrError::NonFinite {
+                        what: "complementarity",
+                        index: i,
+                        value,
+                    });
                 }
             }
         }
         for (i, ind) in self.indicators.iter().enumerate() {
             if ind.binary >= n {
-                return Err(IrError::VarOutOfRange { what: "indicator", index: i, var: ind.binary, n });
+                return Err(IrError::VarOutOfRange {
+                    what: "indicator",
+                    index: i,
+                    var: ind.binary,
+                    n,
+                });
             }
             if self.vars[ind.binary].kind != VarKind::Binary {
-                return Err(IrError::NotBinary { index: i, var: ind.binary });
+                return Err(IrError::NotBinary {
+                    index: i,
+                    var: ind.binary,
+                });
             }
             check_coeffs("indicator", i, n, &ind.row.coeffs)?;
             check_range("indicator", i, ind.row.lower, ind.row.upper)?;
