@@ -25,3 +25,4 @@ pub mod backends;
 pub mod io;
 pub mod ir;
 pub mod solver;
+pub mod traj;

@@ -1,0 +1,343 @@
+//! Trajectory problems: a layout of `T` steps by `k` features (variable
+//! `x[t * k + i]`) and builders that add the initial state, goals, mode and
+//! fixed constraints, the velocity cost and obstacles to a [`Problem`].
+//!
+//! A mode constraint matrix `W` has `2k` columns: weights on `x_t` then on
+//! `x_{t+1}`. Applied on the step range `a..b` it adds, for every pair
+//! `(t, t + 1)` with `a <= t < b`, the rows `W [x_t; x_{t+1}] = 0`.
+use std::ops::Range;
+
+use thiserror::Error;
+
+use crate::io::demos::{CostSpec, Goal};
+use crate::ir::{LinId, Problem};
+
+mod obstacles;
+pub use obstacles::{add_obstacle_bigm, add_obstacle_nonconvex, ObstacleError};
+
+/// Why a trajectory term could not be added.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum TrajError {
+    /// A step outside the horizon.
+    #[error("{what}: step {t} outside a horizon of {steps} steps")]
+    StepOutOfRange {
+        /// Which term.
+        what: &'static str,
+        /// The step given (negative counts from the end).
+        t: i64,
+        /// Horizon.
+        steps: usize,
+    },
+    /// A feature index `>= k`.
+    #[error("{what}: feature {feature} out of range (k = {k})")]
+    FeatureOutOfRange {
+        /// Which term.
+        what: &'static str,
+        /// The index.
+        feature: usize,
+        /// Number of features.
+        k: usize,
+    },
+    /// Lengths that do not match.
+    #[error("{what}: expected {expected} numbers, got {got}")]
+    Length {
+        /// Which term.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// A NaN or infinite number.
+    #[error("{what}: non-finite number")]
+    NonFinite {
+        /// Which term.
+        what: &'static str,
+    },
+    /// A goal with neither `equals` nor a bound.
+    #[error("goal at step {t}: a linear goal needs `equals`, `lower` or `upper`")]
+    EmptyGoal {
+        /// Its step.
+        t: i64,
+    },
+}
+
+/// `T` steps by `k` features; variable `t * k + i` is feature `i` at step `t`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Number of steps `T`.
+    pub steps: usize,
+    /// Number of features `k`.
+    pub features: usize,
+}
+
+impl Layout {
+    /// A layout of `steps` by `features`.
+    pub fn new(steps: usize, features: usize) -> Self {
+        Layout { steps, features }
+    }
+
+    /// Variable index of feature `i` at step `t`.
+    pub fn index(&self, t: usize, i: usize) -> usize {
+        t * self.features + i
+    }
+
+    /// Number of variables `T k`.
+    pub fn len(&self) -> usize {
+        self.steps * self.features
+    }
+
+    /// True when the layout has no variables.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Resolves a possibly negative step (`-1` is the last).
+    pub fn resolve_step(&self, what: &'static str, t: i64) -> Result<usize, TrajError> {
+        let steps = self.steps as i64;
+        let r = if t < 0 { steps + t } else { t };
+        if r < 0 || r >= steps {
+            return Err(TrajError::StepOutOfRange {
+                what,
+                t,
+                steps: self.steps,
+            });
+        }
+        Ok(r as usize)
+    }
+
+    fn check_feature(&self, what: &'static str, feature: usize) -> Result<(), TrajError> {
+        if feature >= self.features {
+            return Err(TrajError::FeatureOutOfRange {
+                what,
+                feature,
+                k: self.features,
+            });
+        }
+        Ok(())
+    }
+
+    /// A problem with the layout's `T k` free variables.
+    pub fn new_problem(&self) -> Problem {
+        let mut p = Problem::new();
+        p.add_free_vars(self.len());
+        p
+    }
+
+    /// Rows `T x k` of a flat trajectory vector.
+    pub fn to_rows(&self, x: &[f64]) -> Vec<Vec<f64>> {
+        x.chunks(self.features.max(1))
+            .take(self.steps)
+            .map(|c| c.to_vec())
+            .collect()
+    }
+}
+
+fn finite(what: &'static str, v: &[f64]) -> Result<(), TrajError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(TrajError::NonFinite { what })
+    }
+}
+
+/// Adds `x_0 = x0`.
+pub fn add_initial(p: &mut Problem, layout: &Layout, x0: &[f64]) -> Result<Vec<LinId>, TrajError> {
+    if x0.len() != layout.features {
+        return Err(TrajError::Length {
+            what: "initial state",
+            expected: layout.features,
+            got: x0.len(),
+        });
+    }
+    finite("initial state", x0)?;
+    Ok((0..layout.features)
+        .map(|i| p.add_linear_raw(vec![(layout.index(0, i), 1.0)], x0[i], x0[i]))
+        .collect())
+}
+
+/// Adds a goal (a point or a linear relation at one step).
+pub fn add_goal(p: &mut Problem, layout: &Layout, goal: &Goal) -> Result<Vec<LinId>, TrajError> {
+    match goal {
+        Goal::Point { t, features, value } => {
+            let s = layout.resolve_step("goal", *t)?;
+            if features.len() != value.len() {
+                return Err(TrajError::Length {
+                    what: "goal value",
+                    expected: features.len(),
+                    got: value.len(),
+                });
+            }
+            finite("goal value", value)?;
+            let mut ids = Vec::with_capacity(features.len());
+            for (&f, &v) in features.iter().zip(value) {
+                layout.check_feature("goal", f)?;
+                ids.push(p.add_linear_raw(vec![(layout.index(s, f), 1.0)], v, v));
+            }
+            Ok(ids)
+        }
+        Goal::Linear {
+            t,
+            terms,
+            equals,
+            lower,
+            upper,
+        } => {
+            let s = layout.resolve_step("goal", *t)?;
+            let (lo, hi) = match (equals, lower, upper) {
+                (Some(e), _, _) => (*e, *e),
+                (None, None, None) => return Err(TrajError::EmptyGoal { t: *t }),
+                (None, l, u) => (l.unwrap_or(f64::NEG_INFINITY), u.unwrap_or(f64::INFINITY)),
+            };
+            if lo.is_nan() || hi.is_nan() || (lo.is_infinite() && lo > 0.0) || (hi.is_infinite() && hi < 0.0)
+            {
+                return Err(TrajError::NonFinite { what: "goal bound" });
+            }
+            let mut coeffs = Vec::with_capacity(terms.len());
+            for &(f, c) in terms {
+                layout.check_feature("goal", f)?;
+                finite("goal coefficient", &[c])?;
+                coeffs.push((layout.index(s, f), c));
+            }
+            Ok(vec![p.add_linear_raw(coeffs, lo, hi)])
+        }
+    }
+}
+
+/// Adds `W [x_t; x_{t+1}] = 0` for every `t` in `pairs` (the pair `(t, t+1)`
+/// must lie in the horizon). Rows are added step by step, `W`'s rows in
+/// order, so row `c` at step `t` is the `(t - pairs.start) * C + c`-th id.
+pub fn add_mode(
+    p: &mut Problem,
+    layout: &Layout,
+    w: &[Vec<f64>],
+    pairs: Range<usize>,
+) -> Result<Vec<LinId>, TrajError> {
+    let k = layout.features;
+    for row in w {
+        if row.len() != 2 * k {
+            return Err(TrajError::Length {
+                what: "mode constraint row",
+                expected: 2 * k,
+                got: row.len(),
+            });
+        }
+        finite("mode constraint", row)?;
+    }
+    if pairs.end + 1 > layout.steps && !pairs.is_empty() {
+        return Err(TrajError::StepOutOfRange {
+            what: "mode pairs",
+            t: pairs.end as i64,
+            steps: layout.steps,
+        });
+    }
+    let mut ids = Vec::with_capacity(pairs.len() * w.len());
+    for t in pairs {
+        for row in w {
+            let coeffs: Vec<(usize, f64)> = row
+                .iter()
+                .enumerate()
+                .filter(|(_, &c)| c != 0.0)
+                .map(|(j, &c)| (t * k + j, c))
+                .collect();
+            ids.push(p.add_linear_raw(coeffs, 0.0, 0.0));
+        }
+    }
+    Ok(ids)
+}
+
+/// Adds the trajectory cost: `sum_t x_t[i]^2` for `squared` features,
+/// `sum_t (x_{t+1}[i] - x_t[i])^2` for `differences`, plus `reg * |x|^2`
+/// (a small `reg > 0` makes every training QP strictly convex).
+pub fn add_cost(p: &mut Problem, layout: &Layout, cost: &CostSpec, reg: f64) -> Result<(), TrajError> {
+    finite("regulariser", &[reg])?;
+    for &i in &cost.squared {
+        layout.check_feature("cost", i)?;
+    }
+    for &i in &cost.differences {
+        layout.check_feature("cost", i)?;
+    }
+    for t in 0..layout.steps {
+        for &i in &cost.squared {
+            p.add_objective_p(layout.index(t, i), layout.index(t, i), 2.0);
+        }
+        if t + 1 < layout.steps {
+            for &i in &cost.differences {
+                let (a, b) = (layout.index(t, i), layout.index(t + 1, i));
+                let e = crate::ir::LinExpr::from_terms([(p_var(a), 1.0), (p_var(b), -1.0)]);
+                p.add_squared_cost(&e, 1.0);
+            }
+        }
+    }
+    if reg != 0.0 {
+        for v in 0..layout.len() {
+            p.add_objective_p(v, v, 2.0 * reg);
+        }
+    }
+    Ok(())
+}
+
+fn p_var(i: usize) -> crate::ir::VarId {
+    crate::ir::VarId(i)
+}
+
+/// Equal-length segments: the `(pairs)` ranges of `m` modes over `steps`
+/// steps (`steps - 1` pairs), as planning uses them. Switch times are the
+/// starts of modes after the first.
+pub fn equal_segments(steps: usize, m: usize) -> Vec<Range<usize>> {
+    let pairs = steps.saturating_sub(1);
+    let m = m.max(1);
+    (0..m).map(|j| (j * pairs / m)..((j + 1) * pairs / m)).collect()
+}
+
+/// Pair ranges of the modes of a demo from its switch times (`[]` = one mode).
+pub fn segments_from_switches(steps: usize, switch_times: &[usize]) -> Vec<Range<usize>> {
+    let pairs = steps.saturating_sub(1);
+    let mut bounds = vec![0];
+    bounds.extend(switch_times.iter().map(|&s| s.min(pairs)));
+    bounds.push(pairs);
+    bounds.windows(2).map(|w| w[0]..w[1]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn goal_steps_resolve_and_reject() {
+        let l = Layout::new(10, 3);
+        assert_eq!(l.resolve_step("g", -1).unwrap(), 9);
+        assert_eq!(l.resolve_step("g", 0).unwrap(), 0);
+        assert!(l.resolve_step("g", 10).is_err());
+        assert!(l.resolve_step("g", -11).is_err());
+        let mut p = l.new_problem();
+        let g = Goal::Point {
+            t: -1,
+            features: vec![0, 5],
+            value: vec![1.0, 2.0],
+        };
+        assert!(matches!(
+            add_goal(&mut p, &l, &g),
+            Err(TrajError::FeatureOutOfRange { feature: 5, .. })
+        ));
+    }
+
+    #[test]
+    fn mode_rows_touch_consecutive_steps() {
+        let l = Layout::new(4, 2);
+        let mut p = l.new_problem();
+        let w = vec![vec![1.0, 0.0, -1.0, 0.0]];
+        let ids = add_mode(&mut p, &l, &w, 0..3).unwrap();
+        assert_eq!(ids.len(), 3);
+        assert_eq!(p.linear()[2].coeffs, vec![(4, 1.0), (6, -1.0)]);
+        assert!(add_mode(&mut p, &l, &w, 0..4).is_err());
+    }
+
+    #[test]
+    fn segments() {
+        assert_eq!(equal_segments(21, 4), vec![0..5, 5..10, 10..15, 15..20]);
+        assert_eq!(segments_from_switches(10, &[3, 7]), vec![0..3, 3..7, 7..9]);
+        assert_eq!(segments_from_switches(10, &[]), vec![0..9]);
+    }
+}
