@@ -2,7 +2,13 @@
 //!
 //! Types only here; reading a file goes through [`DemoSet::from_json`], which
 //! validates every field and names the offending one on error.
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::json::{self, index, Obj};
+use super::FormatError;
 
 /// Format tag of a demonstrations file.
 pub const DEMOS_FORMAT: &str = "modeplan.demos/1";
@@ -82,4 +88,720 @@ pub enum Goal {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         upper: Option<f64>,
     },
+}
+
+impl DemoSet {
+    /// Parses and validates a `modeplan.demos/1` document.
+    ///
+    /// Malformed JSON, wrong types, missing required fields (including
+    /// `cost`) and inconsistent values are errors naming the field and index,
+    /// e.g. `demos[2].states[5]: expected 6 numbers, got 5`. Unknown extra
+    /// fields are ignored (the format allows additions).
+    pub fn from_json(text: &str) -> Result<DemoSet, FormatError> {
+        let value = json::parse(text)?;
+        let set = Self::from_value(&value)?;
+        set.validate()?;
+        Ok(set)
+    }
+
+    /// Reads, parses and validates a demonstrations file.
+    pub fn from_path(path: impl AsRef<Path>) -> Result<DemoSet, FormatError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&text)
+    }
+
+    /// Validates and writes the set as JSON (fields in format order, one
+    /// state row per line).
+    pub fn to_json(&self) -> Result<String, FormatError> {
+        self.validate()?;
+        let to_value = |field: &str, r: serde_json::Result<Value>| {
+            r.map_err(|e| FormatError::invalid(field, format!("cannot be written: {e}")))
+        };
+        let format = Value::String(self.format.clone());
+        let task = Value::String(self.task.clone());
+        let features = to_value("features", serde_json::to_value(&self.features))?;
+        let dt = to_value("dt", serde_json::to_value(self.dt))?;
+        let cost = to_value("cost", serde_json::to_value(&self.cost))?;
+        let demos = to_value("demos", serde_json::to_value(&self.demos))?;
+        Ok(json::object_in_order(&[
+            ("format", &format),
+            ("task", &task),
+            ("features", &features),
+            ("dt", &dt),
+            ("cost", &cost),
+            ("demos", &demos),
+        ]))
+    }
+
+    /// Number of features `k`.
+    pub fn num_features(&self) -> usize {
+        self.features.len()
+    }
+
+    /// Checks every field against the format (see [`DemoSet::from_json`]);
+    /// the error names the first offending field.
+    pub fn validate(&self) -> Result<(), FormatError> {
+        if self.format != DEMOS_FORMAT {
+            return Err(FormatError::invalid(
+                "format",
+                format!("expected \"{DEMOS_FORMAT}\", got \"{}\"", self.format),
+            ));
+        }
+        if self.features.is_empty() {
+            return Err(FormatError::invalid(
+                "features",
+                "must name at least one feature",
+            ));
+        }
+        for (i, name) in self.features.iter().enumerate() {
+            if self.features[..i].contains(name) {
+                return Err(FormatError::invalid(
+                    index("features", i),
+                    format!("duplicate feature name \"{name}\""),
+                ));
+            }
+        }
+        let k = self.features.len();
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(FormatError::invalid(
+                "dt",
+                format!("expected a positive finite time step, got {}", self.dt),
+            ));
+        }
+        self.cost.validate(k)?;
+        if self.demos.is_empty() {
+            return Err(FormatError::invalid(
+                "demos",
+                "expected at least one demonstration",
+            ));
+        }
+        for (d, demo) in self.demos.iter().enumerate() {
+            demo.validate(k, &index("demos", d))?;
+        }
+        Ok(())
+    }
+
+    fn from_value(v: &Value) -> Result<DemoSet, FormatError> {
+        let top = Obj::new(v, "")?;
+        let format = json::string(top.required("format")?, "format")?;
+        if format != DEMOS_FORMAT {
+            return Err(FormatError::invalid(
+                "format",
+                format!("expected \"{DEMOS_FORMAT}\", got \"{format}\""),
+            ));
+        }
+        let task = json::string(top.required("task")?, "task")?;
+        let features = json::array(top.required("features")?, "features")?
+            .iter()
+            .enumerate()
+            .map(|(i, x)| json::string(x, &index("features", i)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let dt = json::number(top.required("dt")?, "dt")?;
+        let cost = match top.optional("cost") {
+            Some(c) => CostSpec::from_value(c, "cost")?,
+            None => {
+                return Err(FormatError::invalid(
+                    "cost",
+                    "required field is missing: the trajectory cost, e.g. \
+                     {\"squared\": [3, 4, 5]} or {\"differences\": [0, 1, 2]}",
+                ))
+            }
+        };
+        let demos = json::array(top.required("demos")?, "demos")?
+            .iter()
+            .enumerate()
+            .map(|(d, x)| Demo::from_value(x, &index("demos", d)))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(DemoSet {
+            format,
+            task,
+            features,
+            dt,
+            cost,
+            demos,
+        })
+    }
+}
+
+impl CostSpec {
+    /// Checks that the cost names at least one feature and only features `< k`.
+    pub fn validate(&self, k: usize) -> Result<(), FormatError> {
+        if self.squared.is_empty() && self.differences.is_empty() {
+            return Err(FormatError::invalid(
+                "cost",
+                "names no feature: give `squared` and/or `differences`",
+            ));
+        }
+        for (name, list) in [
+            ("squared", &self.squared),
+            ("differences", &self.differences),
+        ] {
+            for (i, &f) in list.iter().enumerate() {
+                if f >= k {
+                    return Err(FormatError::invalid(
+                        index(&format!("cost.{name}"), i),
+                        format!("feature index {f} out of range (k = {k})"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn from_value(v: &Value, path: &str) -> Result<CostSpec, FormatError> {
+        let obj = Obj::new(v, path)?;
+        let list = |key: &str| match obj.optional(key) {
+            Some(x) => json::indices(x, &obj.path(key)),
+            None => Ok(Vec::new()),
+        };
+        Ok(CostSpec {
+            squared: list("squared")?,
+            differences: list("differences")?,
+        })
+    }
+}
+
+impl Demo {
+    /// Number of steps `T`.
+    pub fn len(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Whether the demonstration has no steps.
+    pub fn is_empty(&self) -> bool {
+        self.states.is_empty()
+    }
+
+    /// Checks the demonstration against `k` features; `path` locates it in
+    /// error messages (e.g. `demos[2]`).
+    pub fn validate(&self, k: usize, path: &str) -> Result<(), FormatError> {
+        let states = json::join(path, "states");
+        let t_len = self.states.len();
+        if t_len < 2 {
+            return Err(FormatError::invalid(
+                &states,
+                format!("expected at least 2 rows, got {t_len}"),
+            ));
+        }
+        for (t, row) in self.states.iter().enumerate() {
+            if row.len() != k {
+                return Err(FormatError::invalid(
+                    index(&states, t),
+                    format!("expected {k} numbers, got {}", row.len()),
+                ));
+            }
+            if let Some(j) = row.iter().position(|x| !x.is_finite()) {
+                return Err(FormatError::invalid(
+                    index(&index(&states, t), j),
+                    "number is not finite",
+                ));
+            }
+        }
+        let goals = json::join(path, "goals");
+        for (g, goal) in self.goals.iter().enumerate() {
+            goal.validate(k, t_len, &index(&goals, g))?;
+        }
+        for (key, list) in [
+            ("switch_times", &self.switch_times),
+            ("expert_switch_times", &self.expert_switch_times),
+        ] {
+            if let Some(list) = list {
+                validate_switch_times(list, t_len, &json::join(path, key))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn from_value(v: &Value, path: &str) -> Result<Demo, FormatError> {
+        let obj = Obj::new(v, path)?;
+        let states_path = obj.path("states");
+        let states = json::array(obj.required("states")?, &states_path)?
+            .iter()
+            .enumerate()
+            .map(|(t, row)| json::numbers(row, &index(&states_path, t)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let goals = match obj.optional("goals") {
+            Some(g) => {
+                let goals_path = obj.path("goals");
+                json::array(g, &goals_path)?
+                    .iter()
+                    .enumerate()
+                    .map(|(i, x)| Goal::from_value(x, &index(&goals_path, i)))
+                    .collect::<Result<Vec<_>, _>>()?
+            }
+            None => Vec::new(),
+        };
+        let times = |key: &str| {
+            obj.optional(key)
+                .map(|x| json::indices(x, &obj.path(key)))
+                .transpose()
+        };
+        Ok(Demo {
+            states,
+            goals,
+            switch_times: times("switch_times")?,
+            expert_switch_times: times("expert_switch_times")?,
+        })
+    }
+}
+
+/// Checks that switch times are strictly increasing and inside `(0, T)`.
+pub fn validate_switch_times(list: &[usize], t_len: usize, path: &str) -> Result<(), FormatError> {
+    for (i, &s) in list.iter().enumerate() {
+        if s == 0 || s >= t_len {
+            return Err(FormatError::invalid(
+                index(path, i),
+                format!("switch time {s} is not inside (0, {t_len})"),
+            ));
+        }
+        if i > 0 && s <= list[i - 1] {
+            return Err(FormatError::invalid(
+                index(path, i),
+                format!(
+                    "switch time {s} is not after the previous one ({}): switch times must be strictly increasing",
+                    list[i - 1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl Goal {
+    /// The step `t` as written (negative counts from the end).
+    pub fn step(&self) -> i64 {
+        match self {
+            Goal::Point { t, .. } | Goal::Linear { t, .. } => *t,
+        }
+    }
+
+    /// The step as an index into a demonstration of `t_len` steps, if it is inside `[-T, T)`.
+    pub fn resolved_step(&self, t_len: usize) -> Option<usize> {
+        let t = self.step();
+        let len = i64::try_from(t_len).ok()?;
+        let r = if t < 0 { t + len } else { t };
+        if (0..len).contains(&r) {
+            usize::try_from(r).ok()
+        } else {
+            None
+        }
+    }
+
+    /// Checks the goal against `k` features and `t_len` steps.
+    pub fn validate(&self, k: usize, t_len: usize, path: &str) -> Result<(), FormatError> {
+        if self.resolved_step(t_len).is_none() {
+            return Err(FormatError::invalid(
+                json::join(path, "t"),
+                format!("step {} outside [-{t_len}, {t_len})", self.step()),
+            ));
+        }
+        let check_feature = |f: usize, at: String| {
+            if f >= k {
+                Err(FormatError::invalid(
+                    at,
+                    format!("feature index {f} out of range (k = {k})"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let check_finite = |x: f64, at: String| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(FormatError::invalid(at, "number is not finite"))
+            }
+        };
+        match self {
+            Goal::Point {
+                features, value, ..
+            } => {
+                let fpath = json::join(path, "features");
+                if features.is_empty() {
+                    return Err(FormatError::invalid(
+                        fpath,
+                        "must name at least one feature",
+                    ));
+                }
+                for (i, &f) in features.iter().enumerate() {
+                    check_feature(f, index(&fpath, i))?;
+                }
+                let vpath = json::join(path, "value");
+                if value.len() != features.len() {
+                    return Err(FormatError::invalid(
+                        vpath,
+                        format!(
+                            "expected {} numbers (one per feature), got {}",
+                            features.len(),
+                            value.len()
+                        ),
+                    ));
+                }
+                for (i, &x) in value.iter().enumerate() {
+                    check_finite(x, index(&vpath, i))?;
+                }
+            }
+            Goal::Linear {
+                terms,
+                equals,
+                lower,
+                upper,
+                ..
+            } => {
+                let tpath = json::join(path, "terms");
+                if terms.is_empty() {
+                    return Err(FormatError::invalid(tpath, "must have at least one term"));
+                }
+                for (i, &(f, c)) in terms.iter().enumerate() {
+                    check_feature(f, index(&index(&tpath, i), 0))?;
+                    check_finite(c, index(&index(&tpath, i), 1))?;
+                }
+                for (key, x) in [("equals", equals), ("lower", lower), ("upper", upper)] {
+                    if let Some(x) = x {
+                        check_finite(*x, json::join(path, key))?;
+                    }
+                }
+                match (equals, lower, upper) {
+                    (Some(_), None, None) => {}
+                    (Some(_), _, _) => {
+                        return Err(FormatError::invalid(
+                            json::join(path, "equals"),
+                            "cannot be combined with `lower` or `upper`",
+                        ))
+                    }
+                    (None, None, None) => {
+                        return Err(FormatError::invalid(
+                            path,
+                            "a linear goal needs `equals`, `lower` or `upper`",
+                        ))
+                    }
+                    (None, Some(l), Some(u)) if l > u => {
+                        return Err(FormatError::invalid(
+                            json::join(path, "lower"),
+                            format!("lower bound {l} is above upper bound {u}"),
+                        ))
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn from_value(v: &Value, path: &str) -> Result<Goal, FormatError> {
+        let obj = Obj::new(v, path)?;
+        let t = json::integer(obj.required("t")?, &obj.path("t"))?;
+        if obj.has("features") {
+            let features = json::indices(obj.required("features")?, &obj.path("features"))?;
+            let value = json::numbers(obj.required("value")?, &obj.path("value"))?;
+            return Ok(Goal::Point { t, features, value });
+        }
+        if obj.has("terms") {
+            let tpath = obj.path("terms");
+            let terms = json::array(obj.required("terms")?, &tpath)?
+                .iter()
+                .enumerate()
+                .map(|(i, pair)| {
+                    let at = index(&tpath, i);
+                    match json::array(pair, &at)? {
+                        [f, c] => Ok((
+                            json::index_value(f, &index(&at, 0))?,
+                            json::number(c, &index(&at, 1))?,
+                        )),
+                        other => Err(FormatError::invalid(
+                            at,
+                            format!(
+                                "expected a [feature, coefficient] pair, got {} values",
+                                other.len()
+                            ),
+                        )),
+                    }
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let bound = |key: &str| {
+                obj.optional(key)
+                    .map(|x| json::number(x, &obj.path(key)))
+                    .transpose()
+            };
+            return Ok(Goal::Linear {
+                t,
+                terms,
+                equals: bound("equals")?,
+                lower: bound("lower")?,
+                upper: bound("upper")?,
+            });
+        }
+        Err(FormatError::invalid(
+            path,
+            "expected `features` and `value` (a point goal) or `terms` (a linear goal)",
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn good() -> Value {
+        json!({
+            "format": "modeplan.demos/1",
+            "task": "reach",
+            "features": ["x", "y", "vx"],
+            "dt": 0.04,
+            "cost": {"squared": [2]},
+            "demos": [
+                {
+                    "states": [[0.0, 0.0, 1.0], [0.1, 0.0, 1.0], [0.2, 0.0, 1.0], [0.3, 0.0, 0.0]],
+                    "goals": [
+                        {"t": -1, "features": [0, 1], "value": [0.3, 0.0]},
+                        {"t": 3, "terms": [[0, 1.0], [1, -1.0]], "lower": 0.0, "upper": 1.0}
+                    ],
+                    "switch_times": [3]
+                },
+                {"states": [[0.0, 0.0, 1.0], [0.1, 0.0, 1.0]]}
+            ]
+        })
+    }
+
+    fn reject(v: Value, expected: &str) {
+        let text = v.to_string();
+        match DemoSet::from_json(&text) {
+            Ok(_) => panic!("accepted, expected `{expected}`"),
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(!msg.contains('\n'), "multi-line message: {msg}");
+                assert_eq!(msg, expected);
+            }
+        }
+    }
+
+    fn with(path: &str, x: Value) -> Value {
+        let mut v = good();
+        *v.pointer_mut(path).unwrap() = x;
+        v
+    }
+
+    fn without(key: &str) -> Value {
+        let mut v = good();
+        v.as_object_mut().unwrap().remove(key);
+        v
+    }
+
+    #[test]
+    fn accepts_a_good_file_and_round_trips() {
+        let set = DemoSet::from_json(&good().to_string()).unwrap();
+        assert_eq!(set.num_features(), 3);
+        assert_eq!(set.demos[0].switch_times, Some(vec![3]));
+        assert_eq!(set.demos[1].switch_times, None);
+        assert_eq!(set.demos[0].goals[0].resolved_step(4), Some(3));
+        let text = set.to_json().unwrap();
+        assert!(
+            text.starts_with("{\n  \"format\": \"modeplan.demos/1\""),
+            "{text}"
+        );
+        assert!(text.contains("[0.1, 0.0, 1.0]"), "{text}");
+        assert_eq!(DemoSet::from_json(&text).unwrap(), set);
+    }
+
+    #[test]
+    fn rejects_malformed_json_and_wrong_types() {
+        let e = DemoSet::from_json("{\"format\": ").unwrap_err().to_string();
+        assert!(e.starts_with("not valid JSON: EOF while parsing"), "{e}");
+        let e = DemoSet::from_json("[1, 2]").unwrap_err().to_string();
+        assert_eq!(e, "(top level): expected an object, got an array");
+        let e = DemoSet::from_json("{\"dt\": 1e999}")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("number out of range"), "{e}");
+        reject(
+            with("/dt", json!("fast")),
+            "dt: expected a number, got a string",
+        );
+        reject(
+            with("/demos/0/states/1/2", json!(null)),
+            "demos[0].states[1][2]: expected a number, got null",
+        );
+        reject(
+            with("/demos/0/states/1", json!(3)),
+            "demos[0].states[1]: expected an array, got a number",
+        );
+        reject(
+            with("/demos/0/switch_times/0", json!(-1)),
+            "demos[0].switch_times[0]: expected a non-negative integer, got -1",
+        );
+        reject(
+            with("/demos/0/goals/0/t", json!(1.5)),
+            "demos[0].goals[0].t: expected an integer, got 1.5",
+        );
+        reject(
+            with("/demos/0/goals/1/terms/0", json!([0, 1.0, 2.0])),
+            "demos[0].goals[1].terms[0]: expected a [feature, coefficient] pair, got 3 values",
+        );
+        reject(
+            with("/demos/0/goals/0", json!({"t": 0})),
+            "demos[0].goals[0]: expected `features` and `value` (a point goal) or `terms` (a linear goal)",
+        );
+    }
+
+    #[test]
+    fn rejects_bad_top_level_fields() {
+        reject(without("format"), "format: required field is missing");
+        reject(
+            with("/format", json!("modeplan.model/1")),
+            "format: expected \"modeplan.demos/1\", got \"modeplan.model/1\"",
+        );
+        reject(without("task"), "task: required field is missing");
+        reject(
+            with("/features", json!([])),
+            "features: must name at least one feature",
+        );
+        reject(
+            with("/features", json!(["x", "y", "x"])),
+            "features[2]: duplicate feature name \"x\"",
+        );
+        reject(
+            with("/dt", json!(0.0)),
+            "dt: expected a positive finite time step, got 0",
+        );
+        reject(
+            with("/dt", json!(-0.1)),
+            "dt: expected a positive finite time step, got -0.1",
+        );
+        reject(
+            with("/demos", json!([])),
+            "demos: expected at least one demonstration",
+        );
+    }
+
+    #[test]
+    fn rejects_missing_or_bad_cost() {
+        let e = DemoSet::from_json(&without("cost").to_string())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("cost: required field is missing: the trajectory cost"),
+            "{e}"
+        );
+        reject(
+            with("/cost", json!({})),
+            "cost: names no feature: give `squared` and/or `differences`",
+        );
+        reject(
+            with("/cost", json!({"squared": [2], "differences": [0, 3]})),
+            "cost.differences[1]: feature index 3 out of range (k = 3)",
+        );
+    }
+
+    #[test]
+    fn rejects_bad_states() {
+        reject(
+            with("/demos/0/states/2", json!([0.2, 0.0])),
+            "demos[0].states[2]: expected 3 numbers, got 2",
+        );
+        reject(
+            with("/demos/1/states", json!([[0.0, 0.0, 1.0]])),
+            "demos[1].states: expected at least 2 rows, got 1",
+        );
+        reject(
+            without_states(),
+            "demos[0].states: required field is missing",
+        );
+        let mut set = DemoSet::from_json(&good().to_string()).unwrap();
+        set.demos[1].states[1][2] = f64::NAN;
+        assert_eq!(
+            set.to_json().unwrap_err().to_string(),
+            "demos[1].states[1][2]: number is not finite"
+        );
+    }
+
+    fn without_states() -> Value {
+        let mut v = good();
+        v.pointer_mut("/demos/0")
+            .unwrap()
+            .as_object_mut()
+            .unwrap()
+            .remove("states");
+        v
+    }
+
+    #[test]
+    fn rejects_bad_goals() {
+        reject(
+            with("/demos/0/goals/0/t", json!(4)),
+            "demos[0].goals[0].t: step 4 outside [-4, 4)",
+        );
+        reject(
+            with("/demos/0/goals/0/t", json!(-5)),
+            "demos[0].goals[0].t: step -5 outside [-4, 4)",
+        );
+        reject(
+            with("/demos/0/goals/0/features", json!([0, 3])),
+            "demos[0].goals[0].features[1]: feature index 3 out of range (k = 3)",
+        );
+        reject(
+            with("/demos/0/goals/0/value", json!([0.3])),
+            "demos[0].goals[0].value: expected 2 numbers (one per feature), got 1",
+        );
+        reject(
+            with("/demos/0/goals/0/features", json!([])),
+            "demos[0].goals[0].features: must name at least one feature",
+        );
+        reject(
+            with("/demos/0/goals/1/terms/1/0", json!(7)),
+            "demos[0].goals[1].terms[1][0]: feature index 7 out of range (k = 3)",
+        );
+        reject(
+            with("/demos/0/goals/1/lower", json!(2.0)),
+            "demos[0].goals[1].lower: lower bound 2 is above upper bound 1",
+        );
+        reject(
+            with("/demos/0/goals/1", json!({"t": 0, "terms": [[0, 1.0]]})),
+            "demos[0].goals[1]: a linear goal needs `equals`, `lower` or `upper`",
+        );
+        reject(
+            with(
+                "/demos/0/goals/1",
+                json!({"t": 0, "terms": [[0, 1.0]], "equals": 0.0, "upper": 1.0}),
+            ),
+            "demos[0].goals[1].equals: cannot be combined with `lower` or `upper`",
+        );
+    }
+
+    #[test]
+    fn rejects_bad_switch_times() {
+        reject(
+            with("/demos/0/switch_times", json!([0])),
+            "demos[0].switch_times[0]: switch time 0 is not inside (0, 4)",
+        );
+        reject(
+            with("/demos/0/switch_times", json!([4])),
+            "demos[0].switch_times[0]: switch time 4 is not inside (0, 4)",
+        );
+        reject(
+            with("/demos/0/switch_times", json!([2, 2])),
+            "demos[0].switch_times[1]: switch time 2 is not after the previous one (2): switch times must be strictly increasing",
+        );
+        let mut v = good();
+        v.pointer_mut("/demos/0")
+            .unwrap()
+            .as_object_mut()
+            .unwrap()
+            .insert("expert_switch_times".into(), json!([3, 1]));
+        reject(
+            v,
+            "demos[0].expert_switch_times[1]: switch time 1 is not after the previous one (3): switch times must be strictly increasing",
+        );
+        // `[]` is one mode, `null` is "to be inferred".
+        let set =
+            DemoSet::from_json(&with("/demos/0/switch_times", json!([])).to_string()).unwrap();
+        assert_eq!(set.demos[0].switch_times, Some(vec![]));
+        let set =
+            DemoSet::from_json(&with("/demos/0/switch_times", json!(null)).to_string()).unwrap();
+        assert_eq!(set.demos[0].switch_times, None);
+    }
 }
