@@ -1,0 +1,98 @@
+//! Initialisers for mode constraints: data-driven (the smallest right
+//! singular vectors of a mode's stacked scaled pairs `[x_t; x_{t+1}]`) and
+//! random.
+//!
+//! # Choosing the number of constraints per mode
+//!
+//! With the singular values ascending, `s_1 <= ... <= s_n` (`n = 2k`), a
+//! value is *small* when `s_i < SMALL_REL * s_n`. `C` is the `i` among the
+//! small ones with the largest gap `s_{i+1} / max(s_i, 1e-12 s_n)`; when no
+//! value is small, `C = 1`. Fixed constraints are excluded from the
+//! candidates by appending them, scaled far above the data, to the stacked
+//! pairs.
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::dense::{norm, svd_right};
+
+/// Relative size below which a singular value counts as (near) zero.
+pub const SMALL_REL: f64 = 0.05;
+
+/// Singular values (ascending) and matching right singular vectors of the
+/// stacked pairs, with the fixed rows pushed to the top of the spectrum.
+pub fn spectrum(pairs: &[Vec<f64>], fixed: &[Vec<f64>], n: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let (s0, _) = svd_right(pairs, n);
+    let big = 1e3 * s0.first().copied().unwrap_or(1.0).max(1.0);
+    let mut rows = pairs.to_vec();
+    for f in fixed {
+        let nf = norm(f).max(1e-300);
+        rows.push(f.iter().map(|v| big * v / nf).collect());
+    }
+    let (mut s, mut v) = svd_right(&rows, n);
+    s.reverse();
+    v.reverse();
+    (s, v)
+}
+
+/// The number of constraints the spectrum supports (see the module docs).
+pub fn choose_count(ascending: &[f64], fixed: usize) -> usize {
+    let n = ascending.len().saturating_sub(fixed);
+    if n < 2 {
+        return 1;
+    }
+    let top = ascending[n - 1].max(1e-300);
+    let mut best = (1, 0.0);
+    for i in 0..n - 1 {
+        if ascending[i] >= SMALL_REL * top {
+            break;
+        }
+        let gap = ascending[i + 1] / ascending[i].max(1e-12 * top);
+        if gap > best.1 {
+            best = (i + 1, gap);
+        }
+    }
+    best.0
+}
+
+/// `c` random unit rows of length `n`.
+pub fn random_rows(c: usize, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..c)
+        .map(|_| {
+            // Sum of uniforms: a cheap, deterministic bell-shaped draw.
+            let r: Vec<f64> = (0..n).map(|_| (0..4).map(|_| rng.random::<f64>() - 0.5).sum()).collect();
+            let nr = norm(&r).max(1e-300);
+            r.iter().map(|v| v / nr).collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gap_picks_the_null_space_dimension() {
+        assert_eq!(choose_count(&[1e-14, 2e-14, 3e-14, 0.4, 0.9, 1.0], 0), 3);
+        assert_eq!(choose_count(&[0.3, 0.5, 1.0], 0), 1);
+        // Fixed rows at the top are ignored.
+        assert_eq!(choose_count(&[1e-12, 0.5, 1.0, 1e6], 1), 1);
+    }
+
+    #[test]
+    fn spectrum_finds_continuity() {
+        // pairs of (p, v) -> (p + v, v'): p_{t+1} - p_t - v_t = 0 holds exactly.
+        let mut pairs = Vec::new();
+        for i in 0..20 {
+            let (p, v) = (0.1 * i as f64, 0.03 + 0.01 * ((i * 7) % 5) as f64);
+            let v2 = 0.02 * ((i * 3) % 4) as f64;
+            pairs.push(vec![p, v, p + v, v2]);
+        }
+        let (s, v) = spectrum(&pairs, &[], 4);
+        assert!(s[0] < 1e-12 * s[3], "{s:?}");
+        assert_eq!(choose_count(&s, 0), 1);
+        let w = &v[0];
+        let ratio = w[0] / w[2];
+        assert!((ratio + 1.0).abs() < 1e-9 && (w[1] / w[2] + 1.0).abs() < 1e-9, "{w:?}");
+    }
+}

@@ -1,0 +1,136 @@
+//! The learned model: modes with their constraint matrices, fixed
+//! constraints, the training mode sequence; saved as `modeplan.model/1`.
+use serde::{Deserialize, Serialize};
+
+use crate::io::demos::CostSpec;
+use crate::io::FormatError;
+
+/// Format tag of a model file.
+pub const MODEL_FORMAT: &str = "modeplan.model/1";
+
+/// The constraints of one mode (or one fixed constraint set):
+/// `W [x_t; x_{t+1}] = 0`, `W` with `2k` columns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModeConstraints {
+    /// Name (`m0`, `continuity`, ...).
+    pub name: String,
+    /// Rows of `2k` numbers: weights on `x_t` then `x_{t+1}`.
+    #[serde(rename = "W")]
+    pub w: Vec<Vec<f64>>,
+    /// Singular values of the mode's stacked scaled pairs (ascending), when learned from data.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spectrum: Option<Vec<f64>>,
+}
+
+/// How a model was trained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingInfo {
+    /// Number of demonstrations.
+    pub demos: usize,
+    /// Epochs run.
+    pub epochs: usize,
+    /// Loss of the returned (best) model.
+    pub final_loss: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Initialiser name.
+    #[serde(default)]
+    pub init: String,
+    /// Loss per epoch.
+    #[serde(default)]
+    pub loss_curve: Vec<f64>,
+}
+
+/// A mode-based planning model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModeModel {
+    /// Always [`MODEL_FORMAT`].
+    pub format: String,
+    /// Feature names (`k` of them).
+    pub features: Vec<String>,
+    /// The modes.
+    pub modes: Vec<ModeConstraints>,
+    /// Constraints that hold at every step.
+    #[serde(default)]
+    pub fixed: Vec<ModeConstraints>,
+    /// The order of modes seen in training.
+    pub mode_sequence: Vec<usize>,
+    /// The trajectory cost (copied from the demonstrations).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost: Option<CostSpec>,
+    /// Training record.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub training: Option<TrainingInfo>,
+}
+
+fn err(field: String, reason: impl Into<String>) -> FormatError {
+    FormatError::invalid(field, reason)
+}
+
+impl ModeModel {
+    /// Number of features `k`.
+    pub fn k(&self) -> usize {
+        self.features.len()
+    }
+
+    /// Checks every field (see FORMATS.md).
+    pub fn validate(&self) -> Result<(), FormatError> {
+        if self.format != MODEL_FORMAT {
+            return Err(err("format".into(), format!("expected \"{MODEL_FORMAT}\", got \"{}\"", self.format)));
+        }
+        let k = self.features.len();
+        if k == 0 {
+            return Err(err("features".into(), "must not be empty"));
+        }
+        if self.modes.is_empty() {
+            return Err(err("modes".into(), "a model needs at least one mode"));
+        }
+        for (list, name) in [(&self.modes, "modes"), (&self.fixed, "fixed")] {
+            for (i, m) in list.iter().enumerate() {
+                for (r, row) in m.w.iter().enumerate() {
+                    let f = format!("{name}[{i}].W[{r}]");
+                    if row.len() != 2 * k {
+                        return Err(err(f, format!("expected {} numbers (2k), got {}", 2 * k, row.len())));
+                    }
+                    if row.iter().any(|v| !v.is_finite()) {
+                        return Err(err(f, "non-finite number"));
+                    }
+                    if row.iter().all(|&v| v == 0.0) {
+                        return Err(err(f, "an all-zero row constrains nothing"));
+                    }
+                }
+            }
+        }
+        for (i, &m) in self.mode_sequence.iter().enumerate() {
+            if m >= self.modes.len() {
+                return Err(err(format!("mode_sequence[{i}]"), format!("mode {m} does not exist ({} modes)", self.modes.len())));
+            }
+        }
+        if let Some(c) = &self.cost {
+            for &i in c.squared.iter().chain(&c.differences) {
+                if i >= k {
+                    return Err(err("cost".into(), format!("feature {i} out of range (k = {k})")));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses and validates a model file.
+    pub fn from_json(text: &str) -> Result<ModeModel, FormatError> {
+        let m: ModeModel = serde_json::from_str(text).map_err(|e| FormatError::Json(e.to_string()))?;
+        m.validate()?;
+        Ok(m)
+    }
+
+    /// Reads and validates a model file.
+    pub fn from_path(path: &std::path::Path) -> Result<ModeModel, FormatError> {
+        let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io { path: path.to_path_buf(), source })?;
+        Self::from_json(&text)
+    }
+
+    /// Pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+}

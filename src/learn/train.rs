@@ -1,0 +1,380 @@
+//! The training loop: data-driven (or random) start, Adam on the scaled
+//! constraint rows, rows kept at unit norm, best model kept, early stop.
+use rayon::prelude::*;
+
+use super::init::{choose_count, random_rows, spectrum};
+use super::model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
+use super::qp::{solve_equality, Segment, TrajectoryQp};
+use super::LearnError;
+use crate::io::demos::{Demo, DemoSet};
+use crate::traj::{segments_from_switches, Layout};
+
+/// How constraints start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Init {
+    /// Smallest right singular vectors of each mode's stacked scaled pairs.
+    DataDriven,
+    /// Random unit rows (seeded).
+    Random,
+}
+
+/// Trainer settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainSettings {
+    /// Largest number of epochs.
+    pub epochs: usize,
+    /// Adam step size (on unit-norm rows in scaled feature space).
+    pub learning_rate: f64,
+    /// Constraints per mode; `None`: chosen from the singular-value gap.
+    pub constraints_per_mode: Option<usize>,
+    /// Weight of the smoothness regulariser ([`super::qp::add_smoothness`]).
+    pub regularization: f64,
+    /// Initialiser.
+    pub init: Init,
+    /// Seed (random initialiser).
+    pub seed: u64,
+    /// Stop after this many epochs without a relative improvement of `min_improvement`.
+    pub patience: usize,
+    /// Relative loss improvement that counts as progress.
+    pub min_improvement: f64,
+    /// Constraints given, holding at every step (e.g. continuity).
+    pub fixed: Vec<ModeConstraints>,
+    /// Show a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+}
+
+impl Default for TrainSettings {
+    fn default() -> Self {
+        TrainSettings {
+            epochs: 300,
+            learning_rate: 2e-3,
+            constraints_per_mode: None,
+            regularization: 1e-4,
+            init: Init::DataDriven,
+            seed: 0,
+            patience: 40,
+            min_improvement: 1e-4,
+            fixed: Vec::new(),
+            progress: false,
+        }
+    }
+}
+
+impl TrainSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |m: &str| Err(LearnError::Invalid(m.to_string()));
+        if !(self.learning_rate.is_finite() && self.learning_rate >= 0.0) {
+            return bad("learning rate must be finite and >= 0");
+        }
+        if !(self.regularization.is_finite() && self.regularization > 0.0) {
+            return bad("regularization must be finite and > 0 (it keeps training QPs strictly convex)");
+        }
+        if self.constraints_per_mode == Some(0) {
+            return bad("constraints per mode must be >= 1");
+        }
+        if !(self.min_improvement.is_finite() && self.min_improvement >= 0.0) {
+            return bad("min_improvement must be finite and >= 0");
+        }
+        Ok(())
+    }
+}
+
+/// A trained model and its loss curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainOutcome {
+    /// The model (best loss seen).
+    pub model: ModeModel,
+    /// Loss per epoch (`loss_curve[0]` is the initial model's).
+    pub loss_curve: Vec<f64>,
+}
+
+/// RMS of each feature over all states (1 where a feature is identically 0).
+fn feature_scales(demos: &[Demo], k: usize) -> Vec<f64> {
+    let mut s = vec![0.0; k];
+    let mut n = 0usize;
+    for d in demos {
+        for row in &d.states {
+            for (a, v) in s.iter_mut().zip(row) {
+                *a += v * v;
+            }
+            n += 1;
+        }
+    }
+    s.iter().map(|&a| if a > 0.0 { (a / n.max(1) as f64).sqrt() } else { 1.0 }).collect()
+}
+
+fn unscale(w_s: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
+    let k = scales.len();
+    w_s.iter().map(|r| r.iter().enumerate().map(|(j, v)| v / scales[j % k]).collect()).collect()
+}
+
+fn scale_rows(w: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
+    let k = scales.len();
+    w.iter().map(|r| r.iter().enumerate().map(|(j, v)| v * scales[j % k]).collect()).collect()
+}
+
+fn normalise(w: &mut [Vec<f64>]) {
+    for r in w {
+        let n = crate::dense::norm(r);
+        if n > 0.0 {
+            r.iter_mut().for_each(|v| *v /= n);
+        }
+    }
+}
+
+struct Problem<'a> {
+    demos: &'a [Demo],
+    segs: Vec<Vec<Segment>>,
+    set: &'a DemoSet,
+    scales: Vec<f64>,
+    fixed: Vec<Vec<Vec<f64>>>,
+    reg: f64,
+}
+
+impl Problem<'_> {
+    /// Loss of one demo and, if asked, its gradient w.r.t. each mode's (unscaled) W.
+    fn demo_loss(&self, d: usize, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<(f64, Vec<Vec<Vec<f64>>>), LearnError> {
+        let demo = &self.demos[d];
+        let k = self.scales.len();
+        let layout = Layout::new(demo.states.len(), k);
+        let qp = TrajectoryQp {
+            layout,
+            x0: &demo.states[0],
+            goals: &demo.goals,
+            cost: &self.set.cost,
+            reg: self.reg,
+            scales: &self.scales,
+            modes,
+            fixed: &self.fixed,
+            segments: &self.segs[d],
+        };
+        let (p, rows) = qp.build()?;
+        let sol = solve_equality(&p)?;
+        let target: Vec<f64> = demo.states.iter().flatten().copied().collect();
+        let diff: Vec<f64> = sol.z.iter().zip(&target).map(|(a, b)| a - b).collect();
+        let loss = crate::dense::norm(&diff);
+        let mut g: Vec<Vec<Vec<f64>>> = modes.iter().map(|w| vec![vec![0.0; 2 * k]; w.len()]).collect();
+        if grad && loss > 0.0 {
+            let dl: Vec<f64> = diff.iter().map(|v| v / loss).collect();
+            let (dz, dnu) = sol.adjoint(&dl)?;
+            // dL/dA[r, col] = dnu[r] z[col] + nu[r] dz[col]; row (mode m, row c, pair t)
+            // has columns t*k .. t*k + 2k, i.e. W's columns in order.
+            for &(m, c, t, r) in &rows.rows {
+                let base = t * k;
+                let gr = &mut g[m][c];
+                for (j, gj) in gr.iter_mut().enumerate() {
+                    *gj += dnu[r] * sol.z[base + j] + sol.nu[r] * dz[base + j];
+                }
+            }
+        }
+        Ok((loss, g))
+    }
+
+    fn total(&self, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<(f64, Vec<Vec<Vec<f64>>>), LearnError> {
+        let parts: Vec<Result<(f64, Vec<Vec<Vec<f64>>>), LearnError>> =
+            (0..self.demos.len()).into_par_iter().map(|d| self.demo_loss(d, modes, grad)).collect();
+        let mut loss = 0.0;
+        let mut g: Vec<Vec<Vec<f64>>> = modes.iter().map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect()).collect();
+        // Summed in demo order: deterministic whatever the thread count.
+        for part in parts {
+            let (l, gd) = part?;
+            loss += l;
+            for (gm, dm) in g.iter_mut().zip(gd) {
+                for (gr, dr) in gm.iter_mut().zip(dm) {
+                    for (a, b) in gr.iter_mut().zip(dr) {
+                        *a += b;
+                    }
+                }
+            }
+        }
+        Ok((loss, g))
+    }
+}
+
+fn check_demos(set: &DemoSet) -> Result<usize, LearnError> {
+    set.validate().map_err(|e| LearnError::Invalid(e.to_string()))?;
+    let mut m = None;
+    for (i, d) in set.demos.iter().enumerate() {
+        let s = d.switch_times.as_ref().ok_or_else(|| {
+            LearnError::Invalid(format!("demos[{i}] has no switch_times: segment the demonstrations first"))
+        })?;
+        match m {
+            None => m = Some(s.len() + 1),
+            Some(mm) if mm != s.len() + 1 => {
+                return Err(LearnError::Invalid(format!(
+                    "demos[{i}] has {} modes, demos[0] has {mm}: all demonstrations must share the mode sequence",
+                    s.len() + 1
+                )))
+            }
+            _ => {}
+        }
+    }
+    m.ok_or_else(|| LearnError::Invalid("no demonstrations".into()))
+}
+
+/// Learns one mode per segment of the (shared) mode sequence.
+pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, LearnError> {
+    settings.validate()?;
+    let m = check_demos(set)?;
+    let k = set.features.len();
+    for (i, f) in settings.fixed.iter().enumerate() {
+        if f.w.iter().any(|r| r.len() != 2 * k || r.iter().any(|v| !v.is_finite())) {
+            return Err(LearnError::Invalid(format!("fixed[{i}]: rows must have 2k = {} finite numbers", 2 * k)));
+        }
+    }
+    let scales = feature_scales(&set.demos, k);
+    let segs: Vec<Vec<Segment>> = set
+        .demos
+        .iter()
+        .map(|d| {
+            let st = d.switch_times.clone().unwrap_or_default();
+            segments_from_switches(d.states.len(), &st).into_iter().enumerate().map(|(j, pairs)| Segment { mode: j, pairs }).collect()
+        })
+        .collect();
+    let fixed: Vec<Vec<Vec<f64>>> = settings.fixed.iter().map(|f| f.w.clone()).collect();
+    let fixed_scaled: Vec<Vec<f64>> = fixed.iter().flat_map(|w| scale_rows(w, &scales)).collect();
+    // Initial constraints per mode, in scaled space.
+    let mut w_s: Vec<Vec<Vec<f64>>> = Vec::with_capacity(m);
+    let mut spectra = Vec::with_capacity(m);
+    for j in 0..m {
+        let mut pairs = Vec::new();
+        for (d, demo) in set.demos.iter().enumerate() {
+            for t in segs[d][j].pairs.clone() {
+                let mut row: Vec<f64> = demo.states[t].iter().zip(&scales).map(|(v, s)| v / s).collect();
+                row.extend(demo.states[t + 1].iter().zip(&scales).map(|(v, s)| v / s));
+                pairs.push(row);
+            }
+        }
+        if pairs.is_empty() {
+            return Err(LearnError::Invalid(format!("mode {j} has no step pairs in any demonstration")));
+        }
+        let (s, v) = spectrum(&pairs, &fixed_scaled, 2 * k);
+        let c = settings.constraints_per_mode.unwrap_or_else(|| choose_count(&s, fixed_scaled.len())).min(2 * k);
+        let rows = match settings.init {
+            Init::DataDriven => v[..c].to_vec(),
+            Init::Random => random_rows(c, 2 * k, settings.seed.wrapping_add(j as u64)),
+        };
+        w_s.push(rows);
+        spectra.push(s[..2 * k - fixed_scaled.len().min(2 * k)].to_vec());
+    }
+    let prob = Problem { demos: &set.demos, segs, set, scales: scales.clone(), fixed, reg: settings.regularization };
+    let unscaled = |w_s: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> { w_s.iter().map(|w| unscale(w, &scales)).collect() };
+
+    let bar = progress_bar(settings);
+    let (b1, b2, eps) = (0.9, 0.999, 1e-8);
+    let mut mom: Vec<Vec<Vec<f64>>> = w_s.iter().map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect()).collect();
+    let mut vel = mom.clone();
+    let mut curve = Vec::new();
+    let mut best = (f64::INFINITY, w_s.clone());
+    let mut since_best = 0;
+    for epoch in 0..=settings.epochs {
+        let (loss, g) = prob.total(&unscaled(&w_s), epoch < settings.epochs)?;
+        curve.push(loss);
+        if let Some(b) = &bar {
+            b.set_message(format!("loss {loss:.5}"));
+            b.inc(1);
+        }
+        if loss < best.0 * (1.0 - settings.min_improvement) {
+            best = (loss, w_s.clone());
+            since_best = 0;
+        } else {
+            since_best += 1;
+            if loss < best.0 {
+                best = (loss, w_s.clone());
+            }
+        }
+        if epoch == settings.epochs || since_best > settings.patience || !loss.is_finite() {
+            break;
+        }
+        let t = (epoch + 1) as i32;
+        for (j, gm) in g.iter().enumerate() {
+            for (c, gr) in gm.iter().enumerate() {
+                for (i, &gi) in gr.iter().enumerate() {
+                    let gs = gi / scales[i % k]; // chain to the scaled rows
+                    mom[j][c][i] = b1 * mom[j][c][i] + (1.0 - b1) * gs;
+                    vel[j][c][i] = b2 * vel[j][c][i] + (1.0 - b2) * gs * gs;
+                    let mh = mom[j][c][i] / (1.0 - b1.powi(t));
+                    let vh = vel[j][c][i] / (1.0 - b2.powi(t));
+                    w_s[j][c][i] -= settings.learning_rate * mh / (vh.sqrt() + eps);
+                }
+            }
+            normalise(&mut w_s[j]);
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let final_w = unscaled(&best.1);
+    let model = ModeModel {
+        format: MODEL_FORMAT.to_string(),
+        features: set.features.clone(),
+        modes: final_w
+            .into_iter()
+            .zip(spectra)
+            .enumerate()
+            .map(|(j, (w, s))| {
+                let mut w = w;
+                normalise(&mut w);
+                ModeConstraints { name: format!("m{j}"), w, spectrum: Some(s) }
+            })
+            .collect(),
+        fixed: settings.fixed.clone(),
+        mode_sequence: (0..m).collect(),
+        cost: Some(set.cost.clone()),
+        training: Some(TrainingInfo {
+            demos: set.demos.len(),
+            epochs: curve.len().saturating_sub(1),
+            final_loss: best.0,
+            seed: settings.seed,
+            init: match settings.init {
+                Init::DataDriven => "data-driven".into(),
+                Init::Random => "random".into(),
+            },
+            loss_curve: curve.clone(),
+        }),
+    };
+    Ok(TrainOutcome { model, loss_curve: curve })
+}
+
+fn progress_bar(settings: &TrainSettings) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !settings.progress || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(settings.epochs as u64 + 1);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("training {bar:30} {pos}/{len} {msg}") {
+        b.set_style(style);
+    }
+    Some(b)
+}
+
+/// The model's reconstruction of a demonstration: the trajectory QP with
+/// the demo's initial state, goals and switch times (`None`: equal segments
+/// over the model's training sequence). Returns `T` rows of `k` numbers.
+pub fn reconstruct(model: &ModeModel, demo: &Demo, cost: &crate::io::demos::CostSpec, reg: f64) -> Result<Vec<Vec<f64>>, LearnError> {
+    let k = model.k();
+    let t_len = demo.states.len();
+    let scales = feature_scales(std::slice::from_ref(demo), k);
+    let ranges = match &demo.switch_times {
+        Some(s) if s.len() + 1 == model.mode_sequence.len() => segments_from_switches(t_len, s),
+        _ => crate::traj::equal_segments(t_len, model.mode_sequence.len()),
+    };
+    let segments: Vec<Segment> = ranges.into_iter().zip(&model.mode_sequence).map(|(pairs, &mode)| Segment { mode, pairs }).collect();
+    let modes: Vec<Vec<Vec<f64>>> = model.modes.iter().map(|m| m.w.clone()).collect();
+    let fixed: Vec<Vec<Vec<f64>>> = model.fixed.iter().map(|m| m.w.clone()).collect();
+    let qp = TrajectoryQp {
+        layout: Layout::new(t_len, k),
+        x0: &demo.states[0],
+        goals: &demo.goals,
+        cost,
+        reg,
+        scales: &scales,
+        modes: &modes,
+        fixed: &fixed,
+        segments: &segments,
+    };
+    let (p, _) = qp.build()?;
+    let sol = solve_equality(&p)?;
+    Ok(Layout::new(t_len, k).to_rows(&sol.z))
+}
