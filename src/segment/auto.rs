@@ -20,7 +20,9 @@ pub const NOISE_FLOOR: f64 = 1e-6;
 /// ```
 ///
 /// `errors[d][K - 1]` is `E_d(K)` for `K = 1, 2, …`; the candidates are
-/// `1..=min_d errors[d].len()`. Returns the minimising `K` (the smallest
+/// the `K` in `1..=min_d errors[d].len()` with `2 p_K <= min_d n_d` (at
+/// least half the observations left as residual degrees of freedom; `K = 1`
+/// is always a candidate). Returns the minimising `K` (the smallest
 /// on ties) and the criterion for every candidate; `(1, [])` when there
 /// is no candidate.
 pub fn choose_count(
@@ -29,11 +31,19 @@ pub fn choose_count(
     active_features: usize,
     penalty: f64,
 ) -> (usize, Vec<f64>) {
-    let candidates = errors.iter().map(|e| e.len()).min().unwrap_or(0);
     let k = active_features.max(1) as f64;
+    let params = |segments: usize| 2.0 * k * segments as f64 + (segments - 1) as f64;
+    // Keep at least half of every demo's observations as residual degrees
+    // of freedom: beyond that the variance estimate E / n collapses (lines
+    // through two points fit exactly) and the criterion is meaningless.
+    let smallest_n = observations.iter().copied().min().unwrap_or(0) as f64;
+    let mut candidates = errors.iter().map(|e| e.len()).min().unwrap_or(0);
+    while candidates > 1 && 2.0 * params(candidates) > smallest_n {
+        candidates -= 1;
+    }
     let mut criterion = Vec::with_capacity(candidates);
     for segments in 1..=candidates {
-        let params = 2.0 * k * segments as f64 + (segments - 1) as f64;
+        let params = params(segments);
         let mut total = 0.0;
         for (e, &n) in errors.iter().zip(observations) {
             let n = n.max(1) as f64;

@@ -8,7 +8,9 @@ use super::{SegmentCost, SegmentPath};
 /// Starts from `T / min_len` segments of `min_len` steps (the last one
 /// takes the remainder) and repeatedly merges the adjacent pair whose
 /// merge raises the total error least. Greedy: switch times can only be
-/// multiples of `min_len` unless [`super::refine`] moves them afterwards.
+/// multiples of `min_len` unless [`super::refine`] moves them afterwards,
+/// and an early merge across a true switch is never undone, so short
+/// segments next to each other can come out wrong even without noise.
 /// `O(T² / min_len²)` comparisons and `O(T k)` cost evaluations.
 pub fn bottom_up(cost: &SegmentCost, max_segments: usize, min_len: usize) -> SegmentPath {
     let t_len = cost.len();

@@ -37,12 +37,27 @@ pub struct Segmentation {
     pub scales: Vec<f64>,
 }
 
-fn run(method: Method, cost: &SegmentCost, max_segments: usize, min_len: usize) -> SegmentPath {
-    match method {
+/// Runs `method`; greedy paths are refined entry by entry when `refine` is set.
+fn run(
+    method: Method,
+    cost: &SegmentCost,
+    max_segments: usize,
+    min_len: usize,
+    refine_greedy: bool,
+) -> SegmentPath {
+    let mut path = match method {
         Method::TopDown => top_down(cost, max_segments, min_len),
         Method::BottomUp => bottom_up(cost, max_segments, min_len),
-        Method::Optimal => optimal(cost, max_segments, min_len),
+        Method::Optimal => return optimal(cost, max_segments, min_len),
+    };
+    if refine_greedy {
+        for (times, error) in path.switch_times.iter_mut().zip(&mut path.errors) {
+            if refine(cost, times, min_len) > 0 {
+                *error = cost.cost_of(times);
+            }
+        }
     }
+    path
 }
 
 /// A path that stops short of `segments`: either the demo is too short or
@@ -77,7 +92,8 @@ fn short_path_error(
 /// Features are scaled as [`SegmentSettings::normalisation`] says, the
 /// number of segments is chosen as [`SegmentSettings::count`] says, each
 /// demo is segmented by [`SegmentSettings::method`] for that number, and
-/// greedy results are refined when [`SegmentSettings::refine`] is set.
+/// greedy results are refined when [`SegmentSettings::refine`] is set
+/// (before the count is chosen, so that the choice sees refined errors).
 /// Errors: invalid settings, no demos, an empty, ragged or non-finite
 /// demo, demos with different `k`, a demo too short for the requested
 /// count, or a threshold no count meets.
@@ -128,7 +144,7 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
                 if segments > cost.len() / m {
                     return Err(short_path_error(d, segments, cost.len(), m, 0));
                 }
-                let path = run(method, cost, segments, m);
+                let path = run(method, cost, segments, m, settings.refine);
                 if path.max_segments() < segments {
                     return Err(short_path_error(
                         d,
@@ -145,7 +161,7 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
         SegmentCount::Threshold(threshold) => {
             let paths: Vec<SegmentPath> = costs
                 .iter()
-                .map(|c| run(method, c, settings.max_segments, m))
+                .map(|c| run(method, c, settings.max_segments, m, settings.refine))
                 .collect();
             let mut segments = 1;
             for (d, path) in paths.iter().enumerate() {
@@ -182,7 +198,10 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
                 .min()
                 .unwrap_or(1)
                 .min(settings.max_segments);
-            let paths: Vec<SegmentPath> = costs.iter().map(|c| run(method, c, cap, m)).collect();
+            let paths: Vec<SegmentPath> = costs
+                .iter()
+                .map(|c| run(method, c, cap, m, settings.refine))
+                .collect();
             let errors: Vec<&[f64]> = paths.iter().map(|p| p.errors.as_slice()).collect();
             let (segments, values) =
                 choose_count(&errors, &observations, scales.active, settings.penalty);
@@ -193,10 +212,7 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
     let mut switch_times = Vec::with_capacity(paths.len());
     let mut residuals = Vec::with_capacity(paths.len());
     for (d, path) in paths.iter().enumerate() {
-        let mut times = path.switch_times[num_segments - 1].clone();
-        if settings.refine && method != Method::Optimal {
-            refine(&costs[d], &mut times, m);
-        }
+        let times = path.switch_times[num_segments - 1].clone();
         residuals.push(rms(d, costs[d].cost_of(&times)));
         switch_times.push(times);
     }
