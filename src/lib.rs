@@ -25,5 +25,6 @@ pub mod backends;
 pub mod dense;
 pub mod io;
 pub mod ir;
+pub mod segment;
 pub mod solver;
 pub mod traj;

@@ -58,6 +58,10 @@ pub struct ModeModel {
     /// The trajectory cost (copied from the demonstrations).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost: Option<CostSpec>,
+    /// Per-feature scales (RMS over the training states), used by the
+    /// smoothness regulariser at planning time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scales: Option<Vec<f64>>,
     /// Training record.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub training: Option<TrainingInfo>,
@@ -104,6 +108,11 @@ impl ModeModel {
         for (i, &m) in self.mode_sequence.iter().enumerate() {
             if m >= self.modes.len() {
                 return Err(err(format!("mode_sequence[{i}]"), format!("mode {m} does not exist ({} modes)", self.modes.len())));
+            }
+        }
+        if let Some(s) = &self.scales {
+            if s.len() != k || s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(err("scales".into(), format!("expected {k} finite positive numbers")));
             }
         }
         if let Some(c) = &self.cost {

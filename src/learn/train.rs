@@ -90,7 +90,7 @@ pub struct TrainOutcome {
 }
 
 /// RMS of each feature over all states (1 where a feature is identically 0).
-fn feature_scales(demos: &[Demo], k: usize) -> Vec<f64> {
+pub(crate) fn feature_scales(demos: &[Demo], k: usize) -> Vec<f64> {
     let mut s = vec![0.0; k];
     let mut n = 0usize;
     for d in demos {
@@ -322,6 +322,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         fixed: settings.fixed.clone(),
         mode_sequence: (0..m).collect(),
         cost: Some(set.cost.clone()),
+        scales: Some(scales.clone()),
         training: Some(TrainingInfo {
             demos: set.demos.len(),
             epochs: curve.len().saturating_sub(1),
@@ -355,7 +356,10 @@ fn progress_bar(settings: &TrainSettings) -> Option<indicatif::ProgressBar> {
 pub fn reconstruct(model: &ModeModel, demo: &Demo, cost: &crate::io::demos::CostSpec, reg: f64) -> Result<Vec<Vec<f64>>, LearnError> {
     let k = model.k();
     let t_len = demo.states.len();
-    let scales = feature_scales(std::slice::from_ref(demo), k);
+    let scales = match &model.scales {
+        Some(s) => s.clone(),
+        None => feature_scales(std::slice::from_ref(demo), k),
+    };
     let ranges = match &demo.switch_times {
         Some(s) if s.len() + 1 == model.mode_sequence.len() => segments_from_switches(t_len, s),
         _ => crate::traj::equal_segments(t_len, model.mode_sequence.len()),

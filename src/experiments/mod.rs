@@ -1,0 +1,219 @@
+//! The paper's three experiments end to end: expert demonstrations from the
+//! simulators, segmentation, training, planning, execution in the
+//! simulator, and the paper's scores with bootstrapped confidence intervals.
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::envs::{self, Task};
+use crate::io::demos::DemoSet;
+use crate::learn::{self, ModeConstraints, ModeModel, TrainOutcome, TrainSettings};
+use crate::plan::{self, ObstacleForm, PlanSettings};
+use crate::segment::{self, SegmentCount, SegmentSettings};
+
+/// Format tag of a results file.
+pub const RESULTS_FORMAT: &str = "modeplan.results/1";
+
+/// Why an experiment could not run.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    /// The simulator refused.
+    #[error("simulator: {0}")]
+    Env(#[from] envs::EnvError),
+    /// Segmentation failed.
+    #[error("segmentation: {0}")]
+    Segment(#[from] segment::SegmentError),
+    /// Training failed.
+    #[error("training: {0}")]
+    Learn(#[from] learn::LearnError),
+    /// Planning setup failed (not an infeasible trial, which scores 0).
+    #[error("planning: {0}")]
+    Plan(#[from] plan::PlanError),
+    /// Bad arguments.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// One condition's results (an entry of `modeplan.results/1`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionResult {
+    /// `multireach`, `pick-obstacle` or `block2d-stack`.
+    pub task: String,
+    /// Number of goals (multireach only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goals: Option<usize>,
+    /// Trials run.
+    pub trials: usize,
+    /// Mean per-trial score.
+    pub success: f64,
+    /// Bootstrapped 95% confidence interval of the mean.
+    pub ci95: [f64; 2],
+    /// Median planning time per trial.
+    pub median_plan_ms: f64,
+    /// Median nodes expanded per trial.
+    pub median_nodes: f64,
+    /// Trials whose planning failed, with the reason (`seed: reason`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub failures: Vec<String>,
+}
+
+/// A results file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    /// Always [`RESULTS_FORMAT`].
+    pub format: String,
+    /// The conditions.
+    pub conditions: Vec<ConditionResult>,
+}
+
+/// Percentile bootstrap (2000 resamples, seeded) of the mean's 95% interval.
+pub fn bootstrap_ci(scores: &[f64], seed: u64) -> [f64; 2] {
+    if scores.is_empty() {
+        return [f64::NAN, f64::NAN];
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let n = scores.len();
+    let mut means: Vec<f64> = (0..2000)
+        .map(|_| (0..n).map(|_| scores[rng.random_range(0..n)]).sum::<f64>() / n as f64)
+        .collect();
+    means.sort_by(f64::total_cmp);
+    [means[49], means[1949]]
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Continuity `p_{t+1} - p_t - v_t = 0` for every feature pair named
+/// `{obj}_{axis}` / `{obj}_v{axis}` (forward velocities), as the fixed
+/// constraint the paper gives in Pick+Push.
+pub fn continuity(features: &[String]) -> ModeConstraints {
+    let k = features.len();
+    let mut w = Vec::new();
+    for (vi, name) in features.iter().enumerate() {
+        let Some((obj, axis)) = name.rsplit_once('_') else { continue };
+        let Some(ax) = axis.strip_prefix('v') else { continue };
+        let pos = format!("{obj}_{ax}");
+        if let Some(pi) = features.iter().position(|f| *f == pos) {
+            let mut row = vec![0.0; 2 * k];
+            row[pi] = 1.0;
+            row[vi] = 1.0;
+            row[k + pi] = -1.0;
+            let n = 3f64.sqrt();
+            row.iter_mut().for_each(|v| *v /= n);
+            w.push(row);
+        }
+    }
+    ModeConstraints { name: "continuity".into(), w, spectrum: None }
+}
+
+/// Demonstrations of a training task, segmented (`segments`: `Some(1)` for
+/// one mode, `Some(K)` fixed, `None` automatic).
+pub fn demos(task: &str, n: usize, seed: u64, segments: Option<usize>) -> Result<DemoSet, ExperimentError> {
+    let mut set = envs::make_demos(task, n, seed)?;
+    match segments {
+        Some(1) => set.demos.iter_mut().for_each(|d| d.switch_times = Some(Vec::new())),
+        _ => {
+            let settings = SegmentSettings {
+                count: segments.map_or(SegmentCount::Auto, SegmentCount::Fixed),
+                ..SegmentSettings::default()
+            };
+            let states: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
+            let seg = segment::segment_set(&states, &settings)?;
+            for (d, s) in set.demos.iter_mut().zip(seg.switch_times) {
+                d.switch_times = Some(s);
+            }
+        }
+    }
+    Ok(set)
+}
+
+/// Trains a model on demonstrations.
+pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, ExperimentError> {
+    Ok(learn::train(set, settings)?)
+}
+
+/// Plans and executes `trials` seeded trials of `task` (seeds `seed`,
+/// `seed + 1`, ...) with the given models, in parallel, deterministically.
+pub fn evaluate(
+    task: Task,
+    models: &[ModeModel],
+    trials: usize,
+    seed: u64,
+    settings: &PlanSettings,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<ConditionResult, ExperimentError> {
+    if trials == 0 {
+        return Err(ExperimentError::Invalid("trials must be at least 1".into()));
+    }
+    let runs: Vec<Result<(f64, f64, f64, Option<String>), ExperimentError>> = (0..trials as u64)
+        .into_par_iter()
+        .map(|i| {
+            let s = seed.wrapping_add(i);
+            let trial = envs::sample_trial(task, s)?;
+            let start = Instant::now();
+            let out = match plan::plan(models, &trial.problem, settings) {
+                Ok(p) => {
+                    let ms = start.elapsed().as_secs_f64() * 1e3;
+                    let o = envs::execute(&trial, &p.states)?;
+                    (o.score, ms, p.stats.nodes_expanded as f64, None)
+                }
+                Err(e) => (0.0, start.elapsed().as_secs_f64() * 1e3, f64::NAN, Some(format!("{s}: {e}"))),
+            };
+            if let Some(b) = progress {
+                b.inc(1);
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut scores = Vec::new();
+    let mut ms = Vec::new();
+    let mut nodes = Vec::new();
+    let mut failures = Vec::new();
+    for r in runs {
+        let (sc, t, n, f) = r?;
+        scores.push(sc);
+        ms.push(t);
+        if n.is_finite() {
+            nodes.push(n);
+        }
+        failures.extend(f);
+    }
+    let success = scores.iter().sum::<f64>() / scores.len() as f64;
+    Ok(ConditionResult {
+        task: task.name().to_string(),
+        goals: match task {
+            Task::Multireach { goals } => Some(goals),
+            _ => None,
+        },
+        trials,
+        success,
+        ci95: bootstrap_ci(&scores, seed),
+        median_plan_ms: median(&mut ms),
+        median_nodes: median(&mut nodes),
+        failures,
+    })
+}
+
+/// The planner settings each test task uses.
+pub fn plan_settings(task: Task) -> PlanSettings {
+    let mut s = PlanSettings::default();
+    if task == Task::Block2dStack {
+        s.obstacle_form = ObstacleForm::Disjunctive;
+    }
+    s
+}

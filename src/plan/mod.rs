@@ -1,0 +1,383 @@
+//! Planning with learned modes (paper section III): breadth-first search
+//! over mode sequences; each node is a trajectory optimisation with the
+//! initial state, the goals, the node's modes on equal-length segments, the
+//! models' fixed constraints and the obstacles; the first feasible node in
+//! breadth-first order wins.
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::backends::{self, BackendId};
+use crate::io::demos::CostSpec;
+use crate::io::problem::{Obstacle, PlanningProblem, Search};
+use crate::learn::qp::{Segment, TrajectoryQp};
+use crate::learn::ModeModel;
+use crate::solver::{Settings, SolveError, Status, WarmStart};
+use crate::traj::{self, equal_segments, Layout};
+
+mod lift;
+pub use lift::lift;
+
+/// Format tag of a plan file.
+pub const PLAN_FORMAT: &str = "modeplan.plan/1";
+
+/// Why planning failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// Bad models, problem or settings.
+    #[error("{0}")]
+    Invalid(String),
+    /// A model could not be lifted.
+    #[error("lifting: {0}")]
+    Lift(String),
+    /// Every node up to the depth limit is infeasible.
+    #[error("no feasible plan up to depth {depth} ({nodes} nodes tried)")]
+    NoFeasiblePlan {
+        /// The depth limit.
+        depth: usize,
+        /// Nodes tried.
+        nodes: usize,
+    },
+    /// The time budget ran out before a feasible node was found.
+    #[error("time budget of {budget_ms} ms exhausted after {nodes} nodes (depth {depth} reached)")]
+    TimeBudget {
+        /// The budget.
+        budget_ms: u128,
+        /// Nodes tried.
+        nodes: usize,
+        /// Deepest depth searched.
+        depth: usize,
+    },
+    /// A node's problem could not be set up.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    /// A term could not be built.
+    #[error(transparent)]
+    Traj(#[from] crate::traj::TrajError),
+    /// An obstacle could not be built.
+    #[error(transparent)]
+    Obstacle(#[from] crate::traj::ObstacleError),
+}
+
+impl From<crate::learn::LearnError> for PlanError {
+    fn from(e: crate::learn::LearnError) -> Self {
+        PlanError::Invalid(e.to_string())
+    }
+}
+
+/// How obstacles enter a node's problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObstacleForm {
+    /// Non-convex quadratic constraints (solved by SQP, warm-started from the obstacle-free solution).
+    Nonconvex,
+    /// Big-M disjunctions with binaries (solved by branch and bound).
+    Disjunctive,
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanSettings {
+    /// Overrides the problem's `max_depth` when set.
+    pub max_depth: Option<usize>,
+    /// Total time budget for the search.
+    pub time_budget: Option<Duration>,
+    /// Backend for every node; `None`: chosen from each node's attributes.
+    pub backend: Option<BackendId>,
+    /// Obstacle formulation.
+    pub obstacle_form: ObstacleForm,
+    /// Smoothness regulariser weight (as in training).
+    pub regularization: f64,
+    /// Solver settings for each node.
+    pub solver: Settings,
+    /// Evaluate the nodes of one depth in parallel (same result as sequential).
+    pub parallel: bool,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        PlanSettings {
+            max_depth: None,
+            time_budget: None,
+            backend: None,
+            obstacle_form: ObstacleForm::Nonconvex,
+            regularization: 1e-4,
+            solver: Settings::default(),
+            parallel: true,
+        }
+    }
+}
+
+/// Search statistics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanStats {
+    /// Nodes expanded in breadth-first order up to and including the winner.
+    pub nodes_expanded: usize,
+    /// Total solve time of those nodes, in milliseconds.
+    pub solve_ms: f64,
+    /// Backend of the winning node.
+    pub backend: String,
+    /// Solve time of each expanded node, in milliseconds.
+    #[serde(default)]
+    pub node_ms: Vec<f64>,
+}
+
+/// A plan, as written to `modeplan.plan/1`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Always [`PLAN_FORMAT`].
+    pub format: String,
+    /// Status of the winning node's solve.
+    pub status: String,
+    /// Mode indices (into the union of the models' modes).
+    pub mode_sequence: Vec<usize>,
+    /// First step of each mode after the first.
+    pub switch_times: Vec<usize>,
+    /// `horizon` rows of `k` numbers.
+    pub states: Vec<Vec<f64>>,
+    /// Objective value.
+    pub objective: f64,
+    /// Statistics.
+    pub stats: PlanStats,
+}
+
+struct Context<'a> {
+    problem: &'a PlanningProblem,
+    modes: Vec<Vec<Vec<f64>>>,
+    fixed: Vec<Vec<Vec<f64>>>,
+    cost: CostSpec,
+    scales: Vec<f64>,
+    settings: &'a PlanSettings,
+    layout: Layout,
+}
+
+struct NodeResult {
+    feasible: bool,
+    ms: f64,
+    states: Vec<f64>,
+    objective: f64,
+    status: Status,
+    backend: &'static str,
+}
+
+fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize, PlanError> {
+    if models.is_empty() {
+        return Err(PlanError::Invalid("at least one model is needed".into()));
+    }
+    for (i, m) in models.iter().enumerate() {
+        m.validate().map_err(|e| PlanError::Invalid(format!("model {i}: {e}")))?;
+    }
+    let k = models[0].k();
+    if let Some((i, m)) = models.iter().enumerate().find(|(_, m)| m.k() != k) {
+        return Err(PlanError::Invalid(format!("model {i} has {} features, model 0 has {k}", m.k())));
+    }
+    if problem.initial.len() != k {
+        return Err(PlanError::Invalid(format!("problem initial state has {} numbers, the model has {k} features", problem.initial.len())));
+    }
+    if problem.horizon < 2 {
+        return Err(PlanError::Invalid(format!("horizon must be at least 2 steps, got {}", problem.horizon)));
+    }
+    if problem.initial.iter().any(|v| !v.is_finite()) {
+        return Err(PlanError::Invalid("problem initial state has a non-finite number".into()));
+    }
+    for (i, o) in problem.obstacles.iter().enumerate() {
+        if inside(o, &problem.initial) {
+            return Err(PlanError::Invalid(format!("obstacles[{i}] contains the initial state")));
+        }
+    }
+    Ok(k)
+}
+
+fn inside(o: &Obstacle, x: &[f64]) -> bool {
+    match o {
+        Obstacle::Box { features, center, half_extents } => features
+            .iter()
+            .zip(center.iter().zip(half_extents))
+            .all(|(&f, (c, h))| x.get(f).is_some_and(|v| (v - c).abs() < *h)),
+        Obstacle::Sphere { features, center, radius } => {
+            features.iter().zip(center).map(|(&f, c)| x.get(f).map_or(f64::INFINITY, |v| (v - c) * (v - c))).sum::<f64>()
+                < radius * radius
+        }
+    }
+}
+
+impl Context<'_> {
+    fn eval(&self, seq: &[usize]) -> Result<NodeResult, PlanError> {
+        let start = Instant::now();
+        let l = self.layout;
+        let segments: Vec<Segment> =
+            equal_segments(l.steps, seq.len()).into_iter().zip(seq).map(|(pairs, &mode)| Segment { mode, pairs }).collect();
+        let qp = TrajectoryQp {
+            layout: l,
+            x0: &self.problem.initial,
+            goals: &self.problem.goals,
+            cost: &self.cost,
+            reg: self.settings.regularization,
+            scales: &self.scales,
+            modes: &self.modes,
+            fixed: &self.fixed,
+            segments: &segments,
+        };
+        let (mut p, _) = qp.build()?;
+        let solve = |p: &crate::ir::Problem, warm: Option<&WarmStart>| -> Result<crate::solver::Solution, PlanError> {
+            let id = match self.settings.backend {
+                Some(id) => id,
+                None => backends::choose(p)?,
+            };
+            Ok(backends::solve_with(id, p, &self.settings.solver, warm)?)
+        };
+        let mut warm = None;
+        if !self.problem.obstacles.is_empty() {
+            let obstacle_steps = 1..l.steps;
+            match self.settings.obstacle_form {
+                ObstacleForm::Nonconvex => {
+                    let free = solve(&p, None)?;
+                    if !free.is_solved() {
+                        return Ok(self.infeasible(start, free.status, free.backend));
+                    }
+                    warm = Some(WarmStart { x: free.x, duals: Default::default() });
+                    for o in &self.problem.obstacles {
+                        traj::add_obstacle_nonconvex(&mut p, &l, o, obstacle_steps.clone())?;
+                    }
+                }
+                ObstacleForm::Disjunctive => {
+                    for o in &self.problem.obstacles {
+                        traj::add_obstacle_bigm(&mut p, &l, o, obstacle_steps.clone())?;
+                    }
+                }
+            }
+        }
+        let sol = solve(&p, warm.as_ref())?;
+        let feasible = sol.is_solved() && p.max_violation(&sol.x) <= 1e-5;
+        let mut states = sol.x;
+        states.truncate(l.len());
+        Ok(NodeResult {
+            feasible,
+            ms: start.elapsed().as_secs_f64() * 1e3,
+            states,
+            objective: sol.objective,
+            status: sol.status,
+            backend: sol.backend,
+        })
+    }
+
+    fn infeasible(&self, start: Instant, status: Status, backend: &'static str) -> NodeResult {
+        NodeResult { feasible: false, ms: start.elapsed().as_secs_f64() * 1e3, states: Vec::new(), objective: f64::NAN, status, backend }
+    }
+}
+
+/// Mode sequences of length `d` over `m` modes, no mode twice in a row, in lexicographic order.
+pub fn sequences(m: usize, d: usize) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = vec![Vec::new()];
+    for _ in 0..d {
+        let mut next = Vec::with_capacity(out.len() * m);
+        for s in &out {
+            for j in 0..m {
+                if s.last() != Some(&j) {
+                    let mut t = s.clone();
+                    t.push(j);
+                    next.push(t);
+                }
+            }
+        }
+        out = next;
+    }
+    out
+}
+
+/// Plans for `problem` with the union of the models' modes (mode `i` of
+/// model 1 is mode `modes(model 0) + i`, and so on).
+pub fn plan(models: &[ModeModel], problem: &PlanningProblem, settings: &PlanSettings) -> Result<Plan, PlanError> {
+    let k = check_inputs(models, problem)?;
+    settings.solver.validate()?;
+    let modes: Vec<Vec<Vec<f64>>> = models.iter().flat_map(|m| m.modes.iter().map(|c| c.w.clone())).collect();
+    let mut fixed: Vec<Vec<Vec<f64>>> = Vec::new();
+    for f in models.iter().flat_map(|m| m.fixed.iter()) {
+        if !fixed.contains(&f.w) {
+            fixed.push(f.w.clone());
+        }
+    }
+    let cost = problem.cost.clone().or_else(|| models[0].cost.clone()).ok_or_else(|| PlanError::Invalid("neither the problem nor the model gives a cost".into()))?;
+    let scales = models.iter().find_map(|m| m.scales.clone()).unwrap_or_else(|| vec![1.0; k]);
+    let ctx = Context { problem, modes, fixed, cost, scales, settings, layout: Layout::new(problem.horizon, k) };
+    let start = Instant::now();
+    let (depths, fixed_seq): (Vec<usize>, Option<Vec<usize>>) = match &problem.search {
+        Search::Sequence { sequence } => {
+            if sequence.is_empty() {
+                return Err(PlanError::Invalid("search.sequence is empty".into()));
+            }
+            if let Some(&bad) = sequence.iter().find(|&&m| m >= ctx.modes.len()) {
+                return Err(PlanError::Invalid(format!("search.sequence names mode {bad}, the models have {}", ctx.modes.len())));
+            }
+            (vec![sequence.len()], Some(sequence.clone()))
+        }
+        Search::Bfs { max_depth } => {
+            let d = settings.max_depth.unwrap_or(*max_depth);
+            if d == 0 {
+                return Err(PlanError::Invalid("max_depth must be at least 1".into()));
+            }
+            ((1..=d).collect(), None)
+        }
+    };
+    let max_depth = *depths.last().unwrap_or(&1);
+    let mut node_ms = Vec::new();
+    for d in depths {
+        if d + 1 > problem.horizon {
+            break; // a segment needs at least one step pair
+        }
+        let seqs = match &fixed_seq {
+            Some(s) => vec![s.clone()],
+            None => sequences(ctx.modes.len(), d),
+        };
+        let results: Vec<Result<NodeResult, PlanError>> = if settings.parallel {
+            seqs.par_iter().map(|s| ctx.eval(s)).collect()
+        } else {
+            let mut v = Vec::new();
+            for s in &seqs {
+                let r = ctx.eval(s);
+                let stop = matches!(&r, Ok(n) if n.feasible);
+                v.push(r);
+                if stop {
+                    break;
+                }
+            }
+            v
+        };
+        for (s, r) in seqs.iter().zip(results) {
+            let r = r?;
+            node_ms.push(r.ms);
+            if r.feasible {
+                let switch_times = equal_segments(problem.horizon, s.len()).iter().skip(1).map(|r| r.start).collect();
+                return Ok(Plan {
+                    format: PLAN_FORMAT.to_string(),
+                    status: r.status.as_str().to_string(),
+                    mode_sequence: s.clone(),
+                    switch_times,
+                    states: ctx.layout.to_rows(&r.states),
+                    objective: r.objective,
+                    stats: PlanStats { nodes_expanded: node_ms.len(), solve_ms: node_ms.iter().sum(), backend: r.backend.to_string(), node_ms },
+                });
+            }
+        }
+        if let Some(b) = settings.time_budget {
+            if start.elapsed() > b {
+                return Err(PlanError::TimeBudget { budget_ms: b.as_millis(), nodes: node_ms.len(), depth: d });
+            }
+        }
+    }
+    Err(PlanError::NoFeasiblePlan { depth: max_depth, nodes: node_ms.len() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sequences_skip_repeats() {
+        assert_eq!(sequences(2, 3), vec![vec![0, 1, 0], vec![1, 0, 1]]);
+        assert_eq!(sequences(3, 2).len(), 6);
+        assert_eq!(sequences(3, 1).len(), 3);
+    }
+}
