@@ -15,6 +15,8 @@ use crate::learn::{self, ModeConstraints, ModeModel, TrainOutcome, TrainSettings
 use crate::plan::{self, ObstacleForm, PlanSettings};
 use crate::segment::{self, SegmentCount, SegmentSettings};
 
+pub mod figures;
+
 /// Format tag of a results file.
 pub const RESULTS_FORMAT: &str = "modeplan.results/1";
 
@@ -214,6 +216,106 @@ pub fn plan_settings(task: Task) -> PlanSettings {
     let mut s = PlanSettings::default();
     if task == Task::Block2dStack {
         s.obstacle_form = ObstacleForm::Disjunctive;
+    }
+    s
+}
+
+/// The models a test task plans with: models whose features differ from the
+/// task's world are lifted to it (one copy of every mode per block, the
+/// other block held stationary).
+pub fn prepare_models(task: Task, models: &[ModeModel]) -> Result<Vec<ModeModel>, ExperimentError> {
+    let target = envs::feature_names(task);
+    models
+        .iter()
+        .map(|m| {
+            if m.features == target {
+                Ok(m.clone())
+            } else if task == Task::Block2dStack {
+                Ok(plan::lift(m, &target, "block", &["orange", "pink"])?)
+            } else {
+                Err(ExperimentError::Invalid(format!(
+                    "the model's features {:?} do not match the {} world's {:?}",
+                    m.features,
+                    task.name(),
+                    target
+                )))
+            }
+        })
+        .collect()
+}
+
+/// Settings of a full reproduction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReproduceSettings {
+    /// Trials per condition.
+    pub trials: usize,
+    /// Seed of the demonstrations and the trials.
+    pub seed: u64,
+    /// Show progress bars.
+    pub progress: bool,
+}
+
+impl Default for ReproduceSettings {
+    fn default() -> Self {
+        ReproduceSettings { trials: 100, seed: 0, progress: false }
+    }
+}
+
+/// The trained models of the three experiments.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainedModels {
+    /// Reach (1 mode).
+    pub reach: ModeModel,
+    /// Pick (5 modes).
+    pub pick: ModeModel,
+    /// 2-D pick.
+    pub block2d_pick: ModeModel,
+    /// 2-D push.
+    pub block2d_push: ModeModel,
+}
+
+/// Trains the models of the three experiments from the built-in experts.
+pub fn train_all(seed: u64) -> Result<TrainedModels, ExperimentError> {
+    let reach = train(&demos("reach", 5, seed, Some(1))?, &TrainSettings::default())?.model;
+    let pick = train(&demos("pick", 5, seed, Some(5))?, &TrainSettings::default())?.model;
+    let pick2d_set = demos("block2d-pick", 4, seed, None)?;
+    let push2d_set = demos("block2d-push", 4, seed, None)?;
+    let fixed = vec![continuity(&pick2d_set.features)];
+    let s2d = TrainSettings { fixed, ..TrainSettings::default() };
+    let block2d_pick = train(&pick2d_set, &s2d)?.model;
+    let block2d_push = train(&push2d_set, &s2d)?.model;
+    Ok(TrainedModels { reach, pick, block2d_pick, block2d_push })
+}
+
+/// The conditions of the paper's figure 5, with the models each uses.
+pub fn conditions(models: &TrainedModels) -> Vec<(Task, Vec<ModeModel>)> {
+    let mut c: Vec<(Task, Vec<ModeModel>)> =
+        [1, 2, 4, 8].into_iter().map(|g| (Task::Multireach { goals: g }, vec![models.reach.clone()])).collect();
+    c.push((Task::PickObstacle, vec![models.pick.clone()]));
+    c.push((Task::Block2dStack, vec![models.block2d_pick.clone(), models.block2d_push.clone()]));
+    c
+}
+
+/// Formats results as the table `reproduce` prints.
+pub fn table(results: &Results) -> String {
+    let mut s = format!(
+        "{:<22} {:>6} {:>8} {:>17} {:>14} {:>7}\n",
+        "condition", "trials", "success", "95% CI", "median plan ms", "nodes"
+    );
+    for c in &results.conditions {
+        let name = match c.goals {
+            Some(g) => format!("{} ({g} goals)", c.task),
+            None => c.task.clone(),
+        };
+        s += &format!(
+            "{:<22} {:>6} {:>8.3} {:>17} {:>14.2} {:>7}\n",
+            name,
+            c.trials,
+            c.success,
+            format!("[{:.3}, {:.3}]", c.ci95[0], c.ci95[1]),
+            c.median_plan_ms,
+            c.median_nodes
+        );
     }
     s
 }

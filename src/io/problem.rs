@@ -67,3 +67,95 @@ pub enum Search {
         sequence: Vec<usize>,
     },
 }
+
+use super::{json, FormatError};
+
+impl PlanningProblem {
+    /// Parses and validates a problem file (errors name the field and index).
+    pub fn from_json(text: &str) -> Result<PlanningProblem, FormatError> {
+        let value = json::parse(text)?;
+        let p: PlanningProblem =
+            serde_json::from_value(value).map_err(|e| FormatError::invalid("", e.to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Reads, parses and validates a problem file.
+    pub fn from_path(path: impl AsRef<std::path::Path>) -> Result<PlanningProblem, FormatError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| FormatError::Io { path: path.to_path_buf(), source })?;
+        Self::from_json(&text)
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), FormatError> {
+        if self.format != PROBLEM_FORMAT {
+            return Err(FormatError::invalid(
+                "format",
+                format!("expected \"{PROBLEM_FORMAT}\", got \"{}\"", self.format),
+            ));
+        }
+        if self.horizon < 2 {
+            return Err(FormatError::invalid("horizon", format!("must be at least 2, got {}", self.horizon)));
+        }
+        let k = self.initial.len();
+        if k == 0 {
+            return Err(FormatError::invalid("initial", "must not be empty"));
+        }
+        if let Some(i) = self.initial.iter().position(|v| !v.is_finite()) {
+            return Err(FormatError::invalid(format!("initial[{i}]"), "number is not finite"));
+        }
+        for (i, g) in self.goals.iter().enumerate() {
+            g.validate(k, self.horizon, &format!("goals[{i}]"))?;
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let at = |f: &str| format!("obstacles[{i}].{f}");
+            let (features, center, ext): (&Vec<usize>, &Vec<f64>, Vec<f64>) = match o {
+                Obstacle::Box { features, center, half_extents } => (features, center, half_extents.clone()),
+                Obstacle::Sphere { features, center, radius } => (features, center, vec![*radius]),
+            };
+            if !(2..=3).contains(&features.len()) {
+                return Err(FormatError::invalid(at("features"), format!("needs 2 or 3 features, got {}", features.len())));
+            }
+            if let Some(&f) = features.iter().find(|&&f| f >= k) {
+                return Err(FormatError::invalid(at("features"), format!("feature index {f} out of range (k = {k})")));
+            }
+            if center.len() != features.len() {
+                return Err(FormatError::invalid(
+                    at("center"),
+                    format!("expected {} numbers, got {}", features.len(), center.len()),
+                ));
+            }
+            if matches!(o, Obstacle::Box { .. }) && ext.len() != features.len() {
+                return Err(FormatError::invalid(
+                    at("half_extents"),
+                    format!("expected {} numbers, got {}", features.len(), ext.len()),
+                ));
+            }
+            if center.iter().any(|v| !v.is_finite()) || ext.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(FormatError::invalid(at("center"), "centre must be finite and sizes finite and > 0"));
+            }
+        }
+        match &self.search {
+            Search::Bfs { max_depth } if *max_depth == 0 => {
+                return Err(FormatError::invalid("search.max_depth", "must be at least 1"))
+            }
+            Search::Sequence { sequence } if sequence.is_empty() => {
+                return Err(FormatError::invalid("search.sequence", "must not be empty"))
+            }
+            _ => {}
+        }
+        if let Some(c) = &self.cost {
+            if let Some(&f) = c.squared.iter().chain(&c.differences).find(|&&f| f >= k) {
+                return Err(FormatError::invalid("cost", format!("feature index {f} out of range (k = {k})")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+}

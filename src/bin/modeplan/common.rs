@@ -17,6 +17,13 @@ impl fmt::Display for CliError {
     }
 }
 
+impl CliError {
+    /// An error from anything printable.
+    pub fn msg(e: impl fmt::Display) -> Self {
+        CliError(e.to_string())
+    }
+}
+
 impl From<FormatError> for CliError {
     fn from(e: FormatError) -> Self {
         CliError(e.to_string())
@@ -43,4 +50,17 @@ pub fn write_output(path: &Path, text: &str) -> Result<(), CliError> {
             source,
         })
     })
+}
+
+/// A progress bar on stderr when it is a terminal.
+pub fn progress(len: u64, what: &str) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(&format!("{what} {{bar:30}} {{pos}}/{{len}} {{msg}}")) {
+        b.set_style(style);
+    }
+    Some(b)
 }

@@ -1,0 +1,36 @@
+//! Experiment VI-A: train on 5 Reach demonstrations (one mode), test on
+//! Multireach with 1, 2, 4 and 8 goals, 100 seeded trials each, executed in
+//! the simulator.
+//!
+//! `cargo run --release --example multireach [-- TRIALS]`
+use modeplan::envs::Task;
+use modeplan::experiments::{self, Results, RESULTS_FORMAT};
+use modeplan::learn::TrainSettings;
+
+fn main() {
+    let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let run = || -> Result<Results, experiments::ExperimentError> {
+        let set = experiments::demos("reach", 5, 0, Some(1))?;
+        let model = experiments::train(&set, &TrainSettings::default())?.model;
+        let mut conditions = Vec::new();
+        for goals in [1, 2, 4, 8] {
+            let task = Task::Multireach { goals };
+            conditions.push(experiments::evaluate(task, &[model.clone()], trials, 0, &experiments::plan_settings(task), None)?);
+        }
+        Ok(Results { format: RESULTS_FORMAT.into(), conditions })
+    };
+    match run() {
+        Ok(r) => {
+            print!("{}", experiments::table(&r));
+            let path = "multireach_results.json";
+            match serde_json::to_string_pretty(&r).map(|s| std::fs::write(path, s + "\n")) {
+                Ok(Ok(())) => println!("wrote {path}"),
+                _ => eprintln!("could not write {path}"),
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    }
+}

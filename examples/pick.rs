@@ -1,0 +1,34 @@
+//! Experiment VI-B: train on 5 Pick demonstrations segmented into 5 modes,
+//! test on Pick with an obstacle (the training mode sequence as the
+//! high-level plan, SQP for the low level), 100 seeded trials executed in
+//! the simulator.
+//!
+//! `cargo run --release --example pick [-- TRIALS]`
+use modeplan::envs::Task;
+use modeplan::experiments::{self, Results, RESULTS_FORMAT};
+use modeplan::learn::TrainSettings;
+
+fn main() {
+    let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let run = || -> Result<Results, experiments::ExperimentError> {
+        let set = experiments::demos("pick", 5, 0, Some(5))?;
+        let model = experiments::train(&set, &TrainSettings::default())?.model;
+        let task = Task::PickObstacle;
+        let c = experiments::evaluate(task, &[model], trials, 0, &experiments::plan_settings(task), None)?;
+        Ok(Results { format: RESULTS_FORMAT.into(), conditions: vec![c] })
+    };
+    match run() {
+        Ok(r) => {
+            print!("{}", experiments::table(&r));
+            let path = "pick_results.json";
+            match serde_json::to_string_pretty(&r).map(|s| std::fs::write(path, s + "\n")) {
+                Ok(Ok(())) => println!("wrote {path}"),
+                _ => eprintln!("could not write {path}"),
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! Experiment VI-C: train separately on 4 pick and 4 push demonstrations of
+//! the 2-D world (continuity given as a fixed constraint), lift both models
+//! to two blocks, and test on stacking under an overhang with breadth-first
+//! mode search and branch and bound, 100 seeded trials executed in the
+//! simulator.
+//!
+//! `cargo run --release --example pick_push [-- TRIALS]`
+use modeplan::envs::Task;
+use modeplan::experiments::{self, Results, RESULTS_FORMAT};
+use modeplan::learn::TrainSettings;
+
+fn main() {
+    let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let run = || -> Result<Results, experiments::ExperimentError> {
+        let pick = experiments::demos("block2d-pick", 4, 0, None)?;
+        let push = experiments::demos("block2d-push", 4, 0, None)?;
+        let settings = TrainSettings { fixed: vec![experiments::continuity(&pick.features)], ..TrainSettings::default() };
+        let models = vec![experiments::train(&pick, &settings)?.model, experiments::train(&push, &settings)?.model];
+        let task = Task::Block2dStack;
+        let lifted = experiments::prepare_models(task, &models)?;
+        let c = experiments::evaluate(task, &lifted, trials, 0, &experiments::plan_settings(task), None)?;
+        Ok(Results { format: RESULTS_FORMAT.into(), conditions: vec![c] })
+    };
+    match run() {
+        Ok(r) => {
+            print!("{}", experiments::table(&r));
+            let path = "pick_push_results.json";
+            match serde_json::to_string_pretty(&r).map(|s| std::fs::write(path, s + "\n")) {
+                Ok(Ok(())) => println!("wrote {path}"),
+                _ => eprintln!("could not write {path}"),
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    }
+}

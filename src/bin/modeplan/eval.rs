@@ -1,0 +1,63 @@
+//! `modeplan eval --task TASK --model MODEL --trials N --seed S`.
+use std::path::PathBuf;
+
+use modeplan::envs::Task;
+use modeplan::experiments::{self, Results, RESULTS_FORMAT};
+use modeplan::learn::ModeModel;
+
+use crate::common::{progress, write_output, CliError};
+
+/// Arguments of `modeplan eval`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Test task: multireach, pick-obstacle or block2d-stack.
+    #[arg(long)]
+    task: String,
+    /// Goals per multireach trial.
+    #[arg(long, default_value_t = 1)]
+    goals: usize,
+    /// Model files; 2-D one-block models are lifted to the two-block world.
+    #[arg(long = "model", required = true)]
+    models: Vec<PathBuf>,
+    /// Trials.
+    #[arg(long, default_value_t = 100)]
+    trials: usize,
+    /// Seed of the first trial.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output file for the results JSON, `-` for standard output.
+    #[arg(short = 'o', long = "output", value_name = "FILE", default_value = "-")]
+    output: PathBuf,
+}
+
+/// Plans and executes the trials, prints the success.
+pub fn run(args: Args) -> Result<(), CliError> {
+    let task = match Task::parse(&args.task).map_err(CliError::msg)? {
+        Task::Multireach { .. } => {
+            if args.goals == 0 {
+                return Err(CliError::msg("--goals must be at least 1"));
+            }
+            Task::Multireach { goals: args.goals }
+        }
+        t @ (Task::PickObstacle | Task::Block2dStack) => t,
+        t => return Err(CliError::msg(format!("`{}` is a training task; evaluate on multireach, pick-obstacle or block2d-stack", t.name()))),
+    };
+    if args.trials == 0 {
+        return Err(CliError::msg("--trials must be at least 1"));
+    }
+    let models: Vec<ModeModel> = args
+        .models
+        .iter()
+        .map(|p| ModeModel::from_path(p).map_err(|e| CliError::msg(format!("{}: {e}", p.display()))))
+        .collect::<Result<_, _>>()?;
+    let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
+    let bar = progress(args.trials as u64, "trials");
+    let r = experiments::evaluate(task, &models, args.trials, args.seed, &experiments::plan_settings(task), bar.as_ref())
+        .map_err(CliError::msg)?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let results = Results { format: RESULTS_FORMAT.into(), conditions: vec![r] };
+    eprint!("{}", experiments::table(&results));
+    write_output(&args.output, &(serde_json::to_string_pretty(&results).map_err(CliError::msg)? + "\n"))
+}

@@ -1,0 +1,75 @@
+//! `modeplan train FILE [--constraints-per-mode C] [--epochs E] -o MODEL`.
+use std::path::PathBuf;
+
+use modeplan::io::demos::DemoSet;
+use modeplan::learn::{self, Init, TrainSettings};
+use modeplan::segment::{segment_set, SegmentSettings};
+
+use crate::common::{write_output, CliError};
+
+/// Arguments of `modeplan train`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Demonstrations file (modeplan.demos/1); segmented first when it has no switch times.
+    file: PathBuf,
+    /// Constraints per mode [default: from the singular-value gap of each mode's data].
+    #[arg(long, value_name = "C")]
+    constraints_per_mode: Option<usize>,
+    /// Largest number of epochs.
+    #[arg(long, value_name = "E", default_value_t = 300)]
+    epochs: usize,
+    /// Adam step size.
+    #[arg(long, default_value_t = 2e-3)]
+    learning_rate: f64,
+    /// Start from random rows instead of the data-driven start.
+    #[arg(long)]
+    random_init: bool,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Give continuity p_{t+1} = p_t + v_t (for every `x`/`vx` feature pair) as a fixed constraint.
+    #[arg(long)]
+    fixed_continuity: bool,
+    /// Output model file, `-` for standard output.
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    output: PathBuf,
+}
+
+/// Trains a model and writes it.
+pub fn run(args: Args) -> Result<(), CliError> {
+    let mut set = DemoSet::from_path(&args.file)?;
+    let missing = set.demos.iter().filter(|d| d.switch_times.is_none()).count();
+    if missing > 0 {
+        if missing != set.demos.len() {
+            return Err(CliError::msg("some demos have switch_times and some do not: segment all or none"));
+        }
+        let signals: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
+        let seg = segment_set(&signals, &SegmentSettings::default())?;
+        eprintln!("segmented into {} modes", seg.num_segments);
+        for (d, s) in set.demos.iter_mut().zip(seg.switch_times) {
+            d.switch_times = Some(s);
+        }
+    }
+    let fixed = if args.fixed_continuity { vec![modeplan::experiments::continuity(&set.features)] } else { Vec::new() };
+    let settings = TrainSettings {
+        epochs: args.epochs,
+        learning_rate: args.learning_rate,
+        constraints_per_mode: args.constraints_per_mode,
+        init: if args.random_init { Init::Random } else { Init::DataDriven },
+        seed: args.seed,
+        fixed,
+        progress: true,
+        ..TrainSettings::default()
+    };
+    let out = learn::train(&set, &settings).map_err(CliError::msg)?;
+    write_output(&args.output, &out.model.to_json())?;
+    let counts: Vec<usize> = out.model.modes.iter().map(|m| m.w.len()).collect();
+    eprintln!(
+        "trained {} modes ({counts:?} constraints) on {} demos: loss {:.5} -> {:.5}",
+        out.model.modes.len(),
+        set.demos.len(),
+        out.loss_curve.first().copied().unwrap_or(f64::NAN),
+        out.model.training.as_ref().map_or(f64::NAN, |t| t.final_loss)
+    );
+    Ok(())
+}
