@@ -287,19 +287,26 @@ fn optimal_is_never_worse_than_the_greedy_methods() {
 /// Least squares of each feature against `[t, 1]` on `a..b`, fitted directly.
 fn direct_fit(signal: &[Vec<f64>], a: usize, b: usize) -> f64 {
     let k = signal[0].len();
-    let n = (b - a) as f64;
-    let t_mean = (a..b).map(|t| t as f64).sum::<f64>() / n;
-    let sxx: f64 = (a..b).map(|t| (t as f64 - t_mean).powi(2)).sum();
+    let rows = &signal[a..b];
+    let times: Vec<f64> = (a..b).map(|t| t as f64).collect();
+    let n = rows.len() as f64;
+    let t_mean = times.iter().sum::<f64>() / n;
+    let sxx: f64 = times.iter().map(|t| (t - t_mean).powi(2)).sum();
     let mut total = 0.0;
     for j in 0..k {
-        let y_mean = (a..b).map(|t| signal[t][j]).sum::<f64>() / n;
-        let sxy: f64 = (a..b)
-            .map(|t| (t as f64 - t_mean) * (signal[t][j] - y_mean))
+        let y: Vec<f64> = rows.iter().map(|r| r[j]).collect();
+        let y_mean = y.iter().sum::<f64>() / n;
+        let sxy: f64 = times
+            .iter()
+            .zip(&y)
+            .map(|(t, y)| (t - t_mean) * (y - y_mean))
             .sum();
         let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
         let intercept = y_mean - slope * t_mean;
-        total += (a..b)
-            .map(|t| (signal[t][j] - intercept - slope * t as f64).powi(2))
+        total += times
+            .iter()
+            .zip(&y)
+            .map(|(t, y)| (y - intercept - slope * t).powi(2))
             .sum::<f64>();
     }
     total

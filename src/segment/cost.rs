@@ -23,13 +23,21 @@ pub struct SegmentCost {
     len: usize,
     k: usize,
     centre: f64,
-    /// Row `t` (stride `2k`): `Σ_{s<t} y_s[j]` for every j, then `Σ_{s<t} u_s y_s[j]`.
-    linear: Vec<f64>,
-    /// `Σ_{s<t} Σ_j y_s[j]²`.
+    /// Feature-major: `sy[j * (T + 1) + t] = Σ_{s<t} y_s[j]`.
+    sy: Vec<f64>,
+    /// Feature-major: `suy[j * (T + 1) + t] = Σ_{s<t} u_s y_s[j]`, `u_s = s − centre`.
+    suy: Vec<f64>,
+    /// `squares[t] = Σ_{s<t} Σ_j y_s[j]²`.
     squares: Vec<f64>,
+    /// `inv_n[n] = 1 / n`.
+    inv_n: Vec<f64>,
+    /// `inv_sxx[n] = 12 / (n (n² − 1))`, the inverse of `Σ (t − t̄)²` over `n` steps.
+    inv_sxx: Vec<f64>,
+    /// `half[a] = a / 2`.
+    half: Vec<f64>,
 }
 
-/// A running sum with Neumaier compensation.
+/// A running sum with error compensation (Knuth's branch-free TwoSum).
 #[derive(Clone, Copy, Default)]
 struct Compensated {
     sum: f64,
@@ -39,11 +47,8 @@ struct Compensated {
 impl Compensated {
     fn add(&mut self, x: f64) {
         let t = self.sum + x;
-        if self.sum.abs() >= x.abs() {
-            self.carry += (self.sum - t) + x;
-        } else {
-            self.carry += (x - t) + self.sum;
-        }
+        let b = t - self.sum;
+        self.carry += (self.sum - (t - b)) + (x - b);
         self.sum = t;
     }
 
@@ -77,41 +82,54 @@ impl SegmentCost {
             });
         }
         let len = signal.len();
-        let mut mean = vec![0.0; k];
-        for row in signal {
-            for (m, y) in mean.iter_mut().zip(row) {
-                *m += y;
-            }
-        }
-        let inv_len = 1.0 / len as f64;
-        for m in &mut mean {
-            *m *= inv_len;
-        }
+        let w = len + 1;
         let centre = (len as f64 - 1.0) / 2.0;
-        let mut linear = vec![0.0; (len + 1) * 2 * k];
-        let mut squares = vec![0.0; len + 1];
-        let mut acc = vec![Compensated::default(); 2 * k];
-        let mut acc_sq = Compensated::default();
-        for (t, row) in signal.iter().enumerate() {
-            let u = t as f64 - centre;
-            for j in 0..k {
-                let y = (row[j] - mean[j]) / scales[j];
-                acc[j].add(y);
-                acc[k + j].add(u * y);
-                acc_sq.add(y * y);
+        let mut sy = vec![0.0; k * w];
+        let mut suy = vec![0.0; k * w];
+        let mut sq = vec![Compensated::default(); w];
+        for j in 0..k {
+            let mean = signal.iter().map(|r| r[j]).sum::<f64>() / len as f64;
+            let inv_scale = 1.0 / scales[j];
+            let (mut a, mut b) = (Compensated::default(), Compensated::default());
+            for (t, row) in signal.iter().enumerate() {
+                let y = (row[j] - mean) * inv_scale;
+                a.add(y);
+                b.add((t as f64 - centre) * y);
+                sy[j * w + t + 1] = a.value();
+                suy[j * w + t + 1] = b.value();
+                sq[t + 1].add(y * y);
             }
-            let out = &mut linear[(t + 1) * 2 * k..(t + 2) * 2 * k];
-            for (o, a) in out.iter_mut().zip(&acc) {
-                *o = a.value();
-            }
-            squares[t + 1] = acc_sq.value();
         }
+        let mut squares = vec![0.0; w];
+        let mut acc = Compensated::default();
+        for t in 1..w {
+            acc.add(sq[t].value());
+            squares[t] = acc.value();
+        }
+        let inv_n = (0..w)
+            .map(|n| if n == 0 { 0.0 } else { 1.0 / n as f64 })
+            .collect();
+        let inv_sxx = (0..w)
+            .map(|n| {
+                let n = n as f64;
+                if n < 2.0 {
+                    0.0
+                } else {
+                    12.0 / (n * (n * n - 1.0))
+                }
+            })
+            .collect();
+        let half = (0..w).map(|a| a as f64 / 2.0).collect();
         Ok(SegmentCost {
             len,
             k,
             centre,
-            linear,
+            sy,
+            suy,
             squares,
+            inv_n,
+            inv_sxx,
+            half,
         })
     }
 
@@ -141,23 +159,56 @@ impl SegmentCost {
         if n < 3 {
             return 0.0;
         }
-        let k2 = 2 * self.k;
-        let lo = &self.linear[a * k2..(a + 1) * k2];
-        let hi = &self.linear[b * k2..(b + 1) * k2];
-        let nf = n as f64;
-        let inv_n = 1.0 / nf;
-        let inv_sxx = 12.0 / (nf * (nf * nf - 1.0));
+        let w = self.len + 1;
+        let (inv_n, inv_sxx) = (self.inv_n[n], self.inv_sxx[n]);
         // Mean of the centred time on the segment.
         let u_bar = (a + b - 1) as f64 / 2.0 - self.centre;
-        let (sy_hi, suy_hi) = hi.split_at(self.k);
-        let (sy_lo, suy_lo) = lo.split_at(self.k);
         let mut explained = 0.0;
         for j in 0..self.k {
-            let sy = sy_hi[j] - sy_lo[j];
-            let suy = suy_hi[j] - suy_lo[j] - u_bar * sy;
+            let sy = self.sy[j * w + b] - self.sy[j * w + a];
+            let suy = self.suy[j * w + b] - self.suy[j * w + a] - u_bar * sy;
             explained += sy * sy * inv_n + suy * suy * inv_sxx;
         }
         (self.squares[b] - self.squares[a] - explained).max(0.0)
+    }
+
+    /// The costs `E(a, b)` of every segment ending at `b` and starting in
+    /// `starts` (`out[i]` for `a = starts.start + i`), as [`SegmentCost::cost`]
+    /// gives them but vectorised over `a`. Leaves `out` unchanged if the
+    /// range is invalid (`starts.end > b + 1`, `b > T`, or `out` too short).
+    pub fn costs_ending_at(&self, b: usize, starts: std::ops::Range<usize>, out: &mut [f64]) {
+        let (lo, hi) = (starts.start, starts.end);
+        if lo > hi || hi > b + 1 || b > self.len || out.len() < hi - lo {
+            return;
+        }
+        let out = &mut out[..hi - lo];
+        let w = self.len + 1;
+        let sq_b = self.squares[b];
+        for (o, sq_a) in out.iter_mut().zip(&self.squares[lo..hi]) {
+            *o = sq_b - sq_a;
+        }
+        // Segment lengths n = b - a run from b - lo down to b + 1 - hi:
+        // the `1 / n` tables are read backwards.
+        let inv_n = &self.inv_n[b + 1 - hi..=b - lo];
+        let inv_sxx = &self.inv_sxx[b + 1 - hi..=b - lo];
+        let half = &self.half[lo..hi];
+        let u_base = (b as f64 - 1.0) / 2.0 - self.centre;
+        for j in 0..self.k {
+            let sy_j = &self.sy[j * w + lo..j * w + hi];
+            let suy_j = &self.suy[j * w + lo..j * w + hi];
+            let (sy_b, suy_b) = (self.sy[j * w + b], self.suy[j * w + b]);
+            let tables = inv_n.iter().rev().zip(inv_sxx.iter().rev());
+            for ((((o, &sy_a), &suy_a), &h), (&i_n, &i_sxx)) in
+                out.iter_mut().zip(sy_j).zip(suy_j).zip(half).zip(tables)
+            {
+                let sy = sy_b - sy_a;
+                let suy = suy_b - suy_a - (u_base + h) * sy;
+                *o -= sy * sy * i_n + suy * suy * i_sxx;
+            }
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = if b - (lo + i) < 3 { 0.0 } else { o.max(0.0) };
+        }
     }
 
     /// The cost of the whole signal as one segment.
@@ -213,6 +264,29 @@ mod tests {
             "{}",
             c.total()
         );
+    }
+
+    #[test]
+    fn vectorised_costs_match_single_costs() {
+        let signal: Vec<Vec<f64>> = (0..40)
+            .map(|t| {
+                let x = t as f64;
+                vec![(0.3 * x).sin(), 0.01 * x * x, (x * 1.7).cos() + 3.0]
+            })
+            .collect();
+        let c = SegmentCost::new(&signal).unwrap();
+        let mut out = vec![-1.0; 41];
+        for b in 0..=40 {
+            for lo in 0..=b {
+                for hi in lo..=b + 1 {
+                    c.costs_ending_at(b, lo..hi, &mut out);
+                    for a in lo..hi {
+                        let single = c.cost(a, b);
+                        assert!((out[a - lo] - single).abs() <= 1e-12 * (1.0 + single));
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -19,25 +19,31 @@ pub fn optimal(cost: &SegmentCost, max_segments: usize, min_len: usize) -> Segme
     let w = t_len + 1;
     let mut best = vec![f64::INFINITY; (kmax + 1) * w];
     let mut arg = vec![0usize; (kmax + 1) * w];
+    let mut row = vec![0.0; w];
     best[0] = 0.0;
     for b in m..=t_len {
         best[w + b] = cost.cost(0, b);
-        let jmax_b = (b / m).min(kmax);
-        if jmax_b < 2 {
+        let jmax = (b / m).min(kmax);
+        if jmax < 2 {
             continue;
         }
-        for a in m..=b - m {
-            // `j - 1` segments fit in `0..a` only if `j - 1 <= a / m`.
-            let jmax = (a / m + 1).min(jmax_b);
-            let c = cost.cost(a, b);
-            for j in 2..=jmax {
-                let cand = best[(j - 1) * w + a] + c;
-                let slot = j * w + b;
-                if cand < best[slot] {
-                    best[slot] = cand;
-                    arg[slot] = a;
+        // row[a - m] = E(a, b) for the last segment a..b, a in m..=b-m.
+        cost.costs_ending_at(b, m..b - m + 1, &mut row);
+        for j in 2..=jmax {
+            // `j - 1` segments fit in `0..a` only if a >= (j - 1) m.
+            let first = (j - 1) * m;
+            let prev = &best[(j - 1) * w..j * w];
+            let mut value = f64::INFINITY;
+            let mut at = 0;
+            for a in first..=b - m {
+                let cand = prev[a] + row[a - m];
+                if cand < value {
+                    value = cand;
+                    at = a;
                 }
             }
+            best[j * w + b] = value;
+            arg[j * w + b] = at;
         }
     }
     let mut path = SegmentPath::default();
