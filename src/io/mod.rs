@@ -3,6 +3,7 @@
 //! Readers validate everything they read and report the first problem as a
 //! [`FormatError`] whose `Display` is one line naming the field and index,
 //! e.g. `demos[2].states[5]: expected 6 numbers, got 5`.
+#![warn(missing_docs)]
 pub mod demos;
 pub mod json;
 pub mod problem;

@@ -43,6 +43,7 @@
 //! let result = segment_set(&[demo], &settings).unwrap();
 //! assert_eq!(result.switch_times, vec![vec![6]]);
 //! ```
+#![warn(missing_docs)]
 mod auto;
 mod bottom_up;
 mod cost;

@@ -23,7 +23,15 @@ pub fn optimal(cost: &SegmentCost, max_segments: usize, min_len: usize) -> Segme
     best[0] = 0.0;
     for b in m..=t_len {
         best[w + b] = cost.cost(0, b);
-        let jmax = (b / m).min(kmax);
+        // The top layer is only read at b = T; the others only where a
+        // further segment of at least m steps fits after b.
+        let jmax = if b == t_len {
+            (b / m).min(kmax)
+        } else if b + m <= t_len {
+            (b / m).min(kmax - 1)
+        } else {
+            1
+        };
         if jmax < 2 {
             continue;
         }
