@@ -13,7 +13,8 @@
 //!   repeatedly merge the adjacent pair whose merge raises the error least.
 //! - [`Method::Optimal`] (the default): the exact minimum-error segmentation
 //!   for each `K` by dynamic programming, `O(K T² k)` with `O(k)` segment
-//!   costs (`T = 500`, `k = 7`, `K = 5` takes about a millisecond).
+//!   costs (`T = 500`, `k = 7`, `K = 5`: about 2 ms of CPU time; see
+//!   `benches/segment.rs`).
 //!
 //! **Minimum segment length.** Every segment has at least
 //! [`SegmentSettings::min_len`] steps, 2 by default and never fewer: a line

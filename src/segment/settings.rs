@@ -25,8 +25,9 @@ pub enum SegmentCount {
     Fixed(usize),
     /// The smallest number of segments (at most
     /// [`SegmentSettings::max_segments`]) for which every demo's
-    /// root-mean-square residual, `sqrt(E / (T · k))` in normalised units,
-    /// is at most this value. For `Method::TopDown` this is the paper's
+    /// root-mean-square residual, `sqrt(E / (T · k))` in normalised units
+    /// (`k` counting the features that vary, see
+    /// [`super::FeatureScales::active`]), is at most this value. For `Method::TopDown` this is the paper's
     /// stopping rule; taking the largest count over the demos makes the
     /// count shared.
     Threshold(f64),
