@@ -13,6 +13,28 @@ use super::FormatError;
 /// Format tag of a demonstrations file.
 pub const DEMOS_FORMAT: &str = "modeplan.demos/1";
 
+/// The order fields are written in (as in `FORMATS.md`).
+const FIELD_ORDER: &[&str] = &[
+    "format",
+    "task",
+    "features",
+    "dt",
+    "cost",
+    "demos",
+    "states",
+    "goals",
+    "switch_times",
+    "expert_switch_times",
+    "t",
+    "value",
+    "terms",
+    "equals",
+    "lower",
+    "upper",
+    "squared",
+    "differences",
+];
+
 /// A set of demonstrations of one task.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DemoSet {
@@ -118,23 +140,9 @@ impl DemoSet {
     /// state row per line).
     pub fn to_json(&self) -> Result<String, FormatError> {
         self.validate()?;
-        let to_value = |field: &str, r: serde_json::Result<Value>| {
-            r.map_err(|e| FormatError::invalid(field, format!("cannot be written: {e}")))
-        };
-        let format = Value::String(self.format.clone());
-        let task = Value::String(self.task.clone());
-        let features = to_value("features", serde_json::to_value(&self.features))?;
-        let dt = to_value("dt", serde_json::to_value(self.dt))?;
-        let cost = to_value("cost", serde_json::to_value(&self.cost))?;
-        let demos = to_value("demos", serde_json::to_value(&self.demos))?;
-        Ok(json::object_in_order(&[
-            ("format", &format),
-            ("task", &task),
-            ("features", &features),
-            ("dt", &dt),
-            ("cost", &cost),
-            ("demos", &demos),
-        ]))
+        let value = serde_json::to_value(self)
+            .map_err(|e| FormatError::invalid("", format!("cannot be written: {e}")))?;
+        Ok(json::to_pretty_ordered(&value, FIELD_ORDER))
     }
 
     /// Number of features `k`.

@@ -169,25 +169,23 @@ pub fn indices(v: &Value, path: &str) -> Result<Vec<usize>, FormatError> {
 /// a list of indices) and objects holding only scalars and such arrays (a
 /// goal, a cost) stay on one line.
 pub fn to_pretty_compact(v: &Value) -> String {
+    to_pretty_ordered(v, &[])
+}
+
+/// As [`to_pretty_compact`], but the fields of every object come in the
+/// order of `order` (a `serde_json::Map` sorts them alphabetically); fields
+/// not in `order` follow, alphabetically.
+pub fn to_pretty_ordered(v: &Value, order: &[&str]) -> String {
     let mut out = String::new();
-    write_value(v, 0, &mut out);
+    write_value_ordered(v, 0, order, &mut out);
     out.push('\n');
     out
 }
 
-/// Writes a top-level object whose fields appear in the given order (a
-/// `serde_json::Map` would sort them), each laid out as [`to_pretty_compact`] does.
-pub fn object_in_order(fields: &[(&str, &Value)]) -> String {
-    let mut out = String::from("{\n");
-    for (i, (key, x)) in fields.iter().enumerate() {
-        out.push_str("  ");
-        out.push_str(&Value::String((*key).to_string()).to_string());
-        out.push_str(": ");
-        write_value(x, 1, &mut out);
-        out.push_str(if i + 1 < fields.len() { ",\n" } else { "\n" });
-    }
-    out.push_str("}\n");
-    out
+fn ordered<'a>(map: &'a Map<String, Value>, order: &[&str]) -> Vec<(&'a String, &'a Value)> {
+    let mut fields: Vec<(&String, &Value)> = map.iter().collect();
+    fields.sort_by_key(|(key, _)| order.iter().position(|o| o == key).unwrap_or(order.len()));
+    fields
 }
 
 fn is_scalar(v: &Value) -> bool {
@@ -205,7 +203,7 @@ fn is_inline(v: &Value) -> bool {
     }
 }
 
-fn write_inline(v: &Value, out: &mut String) {
+fn write_inline(v: &Value, order: &[&str], out: &mut String) {
     match v {
         Value::Array(items) => {
             out.push('[');
@@ -213,19 +211,19 @@ fn write_inline(v: &Value, out: &mut String) {
                 if i > 0 {
                     out.push_str(", ");
                 }
-                write_inline(x, out);
+                write_inline(x, order, out);
             }
             out.push(']');
         }
         Value::Object(map) => {
             out.push('{');
-            for (i, (key, x)) in map.iter().enumerate() {
+            for (i, (key, x)) in ordered(map, order).into_iter().enumerate() {
                 if i > 0 {
                     out.push_str(", ");
                 }
                 out.push_str(&Value::String(key.clone()).to_string());
                 out.push_str(": ");
-                write_inline(x, out);
+                write_inline(x, order, out);
             }
             out.push('}');
         }
@@ -233,9 +231,9 @@ fn write_inline(v: &Value, out: &mut String) {
     }
 }
 
-fn write_value(v: &Value, depth: usize, out: &mut String) {
+fn write_value_ordered(v: &Value, depth: usize, order: &[&str], out: &mut String) {
     if is_inline(v) {
-        write_inline(v, out);
+        write_inline(v, order, out);
         return;
     }
     let pad = "  ".repeat(depth + 1);
@@ -245,7 +243,7 @@ fn write_value(v: &Value, depth: usize, out: &mut String) {
             out.push_str("[\n");
             for (i, x) in items.iter().enumerate() {
                 out.push_str(&pad);
-                write_value(x, depth + 1, out);
+                write_value_ordered(x, depth + 1, order, out);
                 out.push_str(if i + 1 < items.len() { ",\n" } else { "\n" });
             }
             out.push_str(&close);
@@ -253,11 +251,11 @@ fn write_value(v: &Value, depth: usize, out: &mut String) {
         }
         Value::Object(map) => {
             out.push_str("{\n");
-            for (i, (key, x)) in map.iter().enumerate() {
+            for (i, (key, x)) in ordered(map, order).into_iter().enumerate() {
                 out.push_str(&pad);
                 out.push_str(&Value::String(key.clone()).to_string());
                 out.push_str(": ");
-                write_value(x, depth + 1, out);
+                write_value_ordered(x, depth + 1, order, out);
                 out.push_str(if i + 1 < map.len() { ",\n" } else { "\n" });
             }
             out.push_str(&close);
@@ -284,6 +282,9 @@ mod tests {
         assert!(text.contains("{\"squared\": [1, 2]}"), "{text}");
         let back: Value = serde_json::from_str(&text).unwrap();
         assert_eq!(back, v);
+        let text = to_pretty_ordered(&v, &["d", "c", "value", "t"]);
+        assert!(text.starts_with("{\n  \"d\": [],\n  \"c\": [\n"), "{text}");
+        assert!(text.contains("{\"value\": [0.5], \"t\": 1}"), "{text}");
     }
 
     #[test]
