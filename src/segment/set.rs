@@ -301,6 +301,33 @@ mod tests {
     }
 
     #[test]
+    fn edge_cases_do_not_fail() {
+        let constant = vec![vec![3.0, -1.0]; 50];
+        for method in [Method::Optimal, Method::TopDown, Method::BottomUp] {
+            let s = SegmentSettings {
+                method,
+                ..Default::default()
+            };
+            let r = segment_set(&[&constant], &s).unwrap();
+            assert_eq!(r.num_segments, 1);
+            assert_eq!(r.rms, vec![0.0]);
+            for len in 2..6 {
+                let short: Vec<Vec<f64>> = (0..len).map(|t| vec![(t * t) as f64]).collect();
+                let r = segment_set(&[&short], &s).unwrap();
+                assert_eq!(r.num_segments, 1, "{method:?} {len}");
+                let two = SegmentSettings {
+                    count: SegmentCount::Fixed(2),
+                    ..s.clone()
+                };
+                match segment_set(&[&short], &two) {
+                    Ok(r) => assert!(len >= 4 && r.switch_times[0].len() == 1),
+                    Err(e) => assert!(len < 4, "{e}"),
+                }
+            }
+        }
+    }
+
+    #[test]
     fn threshold_takes_the_largest_count_needed() {
         let demos = vec![
             zigzag(20, 7),
