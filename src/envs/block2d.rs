@@ -1,0 +1,471 @@
+//! `block2d-pick`, `block2d-push`, `block2d-stack`: the paper's 2-D block
+//! world, a vertical plane with gravity (`-y`) and a floor at `y = 0`,
+//! simulated with rapier2d.
+//!
+//! Bodies: a kinematic gripper (a 6 cm × 10 cm paddle), 10 cm square blocks
+//! (dynamic, rotations locked, friction 0.6), a fixed floor and, in
+//! `block2d-stack`, a fixed overhang over the orange block.
+//!
+//! Positions are the **bottom centres** of the gripper and blocks (a block
+//! resting on the floor has `y = 0`; a block on another has `y` larger by
+//! [`BLOCK`]). Velocities are displacements per step (forward in
+//! trajectories). Features:
+//!
+//! - one block (`k = 9`): `0 grip_x, 1 grip_y, 2 grip_vx, 3 grip_vy,
+//!   4 block_x, 5 block_y, 6 block_vx, 7 block_vy, 8 grasp`;
+//! - two blocks (`k = 13`): `0..4` gripper, `4..8` orange block
+//!   (`orange_x, orange_y, orange_vx, orange_vy`), `8..12` pink block, `12 grasp`.
+//!
+//! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 5 substeps.
+//!
+//! Control: `[vx, vy, g]`: move the gripper by `(vx, vy)` during the step
+//! (`|v| ≤ 0.3` m per step), then set the grasp signal `g ∈ [0, 1]`
+//! (`g ≥ 0.5` is on).
+//!
+//! # Grasp model
+//!
+//! A **fixed joint**: when the signal is on and a block's top touches the
+//! gripper's bottom (within 1.5 cm vertically, 3 cm horizontally), the
+//! nearest such block is welded to the gripper (contacts between them off);
+//! when the signal goes off the joint is removed and the block falls. The
+//! `grasp` feature is 1 while a block is attached. Pushing is plain contact.
+//! The kinematic gripper would pass through the overhang, so any overlap of
+//! the gripper with it marks the run as collided (score 0); blocks collide
+//! with it physically.
+use crate::io::demos::Goal;
+use crate::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
+use rand::Rng;
+use rapier2d::prelude::*;
+
+use super::common::{check_control, check_rows, dist, forward_rows, rng, World};
+use super::{EnvError, Outcome};
+
+/// Step duration (s).
+pub const DT: f64 = 0.1;
+/// Physics substeps per step.
+pub const SUBSTEPS: usize = 5;
+/// Block side (m).
+pub const BLOCK: f64 = 0.1;
+/// Gripper half width and height (m).
+pub const GRIPPER: [f64; 2] = [0.03, 0.1];
+/// Largest gripper displacement per step (m).
+pub const MAX_SPEED: f64 = 0.3;
+/// Horizon of the training tasks.
+pub const HORIZON: usize = 21;
+/// Horizon of the stacking task.
+pub const STACK_HORIZON: usize = 40;
+/// Success tolerance (m).
+pub const TOLERANCE: f64 = 0.05;
+/// Overhang box of the stacking task: centre and half extents (m).
+pub const OVERHANG: ([f64; 2], [f64; 2]) = ([0.4, 0.2], [0.2, 0.06]);
+/// Safety margin added to the grown obstacle boxes of the problem (m).
+pub const MARGIN: f64 = 0.005;
+
+/// Which task the scene is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Block2dKind {
+    /// Pick one block and carry it to a goal.
+    Pick,
+    /// Push one block along the floor to a goal.
+    Push,
+    /// Put the orange block on the pink one (overhang over the orange one).
+    Stack,
+}
+
+/// Feature names with one or two blocks.
+pub fn feature_names(blocks: usize) -> Vec<String> {
+    let mut f: Vec<String> = ["grip_x", "grip_y", "grip_vx", "grip_vy"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let names: &[&str] = if blocks >= 2 {
+        &["orange", "pink"]
+    } else {
+        &["block"]
+    };
+    for n in names {
+        for s in ["x", "y", "vx", "vy"] {
+            f.push(format!("{n}_{s}"));
+        }
+    }
+    f.push("grasp".to_string());
+    f
+}
+
+/// A 2-D scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Block2dScene {
+    /// Task.
+    pub kind: Block2dKind,
+    /// Gripper start (bottom centre).
+    pub gripper: [f64; 2],
+    /// Blocks (bottom centres): one, or orange then pink.
+    pub blocks: Vec<[f64; 2]>,
+    /// Goal of the block (pick / push).
+    pub goal: Option<[f64; 2]>,
+    /// Overhang centre and half extents (stack).
+    pub overhang: Option<([f64; 2], [f64; 2])>,
+}
+
+impl Block2dScene {
+    /// Draw a scene.
+    pub fn sample(seed: u64, stream: u64, kind: Block2dKind) -> Block2dScene {
+        let mut r = rng(seed, stream);
+        match kind {
+            Block2dKind::Pick => {
+                let gripper = [r.random_range(0.0..1.2), r.random_range(0.25..0.5)];
+                let block = [r.random_range(0.1..1.1), 0.0];
+                let goal = [r.random_range(0.0..1.2), r.random_range(0.02..0.4)];
+                Block2dScene {
+                    kind,
+                    gripper,
+                    blocks: vec![block],
+                    goal: Some(goal),
+                    overhang: None,
+                }
+            }
+            Block2dKind::Push => {
+                let gripper = [r.random_range(0.0..0.25), r.random_range(0.05..0.4)];
+                let bx = r.random_range(0.4..0.7);
+                let goal = [bx + r.random_range(0.15..0.45), 0.0];
+                Block2dScene {
+                    kind,
+                    gripper,
+                    blocks: vec![[bx, 0.0]],
+                    goal: Some(goal),
+                    overhang: None,
+                }
+            }
+            Block2dKind::Stack => {
+                let gripper = [r.random_range(0.05..0.12), r.random_range(0.01..0.3)];
+                let orange = [r.random_range(0.32..0.48), 0.0];
+                let pink = [r.random_range(1.0..1.3), 0.0];
+                Block2dScene {
+                    kind,
+                    gripper,
+                    blocks: vec![orange, pink],
+                    goal: None,
+                    overhang: Some(OVERHANG),
+                }
+            }
+        }
+    }
+
+    /// Number of features.
+    pub fn k(&self) -> usize {
+        4 * (1 + self.blocks.len()) + 1
+    }
+
+    /// Index of the grasp feature.
+    pub fn grasp_index(&self) -> usize {
+        self.k() - 1
+    }
+
+    /// Number of steps.
+    pub fn horizon(&self) -> usize {
+        match self.kind {
+            Block2dKind::Stack => STACK_HORIZON,
+            _ => HORIZON,
+        }
+    }
+
+    /// The initial state (at rest, not grasping).
+    pub fn initial(&self) -> Vec<f64> {
+        let mut x = vec![self.gripper[0], self.gripper[1], 0.0, 0.0];
+        for b in &self.blocks {
+            x.extend([b[0], b[1], 0.0, 0.0]);
+        }
+        x.push(0.0);
+        x
+    }
+
+    /// Goal constraints at the last step: the block at its goal, or the
+    /// orange block directly on the pink one (equal x, y one block higher).
+    pub fn goals(&self) -> Vec<Goal> {
+        match (self.kind, self.goal) {
+            (Block2dKind::Stack, _) | (_, None) => vec![
+                Goal::Linear {
+                    t: -1,
+                    terms: vec![(4, 1.0), (8, -1.0)],
+                    equals: Some(0.0),
+                    lower: None,
+                    upper: None,
+                },
+                Goal::Linear {
+                    t: -1,
+                    terms: vec![(5, 1.0), (9, -1.0)],
+                    equals: Some(BLOCK),
+                    lower: None,
+                    upper: None,
+                },
+            ],
+            (_, Some(g)) => vec![Goal::Point {
+                t: -1,
+                features: vec![4, 5],
+                value: g.to_vec(),
+            }],
+        }
+    }
+
+    /// Collision constraints: the overhang grown for the gripper point and
+    /// for each block point (positions are bottom centres, so the box grows
+    /// by the object's height downwards only).
+    pub fn obstacles(&self) -> Vec<Obstacle> {
+        let Some((c, h)) = self.overhang else {
+            return vec![];
+        };
+        let grown = |features: Vec<usize>, half_w: f64, height: f64| Obstacle::Box {
+            features,
+            center: vec![c[0], c[1] - 0.5 * height],
+            half_extents: vec![h[0] + half_w + MARGIN, h[1] + 0.5 * height + MARGIN],
+        };
+        let mut o = vec![grown(vec![0, 1], GRIPPER[0], GRIPPER[1])];
+        for i in 0..self.blocks.len() {
+            o.push(grown(vec![4 + 4 * i, 5 + 4 * i], 0.5 * BLOCK, BLOCK));
+        }
+        o
+    }
+
+    /// The planning problem (stack: breadth-first search up to 4 modes).
+    pub fn problem(&self) -> PlanningProblem {
+        PlanningProblem {
+            format: PROBLEM_FORMAT.to_string(),
+            horizon: self.horizon(),
+            initial: self.initial(),
+            goals: self.goals(),
+            obstacles: self.obstacles(),
+            search: match self.kind {
+                Block2dKind::Stack => Search::Bfs { max_depth: 4 },
+                _ => Search::Sequence {
+                    sequence: vec![0, 1],
+                },
+            },
+            cost: None,
+        }
+    }
+
+    /// The paper's score of a final state: the block within 5 cm of its goal,
+    /// or the orange block within 5 cm of directly above the pink one.
+    pub fn score(&self, last: &[f64]) -> f64 {
+        let ok = match (self.kind, self.goal) {
+            (Block2dKind::Stack, _) | (_, None) => {
+                last.len() >= 13 && dist(&last[4..6], &[last[8], last[9] + BLOCK]) < TOLERANCE
+            }
+            (_, Some(g)) => last.len() >= 6 && dist(&last[4..6], &g) < TOLERANCE,
+        };
+        if ok {
+            1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// Execute a plan: step `t` moves the gripper by the plan's velocity
+    /// `v_t` (saturated at [`MAX_SPEED`]) and then sets the grasp signal of
+    /// row `t + 1` (thresholded at 0.5).
+    pub fn execute(&self, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
+        let (n, g) = (self.horizon(), self.grasp_index());
+        check_rows(plan, n, self.k())?;
+        let mut w = Block2dWorld::new(self);
+        let mut obs = vec![w.observe()];
+        for t in 0..n - 1 {
+            let c = [
+                plan[t][2].clamp(-MAX_SPEED, MAX_SPEED),
+                plan[t][3].clamp(-MAX_SPEED, MAX_SPEED),
+                if plan[t + 1][g] >= 0.5 { 1.0 } else { 0.0 },
+            ];
+            w.step(&c)?;
+            obs.push(w.observe());
+        }
+        let states = w.rows(&obs);
+        let score = states.last().map_or(0.0, |s| self.score(s));
+        Ok(Outcome::new(score, states, w.collided))
+    }
+}
+
+/// The 2-D block world.
+pub struct Block2dWorld {
+    phys: PhysicsWorld,
+    gripper: RigidBodyHandle,
+    blocks: Vec<RigidBodyHandle>,
+    joint: Option<ImpulseJointHandle>,
+    grip: [f64; 2],
+    last: Vec<f64>,
+    overhang: Option<([f64; 2], [f64; 2])>,
+    kind: Block2dKind,
+    /// Whether the gripper has overlapped the overhang.
+    pub collided: bool,
+}
+
+fn v2(x: f64, y: f64) -> Vector {
+    Vector::new(x as f32, y as f32)
+}
+
+impl Block2dWorld {
+    /// Build the world of a scene.
+    pub fn new(scene: &Block2dScene) -> Block2dWorld {
+        let mut phys = PhysicsWorld::new();
+        let ip = &mut phys.integration_parameters;
+        ip.dt = (DT / SUBSTEPS as f64) as f32;
+        ip.length_unit = 0.2;
+        ip.normalized_prediction_distance = 0.1 / 0.2;
+        phys.insert(
+            RigidBodyBuilder::fixed().translation(v2(0.6, -0.5)),
+            ColliderBuilder::cuboid(5.0, 0.5).friction(0.6),
+        );
+        let half = (0.5 * BLOCK) as f32;
+        let blocks = scene
+            .blocks
+            .iter()
+            .map(|b| {
+                phys.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(v2(b[0], b[1] + 0.5 * BLOCK))
+                        .lock_rotations()
+                        .can_sleep(false),
+                    ColliderBuilder::cuboid(half, half)
+                        .density(100.0)
+                        .friction(0.6),
+                )
+                .0
+            })
+            .collect();
+        let (gripper, _) = phys.insert(
+            RigidBodyBuilder::kinematic_position_based()
+                .translation(v2(scene.gripper[0], scene.gripper[1])),
+            ColliderBuilder::cuboid(GRIPPER[0] as f32, (0.5 * GRIPPER[1]) as f32)
+                .translation(v2(0.0, 0.5 * GRIPPER[1]))
+                .friction(0.6),
+        );
+        if let Some((c, h)) = scene.overhang {
+            phys.insert(
+                RigidBodyBuilder::fixed().translation(v2(c[0], c[1])),
+                ColliderBuilder::cuboid(h[0] as f32, h[1] as f32),
+            );
+        }
+        let mut w = Block2dWorld {
+            phys,
+            gripper,
+            blocks,
+            joint: None,
+            grip: scene.gripper,
+            last: vec![],
+            overhang: scene.overhang,
+            kind: scene.kind,
+            collided: false,
+        };
+        w.last = w.positions();
+        w
+    }
+
+    /// Bottom centre of block `i`.
+    pub fn block(&self, i: usize) -> [f64; 2] {
+        self.blocks.get(i).map_or([f64::NAN; 2], |&h| {
+            let t = self.phys.bodies[h].translation();
+            [t.x as f64, t.y as f64 - 0.5 * BLOCK]
+        })
+    }
+
+    /// Whether a block is attached.
+    pub fn grasping(&self) -> bool {
+        self.joint.is_some()
+    }
+
+    fn positions(&self) -> Vec<f64> {
+        let mut p = vec![self.grip[0], self.grip[1]];
+        for i in 0..self.blocks.len() {
+            p.extend(self.block(i));
+        }
+        p
+    }
+
+    /// Trajectory rows (forward velocities) from observations.
+    pub fn rows(&self, obs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let pairs: Vec<(usize, usize)> = (0..=self.blocks.len())
+            .flat_map(|i| [(4 * i, 4 * i + 2), (4 * i + 1, 4 * i + 3)])
+            .collect();
+        forward_rows(obs, &pairs)
+    }
+
+    fn hits_overhang(&self) -> bool {
+        let Some((c, h)) = self.overhang else {
+            return false;
+        };
+        let g = self.grip;
+        g[0] - GRIPPER[0] < c[0] + h[0]
+            && g[0] + GRIPPER[0] > c[0] - h[0]
+            && g[1] < c[1] + h[1]
+            && g[1] + GRIPPER[1] > c[1] - h[1]
+    }
+
+    fn set_grasp(&mut self, on: bool) {
+        if !on {
+            if let Some(j) = self.joint.take() {
+                self.phys.impulse_joints.remove(j, true);
+            }
+            return;
+        }
+        if self.joint.is_some() {
+            return;
+        }
+        let g = self.grip;
+        let best = (0..self.blocks.len())
+            .map(|i| (i, self.block(i)))
+            .filter(|(_, b)| (b[0] - g[0]).abs() <= 0.03 && (b[1] + BLOCK - g[1]).abs() <= 0.015)
+            .min_by(|a, b| (a.1[0] - g[0]).abs().total_cmp(&(b.1[0] - g[0]).abs()));
+        if let Some((i, b)) = best {
+            let anchor = v2(b[0] - g[0], b[1] + 0.5 * BLOCK - g[1]);
+            let joint = FixedJointBuilder::new()
+                .local_anchor1(anchor)
+                .local_anchor2(Vector::ZERO)
+                .contacts_enabled(false);
+            self.joint = Some(self.phys.impulse_joints.insert(
+                self.gripper,
+                self.blocks[i],
+                joint,
+                true,
+            ));
+        }
+    }
+}
+
+impl World for Block2dWorld {
+    fn feature_names(&self) -> Vec<String> {
+        feature_names(self.blocks.len())
+    }
+    fn dt(&self) -> f64 {
+        DT
+    }
+    fn control_bounds(&self) -> Vec<(f64, f64)> {
+        vec![(-MAX_SPEED, MAX_SPEED), (-MAX_SPEED, MAX_SPEED), (0.0, 1.0)]
+    }
+    fn observe(&self) -> Vec<f64> {
+        let p = self.positions();
+        let mut x = Vec::with_capacity(4 * (1 + self.blocks.len()) + 1);
+        for i in 0..=self.blocks.len() {
+            let (a, b) = (p[2 * i], p[2 * i + 1]);
+            x.extend([a, b, a - self.last[2 * i], b - self.last[2 * i + 1]]);
+        }
+        x.push(if self.grasping() { 1.0 } else { 0.0 });
+        x
+    }
+    fn reset(&mut self, seed: u64) {
+        *self = Block2dWorld::new(&Block2dScene::sample(seed, 0, self.kind));
+    }
+    fn step(&mut self, control: &[f64]) -> Result<(), EnvError> {
+        check_control(control, &self.control_bounds())?;
+        self.last = self.positions();
+        let from = self.grip;
+        for s in 1..=SUBSTEPS {
+            let f = s as f64 / SUBSTEPS as f64;
+            self.grip = [from[0] + f * control[0], from[1] + f * control[1]];
+            if let Some(b) = self.phys.bodies.get_mut(self.gripper) {
+                b.set_next_kinematic_translation(v2(self.grip[0], self.grip[1]));
+            }
+            self.phys.step();
+            self.collided |= self.hits_overhang();
+        }
+        self.set_grasp(control[2] >= 0.5);
+        Ok(())
+    }
+}

@@ -1,0 +1,172 @@
+//! Scripted experts of the 2-D block world: pick, push, and for
+//! `block2d-stack` the combined push-then-pick expert (the paper's 4 modes:
+//! move, push, move, carry) plus the pick-only and push-only experts that
+//! show the stacking task needs both.
+use super::block2d::{Block2dKind, Block2dScene, Block2dWorld, BLOCK, GRIPPER, OVERHANG};
+use super::common::{waypoint_path, World};
+use super::{EnvError, Rollout};
+
+/// Height of the gripper's bottom when sliding along the floor (m).
+const FLOOR_GAP: f64 = 0.01;
+/// Gap between the gripper and the block before a push (m).
+const PUSH_GAP: f64 = 0.003;
+
+struct Runner {
+    world: Block2dWorld,
+    obs: Vec<Vec<f64>>,
+    switch_times: Vec<usize>,
+    grasp: f64,
+}
+
+impl Runner {
+    fn new(scene: &Block2dScene) -> Runner {
+        let world = Block2dWorld::new(scene);
+        let obs = vec![world.observe()];
+        Runner {
+            world,
+            obs,
+            switch_times: vec![],
+            grasp: 0.0,
+        }
+    }
+
+    fn grip(&self) -> [f64; 2] {
+        let o = &self.obs[self.obs.len() - 1];
+        [o[0], o[1]]
+    }
+
+    /// Move through `points` in `steps` steps (eased legs); the grasp signal
+    /// is kept, and set to `grasp_at_end` with the last step.
+    fn go(&mut self, points: &[[f64; 2]], steps: usize, grasp_at_end: f64) -> Result<(), EnvError> {
+        let mut pts = vec![self.grip().to_vec()];
+        pts.extend(points.iter().map(|p| p.to_vec()));
+        let path = waypoint_path(&pts, steps, true);
+        for (s, w) in path.windows(2).enumerate() {
+            let g = if s + 1 == steps {
+                grasp_at_end
+            } else {
+                self.grasp
+            };
+            self.world
+                .step(&[w[1][0] - w[0][0], w[1][1] - w[0][1], g])?;
+            self.obs.push(self.world.observe());
+        }
+        self.grasp = grasp_at_end;
+        Ok(())
+    }
+
+    fn mark(&mut self) {
+        self.switch_times.push(self.obs.len() - 1);
+    }
+
+    fn finish(self) -> Rollout {
+        Rollout {
+            states: self.world.rows(&self.obs),
+            switch_times: self.switch_times,
+        }
+    }
+}
+
+/// Gripper x that touches block `x` from its left.
+fn push_x(block_x: f64) -> f64 {
+    block_x - 0.5 * BLOCK - GRIPPER[0] - PUSH_GAP
+}
+
+/// The expert of a scene's task (`Stack`: push then pick).
+pub fn expert(scene: &Block2dScene, kind: Block2dKind) -> Result<Rollout, EnvError> {
+    match kind {
+        Block2dKind::Pick => pick(scene),
+        Block2dKind::Push => push(scene),
+        Block2dKind::Stack => push_then_pick(scene),
+    }
+}
+
+fn pick(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    let mut r = Runner::new(scene);
+    let b = r.world.block(0);
+    let g = scene.goal.unwrap_or(b);
+    r.go(&[[b[0], BLOCK + 0.05], [b[0], BLOCK]], 8, 1.0)?;
+    r.mark();
+    r.go(&[[b[0], 2.0 * BLOCK], [g[0], g[1] + BLOCK]], 12, 1.0)?;
+    Ok(r.finish())
+}
+
+fn push(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    let mut r = Runner::new(scene);
+    let b = r.world.block(0);
+    let g = scene.goal.unwrap_or(b);
+    let s = r.grip();
+    r.go(&[[s[0], FLOOR_GAP], [push_x(b[0]), FLOOR_GAP]], 9, 0.0)?;
+    r.mark();
+    r.go(
+        &[[g[0] - (b[0] - push_x(b[0])) + PUSH_GAP, FLOOR_GAP]],
+        11,
+        0.0,
+    )?;
+    Ok(r.finish())
+}
+
+/// Combined expert for `block2d-stack`: slide under the overhang, push the
+/// orange block out, move on top of it, grasp, and carry it onto the pink one.
+pub fn push_then_pick(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    let mut r = Runner::new(scene);
+    let o = r.world.block(0);
+    let s = r.grip();
+    let clear = OVERHANG.0[0] + OVERHANG.1[0] + GRIPPER[0] + 0.03;
+    r.go(&[[s[0], FLOOR_GAP], [push_x(o[0]), FLOOR_GAP]], 9, 0.0)?;
+    r.mark();
+    r.go(&[[clear, FLOOR_GAP]], 10, 0.0)?;
+    r.mark();
+    let o = r.world.block(0);
+    r.go(
+        &[[clear, BLOCK + 0.03], [o[0], BLOCK + 0.03], [o[0], BLOCK]],
+        8,
+        1.0,
+    )?;
+    r.mark();
+    let p = r.world.block(1);
+    let lift = p[1] + 2.0 * BLOCK + 0.05;
+    r.go(
+        &[
+            [o[0], lift],
+            [p[0], lift],
+            [p[0], p[1] + 2.0 * BLOCK + 0.003],
+        ],
+        12,
+        1.0,
+    )?;
+    Ok(r.finish())
+}
+
+/// Pick-only expert on the stacking scene: straight to the top of the
+/// orange block (through the overhang), grasp, carry onto the pink block.
+pub fn pick_only(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    let mut r = Runner::new(scene);
+    let (o, p) = (r.world.block(0), r.world.block(1));
+    r.go(&[[o[0], BLOCK + 0.05], [o[0], BLOCK]], 19, 1.0)?;
+    r.mark();
+    let lift = p[1] + 2.0 * BLOCK + 0.05;
+    r.go(
+        &[
+            [o[0], lift],
+            [p[0], lift],
+            [p[0], p[1] + 2.0 * BLOCK + 0.003],
+        ],
+        20,
+        1.0,
+    )?;
+    Ok(r.finish())
+}
+
+/// Push-only expert on the stacking scene: push the orange block along the
+/// floor until it touches the pink one.
+pub fn push_only(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    let mut r = Runner::new(scene);
+    let (o, p) = (r.world.block(0), r.world.block(1));
+    let s = r.grip();
+    r.go(&[[s[0], FLOOR_GAP], [push_x(o[0]), FLOOR_GAP]], 9, 0.0)?;
+    r.mark();
+    let target = p[0] - BLOCK - PUSH_GAP;
+    r.go(&[[push_x(target) + PUSH_GAP, FLOOR_GAP]], 30, 0.0)?;
+    Ok(r.finish())
+}
