@@ -4,9 +4,10 @@
 #![cfg(feature = "sim")]
 use modeplan::envs::block2d::{Block2dKind, Block2dScene, Block2dWorld, BLOCK};
 use modeplan::envs::block2d_expert::{pick_only, push_only, push_then_pick};
-use modeplan::envs::pick::{PickScene, PickWorld};
+use modeplan::envs::pick::{PickScene, PickWorld, BLOCK_HALF};
+use modeplan::envs::reach::ReachWorld;
 use modeplan::envs::{
-    execute, expert_rollout, make_demos, sample_trial, EnvError, Scene, Task, World,
+    execute, expert_rollout, make_demos, render_png, sample_trial, EnvError, Scene, Task, World,
 };
 
 fn successes(task: Task, trials: u64) -> (usize, Vec<u64>) {
@@ -75,4 +76,243 @@ fn stacking_needs_push_and_pick() {
         let out = execute(&trial, &push_then_pick(&scene).unwrap().states).unwrap();
         assert!(out.success, "push-then-pick failed seed {seed}");
     }
+}
+
+fn one_block(gripper: [f64; 2], block: [f64; 2]) -> Block2dScene {
+    Block2dScene {
+        kind: Block2dKind::Pick,
+        gripper,
+        blocks: vec![block],
+        goal: Some([0.0, 0.0]),
+        overhang: None,
+    }
+}
+
+#[test]
+fn block2d_push_moves_the_block_only_through_contact() {
+    // Sliding right along the floor into the block pushes it.
+    let mut w = Block2dWorld::new(&one_block([0.3, 0.01], [0.5, 0.0]));
+    for _ in 0..10 {
+        w.step(&[0.03, 0.0, 0.0]).unwrap();
+    }
+    let b = w.block(0);
+    assert!(b[0] > 0.6, "pushed block at {b:?}");
+    assert!(b[1].abs() < 0.005, "block stays on the floor: {b:?}");
+    // The same motion 5 cm above the block's top leaves it in place.
+    let mut w = Block2dWorld::new(&one_block([0.3, BLOCK + 0.05], [0.5, 0.0]));
+    for _ in 0..10 {
+        w.step(&[0.03, 0.0, 0.0]).unwrap();
+    }
+    assert!((w.block(0)[0] - 0.5).abs() < 1e-4);
+}
+
+#[test]
+fn block2d_grasp_carries_and_release_drops() {
+    // Grasp on top of the block, lift 30 cm, release: the block falls back.
+    let mut w = Block2dWorld::new(&one_block([0.5, BLOCK], [0.5, 0.0]));
+    w.step(&[0.0, 0.0, 1.0]).unwrap();
+    assert!(w.grasping());
+    for _ in 0..3 {
+        w.step(&[0.0, 0.1, 1.0]).unwrap();
+    }
+    assert!(
+        (w.block(0)[1] - 0.3).abs() < 0.01,
+        "carried: {:?}",
+        w.block(0)
+    );
+    w.step(&[0.0, 0.0, 0.0]).unwrap();
+    assert!(!w.grasping());
+    for _ in 0..10 {
+        w.step(&[0.0, 0.0, 0.0]).unwrap();
+    }
+    assert!(w.block(0)[1].abs() < 0.005, "fell: {:?}", w.block(0));
+    // Grasping 10 cm beside the block catches nothing.
+    let mut w = Block2dWorld::new(&one_block([0.6, BLOCK], [0.5, 0.0]));
+    w.step(&[0.0, 0.0, 1.0]).unwrap();
+    assert!(!w.grasping());
+    w.step(&[0.0, 0.1, 1.0]).unwrap();
+    assert!(w.block(0)[1].abs() < 1e-3);
+}
+
+fn pick_scene() -> PickScene {
+    PickScene {
+        start: [0.0, 0.0, 0.25],
+        block: [-0.2, 0.0, BLOCK_HALF],
+        mat: [0.2, 0.0, BLOCK_HALF],
+        obstacle: None,
+    }
+}
+
+#[test]
+fn pick_grasp_is_a_joint_and_release_lets_the_block_fall() {
+    let s = pick_scene();
+    let mut w = PickWorld::new(&s);
+    let b = s.block;
+    // Move onto the block with open fingers, close, lift 15 cm.
+    for c in [
+        [b[0], b[1], 0.1, 0.08],
+        [b[0], b[1], b[2], 0.08],
+        [b[0], b[1], b[2], 0.04],
+    ] {
+        w.step(&c).unwrap();
+    }
+    assert!(w.grasping());
+    assert!(
+        (w.observe()[6] - 0.04).abs() < 1e-9,
+        "fingers stop on the block"
+    );
+    for _ in 0..3 {
+        w.step(&[b[0], b[1], b[2] + 0.15, 0.04]).unwrap();
+    }
+    assert!(
+        (w.block()[2] - (b[2] + 0.15)).abs() < 0.005,
+        "{:?}",
+        w.block()
+    );
+    w.step(&[b[0], b[1], b[2] + 0.15, 0.08]).unwrap();
+    assert!(!w.grasping());
+    for _ in 0..10 {
+        w.step(&[b[0], b[1], b[2] + 0.15, 0.08]).unwrap();
+    }
+    assert!(
+        (w.block()[2] - BLOCK_HALF).abs() < 0.003,
+        "fell: {:?}",
+        w.block()
+    );
+}
+
+#[test]
+fn pick_missing_the_block_leaves_it_in_place() {
+    let s = pick_scene();
+    let mut w = PickWorld::new(&s);
+    let b = s.block;
+    let off = b[0] + 0.1;
+    for c in [
+        [off, b[1], 0.1, 0.08],
+        [off, b[1], b[2], 0.08],
+        [off, b[1], b[2], 0.0],
+    ] {
+        w.step(&c).unwrap();
+    }
+    assert!(!w.grasping());
+    assert_eq!(w.observe()[6], 0.0, "fingers close fully on nothing");
+    for _ in 0..3 {
+        w.step(&[off, b[1], 0.2, 0.0]).unwrap();
+    }
+    let now = w.block();
+    assert!((0..3).all(|i| (now[i] - b[i]).abs() < 1e-3), "{now:?}");
+}
+
+#[test]
+fn pick_obstacle_is_real_and_blocks_the_straight_path() {
+    let trial = sample_trial(Task::PickObstacle, 3).unwrap();
+    assert_eq!(trial.problem.obstacles.len(), 2);
+    let roll = expert_rollout(&trial).unwrap();
+    // The training-style expert (low straight transfer) runs into it.
+    let Scene::Pick(scene) = &trial.scene else {
+        panic!("not a pick scene")
+    };
+    let flat = PickScene {
+        obstacle: None,
+        ..scene.clone()
+    };
+    let low = modeplan::envs::pick_expert::expert(&flat).unwrap();
+    let out = execute(&trial, &low.states).unwrap();
+    assert!(out.collided && !out.success);
+    assert!(execute(&trial, &roll.states).unwrap().success);
+}
+
+#[test]
+fn bad_controls_and_plans_are_rejected() {
+    let mut r = ReachWorld::at([1.3, 0.7, 0.5]);
+    assert!(matches!(
+        r.step(&[f64::NAN, 0.0, 0.0]),
+        Err(EnvError::ControlOutOfRange { .. })
+    ));
+    let mut p = PickWorld::new(&pick_scene());
+    let before = p.observe();
+    assert!(p.step(&[0.0, 0.0, 0.2, 0.2]).is_err());
+    assert!(p.step(&[0.0, f64::INFINITY, 0.2, 0.05]).is_err());
+    assert!(p.step(&[0.0, 0.0, 0.2]).is_err());
+    assert_eq!(p.observe(), before, "nothing simulated");
+    let mut b = Block2dWorld::new(&one_block([0.3, 0.2], [0.5, 0.0]));
+    assert!(b.step(&[0.5, 0.0, 0.0]).is_err());
+    assert!(b.step(&[0.0, 0.0, 2.0]).is_err());
+    for task in [Task::Reach, Task::Pick, Task::Block2dStack] {
+        let trial = sample_trial(task, 1).unwrap();
+        let mut plan = expert_rollout(&trial).unwrap().states;
+        plan[3][0] = f64::NAN;
+        assert!(matches!(
+            execute(&trial, &plan),
+            Err(EnvError::InvalidState { row: 3, .. })
+        ));
+        plan.pop();
+        assert!(matches!(
+            execute(&trial, &plan),
+            Err(EnvError::PlanLength { .. })
+        ));
+    }
+}
+
+#[test]
+fn demos_are_deterministic_and_complete() {
+    for (task, k, t, modes) in [
+        ("reach", 6, 20, 1),
+        ("pick", 7, 50, 5),
+        ("block2d-pick", 9, 21, 2),
+        ("block2d-push", 9, 21, 2),
+    ] {
+        let a = make_demos(task, 4, 11).unwrap();
+        let b = make_demos(task, 4, 11).unwrap();
+        assert_eq!(a, b, "{task}");
+        assert_ne!(a, make_demos(task, 4, 12).unwrap(), "{task}");
+        assert_eq!(a.features.len(), k);
+        assert!(a.cost.squared.len() + a.cost.differences.len() > 0);
+        for d in &a.demos {
+            assert_eq!(d.states.len(), t);
+            assert!(d.states.iter().all(|r| r.len() == k));
+            assert!(!d.goals.is_empty());
+            assert_eq!(d.expert_switch_times.as_ref().unwrap().len(), modes - 1);
+        }
+        // Forward velocities: continuity holds exactly on the demos.
+        let pairs: &[(usize, usize)] = match k {
+            6 => &[(0, 3), (1, 4), (2, 5)],
+            9 => &[(0, 2), (1, 3), (4, 6), (5, 7)],
+            _ => &[],
+        };
+        for d in &a.demos {
+            for w in d.states.windows(2) {
+                for &(p, v) in pairs {
+                    assert!((w[0][p] + w[0][v] - w[1][p]).abs() < 1e-12);
+                }
+            }
+        }
+    }
+    assert!(matches!(
+        make_demos("block2d-stack", 1, 0),
+        Err(EnvError::Unsupported { .. })
+    ));
+    assert!(matches!(
+        make_demos("fly", 1, 0),
+        Err(EnvError::UnknownTask(_))
+    ));
+}
+
+#[test]
+fn renders_png() {
+    let dir = std::env::temp_dir().join(format!("modeplan-envs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for task in [
+        Task::Multireach { goals: 2 },
+        Task::PickObstacle,
+        Task::Block2dStack,
+    ] {
+        let trial = sample_trial(task, 0).unwrap();
+        let roll = expert_rollout(&trial).unwrap();
+        let path = dir.join(format!("{}.png", task.name()));
+        render_png(&trial, &roll.states, &path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
