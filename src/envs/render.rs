@@ -67,8 +67,13 @@ fn panel(
     for item in items {
         match item {
             Item::Line(p, c) => {
+                // Segment by segment: a wide polyline that doubles back on
+                // itself would get a long miter spike.
                 chart
-                    .draw_series(LineSeries::new(p.clone(), c.stroke_width(2)))
+                    .draw_series(
+                        p.windows(2)
+                            .map(|w| PathElement::new(vec![w[0], w[1]], c.stroke_width(2))),
+                    )
                     .map_err(err)?;
             }
             Item::Dots(p, c) => {
@@ -188,9 +193,6 @@ fn pick(
                 true,
             ));
         }
-        let mat_h = if a == 1 { MAT_HALF } else { 0.002 };
-        let mat_c = if a == 1 { s.mat[1] } else { 0.0 };
-        items.push(square((s.mat[0], mat_c), (MAT_HALF, mat_h), MAT, true));
         if let Some(c) = s.obstacle {
             items.push(square(
                 (c[0], c[a]),
@@ -213,6 +215,9 @@ fn pick(
                 true,
             ));
         }
+        let mat_h = if a == 1 { MAT_HALF } else { 0.002 };
+        let mat_c = if a == 1 { s.mat[1] } else { 0.0 };
+        items.push(square((s.mat[0], mat_c), (MAT_HALF, mat_h), MAT, true));
         items.push(Item::Line(col(states, 3, 3 + a), ORANGE));
         items.push(Item::Line(col(states, 0, a), GRIP));
         items.push(Item::Dots(col(states, 0, a), GRIP));
