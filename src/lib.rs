@@ -23,6 +23,8 @@
 #[path = "../backends/mod.rs"]
 pub mod backends;
 pub mod dense;
+#[cfg(feature = "sim")]
+pub mod envs;
 pub mod io;
 pub mod ir;
 pub mod segment;
