@@ -27,6 +27,11 @@ pub mod dense;
 pub mod envs;
 pub mod io;
 pub mod ir;
+pub mod learn;
+pub mod plan;
+pub mod plot;
+#[cfg(feature = "sim")]
+pub mod experiments;
 pub mod segment;
 pub mod solver;
 pub mod traj;

@@ -4,19 +4,21 @@
 //!
 //! # Choosing the number of constraints per mode
 //!
-//! With the singular values ascending, `s_1 <= ... <= s_n` (`n = 2k`), a
-//! value is *small* when `s_i < SMALL_REL * s_n`. `C` is the `i` among the
-//! small ones with the largest gap `s_{i+1} / max(s_i, 1e-12 s_n)`; when no
-//! value is small, `C = 1`. Fixed constraints are excluded from the
+//! With the singular values ascending, `s_1 <= ... <= s_n` (`n = 2k`, the
+//! fixed constraints excluded), `C` is the number of values below
+//! `NULL_REL * s_n`: the directions the data obeys to within `1e-5` of its
+//! own scale (simulated contacts jitter at about `1e-7`; a real constraint
+//! that the data only roughly obeys sits orders of magnitude higher). At
+//! least one constraint is kept. Fixed constraints are excluded from the
 //! candidates by appending them, scaled far above the data, to the stacked
-//! pairs.
+//! pairs. The spectrum is saved with the model, so the choice can be checked.
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::dense::{norm, svd_right};
 
-/// Relative size below which a singular value counts as (near) zero.
-pub const SMALL_REL: f64 = 0.05;
+/// Relative size below which a singular value counts as zero.
+pub const NULL_REL: f64 = 1e-5;
 
 /// Singular values (ascending) and matching right singular vectors of the
 /// stacked pairs, with the fixed rows pushed to the top of the spectrum.
@@ -37,21 +39,11 @@ pub fn spectrum(pairs: &[Vec<f64>], fixed: &[Vec<f64>], n: usize) -> (Vec<f64>, 
 /// The number of constraints the spectrum supports (see the module docs).
 pub fn choose_count(ascending: &[f64], fixed: usize) -> usize {
     let n = ascending.len().saturating_sub(fixed);
-    if n < 2 {
+    if n == 0 {
         return 1;
     }
-    let top = ascending[n - 1].max(1e-300);
-    let mut best = (1, 0.0);
-    for i in 0..n - 1 {
-        if ascending[i] >= SMALL_REL * top {
-            break;
-        }
-        let gap = ascending[i + 1] / ascending[i].max(1e-12 * top);
-        if gap > best.1 {
-            best = (i + 1, gap);
-        }
-    }
-    best.0
+    let top = ascending[n - 1];
+    ascending[..n].iter().filter(|&&s| s < NULL_REL * top).count().clamp(1, n.max(1))
 }
 
 /// `c` random unit rows of length `n`.
@@ -74,6 +66,8 @@ mod tests {
     #[test]
     fn gap_picks_the_null_space_dimension() {
         assert_eq!(choose_count(&[1e-14, 2e-14, 3e-14, 0.4, 0.9, 1.0], 0), 3);
+        // Contact jitter (1e-7 relative) still counts as zero; 1e-3 does not.
+        assert_eq!(choose_count(&[1e-15, 3e-7, 4e-7, 2e-6, 2e-3, 0.5, 25.0], 0), 4);
         assert_eq!(choose_count(&[0.3, 0.5, 1.0], 0), 1);
         // Fixed rows at the top are ignored.
         assert_eq!(choose_count(&[1e-12, 0.5, 1.0, 1e6], 1), 1);

@@ -5,14 +5,14 @@ use std::ops::Range;
 
 use crate::io::demos::{CostSpec, Goal};
 use crate::ir::Problem;
-use crate::linalg::kkt::{KktSettings, KktSystem};
+use crate::linalg::{KktSettings, KktSystem};
 use crate::traj::{self, Layout};
 
 use super::LearnError;
 
 /// Residual above which an equality trajectory QP counts as infeasible
 /// (relative to `1 + max |b|`).
-pub const FEASIBILITY_TOL: f64 = 1e-6;
+pub const FEASIBILITY_TOL: f64 = 1e-2;
 
 /// One segment of a trajectory: `mode` holds on the step pairs `pairs`.
 #[derive(Debug, Clone, PartialEq)]

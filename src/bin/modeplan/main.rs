@@ -5,6 +5,8 @@
 //! [`Command`] and a line in [`main`]. Errors print as `error: <one-line
 //! reason>` and exit with code 2.
 mod common;
+#[cfg(feature = "sim")]
+mod demos;
 mod segment;
 
 use std::process::ExitCode;
@@ -21,6 +23,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Expert demonstrations from a built-in simulator.
+    #[cfg(feature = "sim")]
+    Demos(demos::Args),
     /// Fill in the switch times of every demonstration by segmentation.
     Segment(segment::Args),
 }
@@ -28,6 +33,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        #[cfg(feature = "sim")]
+        Command::Demos(args) => demos::run(args),
         Command::Segment(args) => segment::run(args),
     };
     match result {
