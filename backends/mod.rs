@@ -7,11 +7,12 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::ir::{Attribute, Problem};
+use crate::ir::{Attribute, Attributes, Problem};
 use crate::solver::{Settings, Solution, SolveError, Solver, WarmStart};
 
 #[cfg(feature = "clarabel")]
 mod clarabel;
+mod kkt;
 #[cfg(feature = "osqp")]
 mod osqp;
 
@@ -19,6 +20,8 @@ mod osqp;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[non_exhaustive]
 pub enum BackendId {
+    /// Direct sparse `LDL'` of the KKT system for equality-constrained QPs (pure Rust, always compiled).
+    Kkt,
     /// Interior point for convex QPs and QCQPs (second-order cones), via the clarabel crate.
     Clarabel,
     /// ADMM for convex QPs, via the osqp crate (needs cmake).
@@ -27,11 +30,12 @@ pub enum BackendId {
 
 impl BackendId {
     /// Every backend, in the chooser's order of preference.
-    pub const ALL: [BackendId; 2] = [BackendId::Clarabel, BackendId::Osqp];
+    pub const ALL: [BackendId; 3] = [BackendId::Kkt, BackendId::Clarabel, BackendId::Osqp];
 
     /// The backend's name as used on the command line.
     pub fn name(self) -> &'static str {
         match self {
+            BackendId::Kkt => "kkt",
             BackendId::Clarabel => "clarabel",
             BackendId::Osqp => "osqp",
         }
@@ -40,6 +44,7 @@ impl BackendId {
     /// The cargo feature that compiles it in (`None`: always compiled).
     pub fn feature(self) -> Option<&'static str> {
         match self {
+            BackendId::Kkt => None,
             BackendId::Clarabel => Some("clarabel"),
             BackendId::Osqp => Some("osqp"),
         }
@@ -48,6 +53,7 @@ impl BackendId {
     /// Whether it is compiled into this build.
     pub fn is_compiled(self) -> bool {
         match self {
+            BackendId::Kkt => true,
             BackendId::Clarabel => cfg!(feature = "clarabel"),
             BackendId::Osqp => cfg!(feature = "osqp"),
         }
@@ -80,6 +86,7 @@ fn not_compiled(id: BackendId) -> SolveError {
 /// An instance of a backend, or "not compiled in".
 pub fn backend(id: BackendId) -> Result<Box<dyn Solver>, SolveError> {
     match id {
+        BackendId::Kkt => Ok(Box::new(kkt::KktSolver::default())),
         #[cfg(feature = "clarabel")]
         BackendId::Clarabel => Ok(Box::new(clarabel::ClarabelSolver)),
         #[cfg(feature = "osqp")]
@@ -97,10 +104,14 @@ pub fn convex_backend_id() -> Option<BackendId> {
         .find(|b| b.is_compiled())
 }
 
-/// Picks a backend from the problem's attributes: convex problems go to
-/// clarabel (else osqp when it has no quadratic constraints).
+/// Picks a backend from the problem's attributes: equality-constrained QPs
+/// go to kkt, other convex problems to clarabel (else osqp when it has no
+/// quadratic constraints).
 pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let attrs = problem.attributes();
+    if attrs.is_subset(&Attributes::of(&[Attribute::QuadraticCost, Attribute::LinearEqualities])) {
+        return Ok(BackendId::Kkt);
+    }
     for (attr, wants) in [
         (Attribute::BinaryVariables, "bnb"),
         (Attribute::Complementarity, "bnb"),

@@ -24,4 +24,5 @@
 pub mod backends;
 pub mod io;
 pub mod ir;
+pub mod linalg;
 pub mod solver;
