@@ -22,6 +22,7 @@
 //! ```
 #[path = "../backends/mod.rs"]
 pub mod backends;
+pub mod diff;
 pub mod io;
 pub mod ir;
 pub mod linalg;

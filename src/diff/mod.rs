@@ -1,0 +1,98 @@
+//! Implicit differentiation of convex QP solutions (OptNet-style KKT adjoint).
+//!
+//! For `min 1/2 z'Pz + q'z  s.t.  Az = b, Gz <= h` at a solution
+//! `(z, ν, λ)` and a loss gradient `g = ∂ℓ/∂z`, the backward pass solves the
+//! symmetric reduced KKT system on the active set `S` (equalities plus active
+//! inequality sides and bounds, all treated as equalities `A_S z = b_S`):
+//!
+//! ```text
+//! [ P    A_S' ] [ d_z ]   [ -g ]
+//! [ A_S  0    ] [ w   ] = [  0 ]
+//! ```
+//!
+//! and then `∂ℓ/∂q = d_z`, `∂ℓ/∂P = ½(d_z z' + z d_z')`,
+//! `∂ℓ/∂a_r = w_r z + y_r d_z` and `∂ℓ/∂b_r = −w_r` for every active row `r`
+//! with multiplier `y_r`; inactive rows get zero. (This is qpth's system; the
+//! `G` gradient printed in the OptNet paper, eq. 8, has a spurious `D(λ)`.)
+//!
+//! # Where the factorisation comes from
+//!
+//! [`DiffQp::solve`] does the forward solve itself. An equality-only problem
+//! is solved by one factorisation of its KKT matrix (the same code as the
+//! `kkt` backend) and the backward and forward-mode passes reuse it. A
+//! problem with inequalities is solved by a convex backend from the
+//! registry (clarabel by default); [`DiffQp::from_solution`] then rebuilds
+//! the active set from the duals and *polishes*: it solves the equality QP
+//! on the active set with one factorisation, checks that the polished point
+//! is primal and dual feasible, and keeps that factorisation for the
+//! derivatives.
+//!
+//! # Active set rule
+//!
+//! An inequality side (linear range side or variable bound) with multiplier
+//! `λ >= 0` (the crate's sign convention mapped to the side) and slack
+//! `s >= 0` is active when `λ > active_tol · (1 + max λ)` and `λ > s`.
+//! A *weakly active* side (`λ` and `s` both below that tolerance) is treated
+//! as inactive: the gradient is the one of the problem without it (a
+//! one-sided derivative). Polishing fails with [`DiffError::ActiveSet`] when
+//! the polished point violates an inactive side by more than
+//! `polish_tol · (1 + |bound|)` or a multiplier has the wrong sign by more
+//! than `polish_tol · (1 + max λ)`.
+//!
+//! # Degenerate cases
+//!
+//! Redundant active rows make the KKT matrix singular: the regularised
+//! factorisation with iterative refinement of [`crate::linalg::KktSystem`]
+//! still gives finite gradients (the adjoint `w` is the regularised,
+//! minimum-norm one) and [`DiffQp::rank`] reports the rank found. A solution
+//! that is not optimal is an error ([`DiffError::NotOptimal`]); so is a
+//! backward system that cannot be solved to `BACKWARD_TOL` (the solution is
+//! not unique along a direction the loss sees: [`DiffError::NotUnique`]).
+mod batch;
+mod grad;
+mod qp;
+
+pub use batch::{backward_batch, solve_and_differentiate, solve_batch, sum_shared, BatchItem};
+pub use grad::{BoundGradient, Gradients, Perturbation, RowGradient};
+pub use qp::{DiffQp, DiffSettings, Side};
+
+use thiserror::Error;
+
+use crate::ir::Attribute;
+use crate::linalg::LinalgError;
+use crate::solver::{SolveError, Status};
+
+/// Residual of the backward / forward solve (relative to `1 + ‖rhs‖∞`)
+/// above which the derivative is refused.
+pub const BACKWARD_TOL: f64 = 1e-8;
+
+/// Why a derivative could not be computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum DiffError {
+    /// The forward solve could not start.
+    #[error("solve failed: {0}")]
+    Solve(#[from] SolveError),
+    /// The linear algebra failed.
+    #[error("linear algebra failed: {0}")]
+    Linalg(#[from] LinalgError),
+    /// The solution is not optimal: no derivative exists.
+    #[error("solution is not optimal (status {0})")]
+    NotOptimal(Status),
+    /// The problem has content the differentiation layer does not handle.
+    #[error("cannot differentiate a problem with {0}")]
+    Unsupported(Attribute),
+    /// An input has the wrong size or a non-finite entry.
+    #[error("dimension mismatch: {0}")]
+    Dimension(String),
+    /// Polishing on the active set rebuilt from the duals failed.
+    #[error("active set could not be confirmed: {0}")]
+    ActiveSet(String),
+    /// The adjoint system is inconsistent: the solution is not unique along
+    /// a direction the loss depends on.
+    #[error("solution is not unique along a direction the loss sees (residual {residual:e})")]
+    NotUnique {
+        /// Residual after refinement.
+        residual: f64,
+    },
+}

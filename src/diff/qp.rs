@@ -1,0 +1,301 @@
+//! [`DiffQp`]: a solved convex QP that keeps the factorisation of its
+//! reduced KKT system for derivatives.
+use crate::backends::{self, BackendId};
+use crate::ir::{Attribute, Attributes, CscMatrix, Problem};
+use crate::linalg::eqp::{inf_norm, solve_eqp};
+use crate::linalg::{KktSettings, KktSystem};
+use crate::solver::{Duals, Settings, Solution, Status};
+
+use super::DiffError;
+
+/// Which side of a constraint is active.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// An equality row (`l = u`).
+    Equality,
+    /// The upper side `a'x = u` (or `x_v = u_v`).
+    Upper,
+    /// The lower side `a'x = l` (or `x_v = l_v`).
+    Lower,
+}
+
+/// Settings of the differentiation layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiffSettings {
+    /// Settings of the forward solve.
+    pub solver: Settings,
+    /// Regularisation of the KKT factorisation.
+    pub kkt: KktSettings,
+    /// Backend for problems with inequalities (`None`: the registry's convex backend).
+    pub backend: Option<BackendId>,
+    /// Relative multiplier threshold of the active set rule (module docs).
+    pub active_tol: f64,
+    /// Relative tolerance of the polishing checks (module docs).
+    pub polish_tol: f64,
+}
+
+impl Default for DiffSettings {
+    fn default() -> Self {
+        DiffSettings {
+            solver: Settings::default(),
+            kkt: KktSettings::default(),
+            backend: None,
+            active_tol: 1e-9,
+            polish_tol: 1e-7,
+        }
+    }
+}
+
+/// One row of the reduced (active-set) system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Active {
+    /// Linear row `index`, on `side`.
+    Row(usize, Side),
+    /// Bound of variable `var`, on `side`.
+    Bound(usize, Side),
+}
+
+/// A solved QP ready for derivatives: the (polished) solution, the active
+/// set and the factorised reduced KKT system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiffQp {
+    pub(crate) solution: Solution,
+    pub(crate) system: KktSystem,
+    pub(crate) active: Vec<Active>,
+    /// Multiplier of each reduced row.
+    pub(crate) y: Vec<f64>,
+    pub(crate) num_linear: usize,
+    pub(crate) p_pattern: Vec<(usize, usize)>,
+}
+
+const DIFFERENTIABLE: [Attribute; 4] = [
+    Attribute::QuadraticCost,
+    Attribute::LinearEqualities,
+    Attribute::LinearInequalities,
+    Attribute::VariableBounds,
+];
+
+fn p_pattern(p: &CscMatrix) -> Vec<(usize, usize)> {
+    (0..p.ncols)
+        .flat_map(|c| p.col(c).map(move |(r, _)| (r, c)))
+        .collect()
+}
+
+impl DiffQp {
+    /// Solves `problem` and keeps what the derivatives need (module docs:
+    /// equality-only problems are factorised once, others are solved by a
+    /// convex backend and polished on their active set).
+    pub fn solve(problem: &Problem, settings: &DiffSettings) -> Result<DiffQp, DiffError> {
+        check(problem)?;
+        let eq_only = Attributes::of(&[Attribute::QuadraticCost, Attribute::LinearEqualities]);
+        if problem.attributes().is_subset(&eq_only) {
+            settings.solver.validate()?;
+            let active = (0..problem.linear().len())
+                .map(|i| Active::Row(i, Side::Equality))
+                .collect();
+            return Self::on_active_set(problem, active, settings);
+        }
+        let id = match settings.backend {
+            Some(id) => id,
+            None => {
+                backends::convex_backend_id().ok_or(DiffError::Unsupported(Attribute::LinearInequalities))?
+            }
+        };
+        let sol = backends::solve_with(id, problem, &settings.solver, None)?;
+        Self::from_solution(problem, &sol, settings)
+    }
+
+    /// Rebuilds the active set of `solution` from its duals, polishes it and
+    /// factorises the reduced KKT system.
+    pub fn from_solution(
+        problem: &Problem,
+        solution: &Solution,
+        settings: &DiffSettings,
+    ) -> Result<DiffQp, DiffError> {
+        check(problem)?;
+        if !solution.is_solved() {
+            return Err(DiffError::NotOptimal(solution.status));
+        }
+        let n = problem.num_vars();
+        let x = &solution.x;
+        let yl = &solution.duals.linear;
+        let yb = &solution.duals.bounds;
+        if x.len() != n || yl.len() != problem.linear().len() || !(yb.is_empty() || yb.len() == n) {
+            return Err(DiffError::Dimension("solution does not match the problem".into()));
+        }
+        let bound_dual = |v: usize| yb.get(v).copied().unwrap_or(0.0);
+        let lam_max = yl.iter().chain(yb.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol = settings.active_tol * (1.0 + lam_max);
+        let side = |y: f64, lower: f64, upper: f64, value: f64| -> Option<Side> {
+            if y > 0.0 && upper.is_finite() && y > tol && y > upper - value {
+                Some(Side::Upper)
+            } else if y < 0.0 && lower.is_finite() && -y > tol && -y > value - lower {
+                Some(Side::Lower)
+            } else {
+                None
+            }
+        };
+        let mut active = Vec::new();
+        for (i, row) in problem.linear().iter().enumerate() {
+            if row.is_equality() {
+                active.push(Active::Row(i, Side::Equality));
+            } else if let Some(s) = side(yl[i], row.lower, row.upper, row.eval(x)) {
+                active.push(Active::Row(i, s));
+            }
+        }
+        for (v, var) in problem.vars().iter().enumerate() {
+            if let Some(s) = side(bound_dual(v), var.lower, var.upper, x[v]) {
+                active.push(Active::Bound(v, s));
+            }
+        }
+        Self::on_active_set(problem, active, settings)
+    }
+
+    /// Solves the equality QP on `active`, checks it against the full
+    /// problem and keeps the factorisation.
+    fn on_active_set(
+        problem: &Problem,
+        active: Vec<Active>,
+        settings: &DiffSettings,
+    ) -> Result<DiffQp, DiffError> {
+        let n = problem.num_vars();
+        let mut t = Vec::new();
+        let mut b = Vec::with_capacity(active.len());
+        for (r, a) in active.iter().enumerate() {
+            match *a {
+                Active::Row(i, s) => {
+                    let row = &problem.linear()[i];
+                    t.extend(row.coeffs.iter().map(|&(c, v)| (r, c, v)));
+                    b.push(if s == Side::Lower { row.lower } else { row.upper });
+                }
+                Active::Bound(v, s) => {
+                    let var = &problem.vars()[v];
+                    t.push((r, v, 1.0));
+                    b.push(if s == Side::Lower { var.lower } else { var.upper });
+                }
+            }
+        }
+        let a = CscMatrix::from_triplets(active.len(), n, &t);
+        let p = problem.p_upper_csc();
+        let q = &problem.objective().q;
+        let e = solve_eqp(&p, q, &a, &b, &settings.kkt, &settings.solver)?;
+        if !e.status.is_solved() {
+            return Err(
+                if active.iter().all(|a| matches!(a, Active::Row(_, Side::Equality))) {
+                    DiffError::NotOptimal(e.status)
+                } else {
+                    DiffError::ActiveSet(format!("the equality QP on the active set is {}", e.status))
+                },
+            );
+        }
+        // Checks: inactive sides feasible, multipliers with the right sign.
+        let lam_max = inf_norm(&e.y);
+        let ptol = settings.polish_tol;
+        for (r, act) in active.iter().enumerate() {
+            let wrong = match *act {
+                Active::Row(_, Side::Upper) | Active::Bound(_, Side::Upper) => -e.y[r],
+                Active::Row(_, Side::Lower) | Active::Bound(_, Side::Lower) => e.y[r],
+                _ => 0.0,
+            };
+            if wrong > ptol * (1.0 + lam_max) {
+                return Err(DiffError::ActiveSet(format!(
+                    "multiplier of active row {r} has the wrong sign"
+                )));
+            }
+        }
+        for (i, row) in problem.linear().iter().enumerate() {
+            let v = row.eval(&e.x);
+            let scale = 1.0 + row.lower.abs().min(row.upper.abs()).min(v.abs());
+            if row.violation(&e.x) > ptol * scale {
+                return Err(DiffError::ActiveSet(format!(
+                    "polished point violates linear constraint {i}"
+                )));
+            }
+        }
+        for (v, var) in problem.vars().iter().enumerate() {
+            let xv = e.x[v];
+            if var.lower - xv > ptol * (1.0 + var.lower.abs())
+                || xv - var.upper > ptol * (1.0 + var.upper.abs())
+            {
+                return Err(DiffError::ActiveSet(format!(
+                    "polished point violates the bounds of variable {v}"
+                )));
+            }
+        }
+        let mut duals = Duals {
+            linear: vec![0.0; problem.linear().len()],
+            quadratic: Vec::new(),
+            bounds: vec![0.0; n],
+        };
+        for (r, act) in active.iter().enumerate() {
+            match *act {
+                Active::Row(i, _) => duals.linear[i] = e.y[r],
+                Active::Bound(v, _) => duals.bounds[v] = e.y[r],
+            }
+        }
+        let mut solution = Solution::empty(e.status, "kkt");
+        solution.objective = problem.objective_value(&e.x);
+        solution.iterations = 1 + e.steps;
+        solution.equality_rank = Some(e.system.rank());
+        solution.x = e.x;
+        solution.duals = duals;
+        Ok(DiffQp {
+            solution,
+            system: e.system,
+            active,
+            y: e.y,
+            num_linear: problem.linear().len(),
+            p_pattern: p_pattern(&p),
+        })
+    }
+
+    /// The (polished) solution.
+    pub fn solution(&self) -> &Solution {
+        &self.solution
+    }
+
+    /// The primal point `z`.
+    pub fn x(&self) -> &[f64] {
+        &self.solution.x
+    }
+
+    /// The rank found for the active rows (equalities, active sides, active bounds).
+    pub fn rank(&self) -> usize {
+        self.system.rank()
+    }
+
+    /// Number of active rows (equalities included).
+    pub fn num_active(&self) -> usize {
+        self.active.len()
+    }
+
+    /// The active side of each linear constraint (`None`: inactive).
+    pub fn linear_sides(&self) -> Vec<Option<Side>> {
+        let mut s = vec![None; self.num_linear];
+        for a in &self.active {
+            if let Active::Row(i, side) = *a {
+                s[i] = Some(side);
+            }
+        }
+        s
+    }
+
+    /// The status of the solution.
+    pub fn status(&self) -> Status {
+        self.solution.status
+    }
+}
+
+fn check(problem: &Problem) -> Result<(), DiffError> {
+    if let Some(a) = problem
+        .attributes()
+        .first_missing(&Attributes::of(&DIFFERENTIABLE))
+    {
+        return Err(DiffError::Unsupported(a));
+    }
+    problem.validate().map_err(|e| DiffError::Solve(e.into()))?;
+    problem
+        .validate_convex_cost()
+        .map_err(|e| DiffError::Solve(e.into()))?;
+    Ok(())
+}
