@@ -14,6 +14,9 @@ use crate::solver::{Settings, Solution, SolveError, Solver, WarmStart};
 mod clarabel;
 #[cfg(feature = "osqp")]
 mod osqp;
+mod sqp;
+
+pub use sqp::{Sqp, SqpOptions};
 
 /// Every backend modeplan knows, compiled in or not.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -23,17 +26,21 @@ pub enum BackendId {
     Clarabel,
     /// ADMM for convex QPs, via the osqp crate (needs cmake).
     Osqp,
+    /// Sequential QP (trust region, l1 merit) for non-convex quadratic
+    /// constraints, over the convex backend ([`convex_backend_id`]).
+    Sqp,
 }
 
 impl BackendId {
     /// Every backend, in the chooser's order of preference.
-    pub const ALL: [BackendId; 2] = [BackendId::Clarabel, BackendId::Osqp];
+    pub const ALL: [BackendId; 3] = [BackendId::Clarabel, BackendId::Osqp, BackendId::Sqp];
 
     /// The backend's name as used on the command line.
     pub fn name(self) -> &'static str {
         match self {
             BackendId::Clarabel => "clarabel",
             BackendId::Osqp => "osqp",
+            BackendId::Sqp => "sqp",
         }
     }
 
@@ -42,14 +49,17 @@ impl BackendId {
         match self {
             BackendId::Clarabel => Some("clarabel"),
             BackendId::Osqp => Some("osqp"),
+            BackendId::Sqp => None,
         }
     }
 
-    /// Whether it is compiled into this build.
+    /// Whether it is usable in this build (for `sqp`, which is always
+    /// compiled: whether a convex backend is compiled in for it to call).
     pub fn is_compiled(self) -> bool {
         match self {
             BackendId::Clarabel => cfg!(feature = "clarabel"),
             BackendId::Osqp => cfg!(feature = "osqp"),
+            BackendId::Sqp => convex_backend_id().is_some(),
         }
     }
 }
@@ -84,8 +94,25 @@ pub fn backend(id: BackendId) -> Result<Box<dyn Solver>, SolveError> {
         BackendId::Clarabel => Ok(Box::new(clarabel::ClarabelSolver)),
         #[cfg(feature = "osqp")]
         BackendId::Osqp => Ok(Box::new(osqp::OsqpSolver)),
+        BackendId::Sqp => Ok(Box::new(Sqp::new(convex_inner(id)?))),
         #[allow(unreachable_patterns)]
         other => Err(not_compiled(other)),
+    }
+}
+
+/// The convex backend that `sqp` and `bnb` call, or a typed error naming
+/// the feature that would provide one.
+fn convex_inner(outer: BackendId) -> Result<Box<dyn Solver>, SolveError> {
+    match convex_backend_id() {
+        Some(id) => backend(id),
+        None => Err(no_convex_backend(outer)),
+    }
+}
+
+fn no_convex_backend(outer: BackendId) -> SolveError {
+    SolveError::NotCompiled {
+        backend: outer.name(),
+        feature: "clarabel",
     }
 }
 
@@ -97,21 +124,28 @@ pub fn convex_backend_id() -> Option<BackendId> {
         .find(|b| b.is_compiled())
 }
 
-/// Picks a backend from the problem's attributes: convex problems go to
-/// clarabel (else osqp when it has no quadratic constraints).
+/// Picks a backend from the problem's attributes: binaries,
+/// complementarity or indicators go to `bnb`; non-convex quadratic
+/// constraints to `sqp`; convex problems to clarabel (else osqp when it
+/// has no quadratic constraints).
 pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let attrs = problem.attributes();
     for (attr, wants) in [
         (Attribute::BinaryVariables, "bnb"),
         (Attribute::Complementarity, "bnb"),
         (Attribute::Indicators, "bnb"),
-        (Attribute::NonconvexQuadraticConstraints, "sqp"),
     ] {
         if attrs.contains(attr) {
             return Err(SolveError::UnknownBackend(format!(
                 "{wants} (needed for {attr}) is not available yet"
             )));
         }
+    }
+    if attrs.contains(Attribute::NonconvexQuadraticConstraints) {
+        return match convex_backend_id() {
+            Some(_) => Ok(BackendId::Sqp),
+            None => Err(no_convex_backend(BackendId::Sqp)),
+        };
     }
     let candidates: &[BackendId] = if attrs.contains(Attribute::ConvexQuadraticConstraints) {
         &[BackendId::Clarabel]
