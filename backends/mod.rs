@@ -14,8 +14,10 @@ use crate::solver::{Settings, Solution, SolveError, Solver, WarmStart};
 mod clarabel;
 #[cfg(feature = "osqp")]
 mod osqp;
+mod bnb;
 mod sqp;
 
+pub use bnb::{BnbOptions, BranchAndBound};
 pub use sqp::{Sqp, SqpOptions};
 
 /// Every backend modeplan knows, compiled in or not.
@@ -29,11 +31,14 @@ pub enum BackendId {
     /// Sequential QP (trust region, l1 merit) for non-convex quadratic
     /// constraints, over the convex backend ([`convex_backend_id`]).
     Sqp,
+    /// Branch and bound over binaries, complementarity pairs and
+    /// indicators, relaxations by the convex backend ([`convex_backend_id`]).
+    Bnb,
 }
 
 impl BackendId {
     /// Every backend, in the chooser's order of preference.
-    pub const ALL: [BackendId; 3] = [BackendId::Clarabel, BackendId::Osqp, BackendId::Sqp];
+    pub const ALL: [BackendId; 4] = [BackendId::Clarabel, BackendId::Osqp, BackendId::Sqp, BackendId::Bnb];
 
     /// The backend's name as used on the command line.
     pub fn name(self) -> &'static str {
@@ -41,6 +46,7 @@ impl BackendId {
             BackendId::Clarabel => "clarabel",
             BackendId::Osqp => "osqp",
             BackendId::Sqp => "sqp",
+            BackendId::Bnb => "bnb",
         }
     }
 
@@ -49,17 +55,17 @@ impl BackendId {
         match self {
             BackendId::Clarabel => Some("clarabel"),
             BackendId::Osqp => Some("osqp"),
-            BackendId::Sqp => None,
+            BackendId::Sqp | BackendId::Bnb => None,
         }
     }
 
-    /// Whether it is usable in this build (for `sqp`, which is always
-    /// compiled: whether a convex backend is compiled in for it to call).
+    /// Whether it is usable in this build (for `sqp` and `bnb`, which are
+    /// always compiled: whether a convex backend is compiled in for them to call).
     pub fn is_compiled(self) -> bool {
         match self {
             BackendId::Clarabel => cfg!(feature = "clarabel"),
             BackendId::Osqp => cfg!(feature = "osqp"),
-            BackendId::Sqp => convex_backend_id().is_some(),
+            BackendId::Sqp | BackendId::Bnb => convex_backend_id().is_some(),
         }
     }
 }
@@ -95,6 +101,7 @@ pub fn backend(id: BackendId) -> Result<Box<dyn Solver>, SolveError> {
         #[cfg(feature = "osqp")]
         BackendId::Osqp => Ok(Box::new(osqp::OsqpSolver)),
         BackendId::Sqp => Ok(Box::new(Sqp::new(convex_inner(id)?))),
+        BackendId::Bnb => Ok(Box::new(BranchAndBound::new(convex_inner(id)?))),
         #[allow(unreachable_patterns)]
         other => Err(not_compiled(other)),
     }
@@ -130,16 +137,12 @@ pub fn convex_backend_id() -> Option<BackendId> {
 /// has no quadratic constraints).
 pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let attrs = problem.attributes();
-    for (attr, wants) in [
-        (Attribute::BinaryVariables, "bnb"),
-        (Attribute::Complementarity, "bnb"),
-        (Attribute::Indicators, "bnb"),
-    ] {
-        if attrs.contains(attr) {
-            return Err(SolveError::UnknownBackend(format!(
-                "{wants} (needed for {attr}) is not available yet"
-            )));
-        }
+    let discrete = [Attribute::BinaryVariables, Attribute::Complementarity, Attribute::Indicators];
+    if discrete.iter().any(|a| attrs.contains(*a)) {
+        return match convex_backend_id() {
+            Some(_) => Ok(BackendId::Bnb),
+            None => Err(no_convex_backend(BackendId::Bnb)),
+        };
     }
     if attrs.contains(Attribute::NonconvexQuadraticConstraints) {
         return match convex_backend_id() {

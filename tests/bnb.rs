@@ -1,0 +1,295 @@
+//! Branch and bound against brute-force enumeration on random small convex
+//! MIQPs (binaries, complementarity pairs, indicators), limits and statuses.
+#![cfg(feature = "clarabel")]
+
+use std::time::Duration;
+
+use modeplan::backends::{self, BackendId};
+use modeplan::ir::{LinExpr, Problem, VarId};
+use modeplan::solver::{Settings, Solution, Status};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A random convex MIQP: `nc` continuous variables in [-4, 4] then `nb`
+/// binaries; cost `sum_k (F_k x - h_k)^2 + q'x`; rows `a'x <= b` feasible
+/// at a random point; complementarity pairs on continuous variables
+/// (`x_i + 4 ⊥ 4 - x_j`); indicators `z_k = 1 ⇒ a'x <= b`.
+struct Data {
+    nc: usize,
+    nb: usize,
+    f: Vec<(Vec<f64>, f64)>,
+    q: Vec<f64>,
+    rows: Vec<(Vec<f64>, f64)>,
+    comps: Vec<(usize, usize)>,
+    inds: Vec<(usize, Vec<f64>, f64)>,
+}
+
+fn random_data(rng: &mut ChaCha8Rng, nb: usize, ncomp: usize, nind: usize) -> Data {
+    let nc = rng.random_range(2..=4);
+    let n = nc + nb;
+    let f = (0..n)
+        .map(|_| {
+            (
+                (0..n).map(|_| rng.random_range(-1.0..1.0)).collect(),
+                rng.random_range(-2.0..2.0),
+            )
+        })
+        .collect();
+    let q = (0..n).map(|_| rng.random_range(-3.0..3.0)).collect();
+    let point: Vec<f64> = (0..n)
+        .map(|i| {
+            if i < nc {
+                rng.random_range(-2.0..2.0)
+            } else {
+                f64::from(rng.random_range(0..2u8))
+            }
+        })
+        .collect();
+    let rows = (0..rng.random_range(1..=4))
+        .map(|_| {
+            let a: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let ax: f64 = a.iter().zip(&point).map(|(a, x)| a * x).sum();
+            (a, ax + rng.random_range(0.0..0.5))
+        })
+        .collect();
+    let comps = (0..ncomp)
+        .map(|_| (rng.random_range(0..nc), rng.random_range(0..nc)))
+        .collect();
+    let inds = (0..nind)
+        .map(|_| {
+            let a: Vec<f64> = (0..nc).map(|_| rng.random_range(-1.0..1.0)).collect();
+            (rng.random_range(0..nb), a, rng.random_range(-1.0..0.5))
+        })
+        .collect();
+    Data {
+        nc,
+        nb,
+        f,
+        q,
+        rows,
+        comps,
+        inds,
+    }
+}
+
+/// The MIQP, or with every binary fixed (`bits`) and every pair branched
+/// (`sides[k]`: `f = 0` when true), the continuous QP of one leaf.
+fn build(d: &Data, bits: Option<u32>, sides: Option<u32>) -> Problem {
+    let mut p = Problem::new();
+    let mut v: Vec<VarId> = (0..d.nc).map(|_| p.add_var("", -4.0, 4.0)).collect();
+    for b in 0..d.nb {
+        v.push(match bits {
+            None => p.add_binary(""),
+            Some(bits) => {
+                let val = f64::from((bits >> b) & 1);
+                p.add_var("", val, val)
+            }
+        });
+    }
+    let lin = |a: &[f64]| LinExpr::from_terms(a.iter().enumerate().map(|(i, &c)| (v[i], c)));
+    for (row, h) in &d.f {
+        p.add_squared_cost(&(lin(row) - *h), 1.0);
+    }
+    p.add_linear_objective(&lin(&d.q));
+    for (a, b) in &d.rows {
+        p.add_constraint(lin(a).le(*b));
+    }
+    for (k, &(i, j)) in d.comps.iter().enumerate() {
+        let (f, g) = (v[i] + 4.0, LinExpr::constant(4.0) - v[j]);
+        match sides {
+            None => {
+                p.add_complementarity(&f, &g);
+            }
+            Some(s) => {
+                let (zero, other) = if (s >> k) & 1 == 1 { (f, g) } else { (g, f) };
+                p.add_constraint(zero.eq(0.0));
+                p.add_constraint(other.ge(0.0));
+            }
+        }
+    }
+    for (z, a, b) in &d.inds {
+        match bits {
+            None => {
+                p.add_indicator(v[d.nc + z], true, lin(a).le(*b));
+            }
+            Some(bits) if (bits >> z) & 1 == 1 => {
+                p.add_constraint(lin(a).le(*b));
+            }
+            Some(_) => {}
+        }
+    }
+    p
+}
+
+/// The optimum by enumerating every binary assignment and pair side.
+fn brute_force(d: &Data) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for bits in 0..(1u32 << d.nb) {
+        for sides in 0..(1u32 << d.comps.len()) {
+            let sol = backends::solve_with(
+                BackendId::Clarabel,
+                &build(d, Some(bits), Some(sides)),
+                &settings(),
+                None,
+            )
+            .unwrap();
+            match sol.status {
+                Status::Optimal | Status::AlmostOptimal => {
+                    best = Some(best.map_or(sol.objective, |b: f64| b.min(sol.objective)));
+                }
+                Status::PrimalInfeasible => {}
+                other => panic!("leaf QP: {other}"),
+            }
+        }
+    }
+    best
+}
+
+fn settings() -> Settings {
+    Settings {
+        mip_gap_abs: 1e-7,
+        mip_gap_rel: 1e-7,
+        ..Settings::default()
+    }
+}
+
+fn bnb(p: &Problem, s: &Settings) -> Solution {
+    backends::solve_with(BackendId::Bnb, p, s, None).unwrap()
+}
+
+fn check_against_brute_force(d: &Data) -> usize {
+    let p = build(d, None, None);
+    let sol = bnb(&p, &settings());
+    match brute_force(d) {
+        Some(best) => {
+            assert_eq!(sol.status, Status::Optimal, "brute force {best}: {sol:?}");
+            let tol = 1e-6 * (1.0 + best.abs());
+            assert!(
+                (sol.objective - best).abs() <= tol,
+                "bnb {} vs brute force {best}",
+                sol.objective
+            );
+            assert!(
+                p.max_violation(&sol.x) <= 1e-6,
+                "violation {}",
+                p.max_violation(&sol.x)
+            );
+            let bound = sol.bound.unwrap();
+            assert!(
+                bound <= sol.objective + 1e-9 && bound >= best - tol,
+                "bound {bound}"
+            );
+        }
+        None => assert_eq!(sol.status, Status::PrimalInfeasible, "{sol:?}"),
+    }
+    sol.iterations
+}
+
+#[test]
+fn random_miqps_match_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut by_size: Vec<(usize, usize)> = Vec::new();
+    for case in 0..60 {
+        let nb = 1 + case % 12;
+        let d = random_data(&mut rng, nb, 0, 0);
+        by_size.push((nb, check_against_brute_force(&d)));
+    }
+    for nb in [4, 8, 12] {
+        let nodes: Vec<usize> = by_size
+            .iter()
+            .filter(|(b, _)| *b == nb)
+            .map(|(_, n)| *n)
+            .collect();
+        println!("{nb} binaries: nodes {nodes:?} (2^{nb} = {} leaves)", 1 << nb);
+    }
+}
+
+#[test]
+fn random_complementarity_and_indicator_problems_match_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for case in 0..20 {
+        let nb = 1 + case % 5;
+        let d = random_data(&mut rng, nb, 1 + case % 3, 1 + case % 3);
+        check_against_brute_force(&d);
+    }
+}
+
+#[test]
+fn node_limit_returns_incumbent_and_bound() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let d = random_data(&mut rng, 12, 0, 0);
+    let best = brute_force(&d).unwrap();
+    let p = build(&d, None, None);
+    let full = bnb(&p, &settings());
+    assert!(
+        full.iterations > 3,
+        "needs more than the limit: {}",
+        full.iterations
+    );
+    let s = Settings {
+        node_limit: 3,
+        ..settings()
+    };
+    let sol = bnb(&p, &s);
+    assert_eq!(sol.status, Status::NodeLimit);
+    assert!(sol.iterations <= 3);
+    let bound = sol.bound.unwrap();
+    assert!(bound <= best + 1e-6, "bound {bound} above the optimum {best}");
+    if !sol.x.is_empty() {
+        assert!(sol.objective >= best - 1e-6 && p.max_violation(&sol.x) <= 1e-6);
+        assert!(bound <= sol.objective);
+    }
+    let t = Settings {
+        time_limit: Some(Duration::ZERO),
+        ..settings()
+    };
+    assert_eq!(bnb(&p, &t).status, Status::TimeLimit);
+}
+
+#[test]
+fn infeasible_and_unbounded() {
+    let mut p = Problem::new();
+    let a = p.add_binary("a");
+    let b = p.add_binary("b");
+    p.add_constraint((a + b).eq(1.5));
+    let sol = backends::solve(&p).unwrap();
+    assert_eq!((sol.backend, sol.status), ("bnb", Status::PrimalInfeasible));
+    let mut p = Problem::new();
+    let z = p.add_binary("z");
+    let x = p.add_free_var();
+    p.add_linear_objective(&(LinExpr::from(x) + z));
+    assert_eq!(bnb(&p, &settings()).status, Status::DualInfeasible);
+}
+
+#[test]
+fn chooser_picks_bnb_for_discrete_attributes() {
+    let mut p = Problem::new();
+    let x = p.add_free_var();
+    let y = p.add_free_var();
+    p.add_complementarity(&LinExpr::from(x), &LinExpr::from(y));
+    assert_eq!(backends::choose(&p).unwrap(), BackendId::Bnb);
+    let mut p = Problem::new();
+    let z = p.add_binary("z");
+    let x = p.add_var("x", -1.0, 1.0);
+    p.add_indicator(z, true, LinExpr::from(x).ge(0.5));
+    assert_eq!(backends::choose(&p).unwrap(), BackendId::Bnb);
+}
+
+/// Node counts on larger random problems (no brute force): how it scales.
+#[test]
+fn scaling_node_counts() {
+    let mut rng = ChaCha8Rng::seed_from_u64(19);
+    for nb in [12, 16, 20] {
+        let mut counts = Vec::new();
+        for _ in 0..3 {
+            let d = random_data(&mut rng, nb, 0, 0);
+            let sol = bnb(&build(&d, None, None), &settings());
+            assert!(
+                matches!(sol.status, Status::Optimal | Status::PrimalInfeasible),
+                "{sol:?}"
+            );
+            counts.push(sol.iterations);
+        }
+        println!("{nb} binaries: nodes {counts:?}");
+    }
+}
