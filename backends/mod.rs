@@ -15,6 +15,11 @@ mod clarabel;
 mod kkt;
 #[cfg(feature = "osqp")]
 mod osqp;
+mod bnb;
+mod sqp;
+
+pub use bnb::{BnbOptions, BranchAndBound};
+pub use sqp::{Sqp, SqpOptions};
 
 /// Every backend modeplan knows, compiled in or not.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -26,11 +31,18 @@ pub enum BackendId {
     Clarabel,
     /// ADMM for convex QPs, via the osqp crate (needs cmake).
     Osqp,
+    /// Sequential QP (trust region, l1 merit) for non-convex quadratic
+    /// constraints, over the convex backend ([`convex_backend_id`]).
+    Sqp,
+    /// Branch and bound over binaries, complementarity pairs and
+    /// indicators, relaxations by the convex backend ([`convex_backend_id`]).
+    Bnb,
 }
 
 impl BackendId {
     /// Every backend, in the chooser's order of preference.
-    pub const ALL: [BackendId; 3] = [BackendId::Kkt, BackendId::Clarabel, BackendId::Osqp];
+    pub const ALL: [BackendId; 5] =
+        [BackendId::Kkt, BackendId::Clarabel, BackendId::Osqp, BackendId::Sqp, BackendId::Bnb];
 
     /// The backend's name as used on the command line.
     pub fn name(self) -> &'static str {
@@ -38,6 +50,8 @@ impl BackendId {
             BackendId::Kkt => "kkt",
             BackendId::Clarabel => "clarabel",
             BackendId::Osqp => "osqp",
+            BackendId::Sqp => "sqp",
+            BackendId::Bnb => "bnb",
         }
     }
 
@@ -47,15 +61,18 @@ impl BackendId {
             BackendId::Kkt => None,
             BackendId::Clarabel => Some("clarabel"),
             BackendId::Osqp => Some("osqp"),
+            BackendId::Sqp | BackendId::Bnb => None,
         }
     }
 
-    /// Whether it is compiled into this build.
+    /// Whether it is usable in this build (for `sqp` and `bnb`, which are
+    /// always compiled: whether a convex backend is compiled in for them to call).
     pub fn is_compiled(self) -> bool {
         match self {
             BackendId::Kkt => true,
             BackendId::Clarabel => cfg!(feature = "clarabel"),
             BackendId::Osqp => cfg!(feature = "osqp"),
+            BackendId::Sqp | BackendId::Bnb => convex_backend_id().is_some(),
         }
     }
 }
@@ -91,8 +108,26 @@ pub fn backend(id: BackendId) -> Result<Box<dyn Solver>, SolveError> {
         BackendId::Clarabel => Ok(Box::new(clarabel::ClarabelSolver)),
         #[cfg(feature = "osqp")]
         BackendId::Osqp => Ok(Box::new(osqp::OsqpSolver)),
+        BackendId::Sqp => Ok(Box::new(Sqp::new(convex_inner(id)?))),
+        BackendId::Bnb => Ok(Box::new(BranchAndBound::new(convex_inner(id)?))),
         #[allow(unreachable_patterns)]
         other => Err(not_compiled(other)),
+    }
+}
+
+/// The convex backend that `sqp` and `bnb` call, or a typed error naming
+/// the feature that would provide one.
+fn convex_inner(outer: BackendId) -> Result<Box<dyn Solver>, SolveError> {
+    match convex_backend_id() {
+        Some(id) => backend(id),
+        None => Err(no_convex_backend(outer)),
+    }
+}
+
+fn no_convex_backend(outer: BackendId) -> SolveError {
+    SolveError::NotCompiled {
+        backend: outer.name(),
+        feature: "clarabel",
     }
 }
 
@@ -104,25 +139,28 @@ pub fn convex_backend_id() -> Option<BackendId> {
         .find(|b| b.is_compiled())
 }
 
-/// Picks a backend from the problem's attributes: equality-constrained QPs
-/// go to kkt, other convex problems to clarabel (else osqp when it has no
-/// quadratic constraints).
+/// Picks a backend from the problem's attributes: equality-constrained
+/// QPs go to `kkt`; binaries,
+/// complementarity or indicators go to `bnb`; non-convex quadratic
+/// constraints to `sqp`; convex problems to clarabel (else osqp when it
+/// has no quadratic constraints).
 pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let attrs = problem.attributes();
     if attrs.is_subset(&Attributes::of(&[Attribute::QuadraticCost, Attribute::LinearEqualities])) {
         return Ok(BackendId::Kkt);
     }
-    for (attr, wants) in [
-        (Attribute::BinaryVariables, "bnb"),
-        (Attribute::Complementarity, "bnb"),
-        (Attribute::Indicators, "bnb"),
-        (Attribute::NonconvexQuadraticConstraints, "sqp"),
-    ] {
-        if attrs.contains(attr) {
-            return Err(SolveError::UnknownBackend(format!(
-                "{wants} (needed for {attr}) is not available yet"
-            )));
-        }
+    let discrete = [Attribute::BinaryVariables, Attribute::Complementarity, Attribute::Indicators];
+    if discrete.iter().any(|a| attrs.contains(*a)) {
+        return match convex_backend_id() {
+            Some(_) => Ok(BackendId::Bnb),
+            None => Err(no_convex_backend(BackendId::Bnb)),
+        };
+    }
+    if attrs.contains(Attribute::NonconvexQuadraticConstraints) {
+        return match convex_backend_id() {
+            Some(_) => Ok(BackendId::Sqp),
+            None => Err(no_convex_backend(BackendId::Sqp)),
+        };
     }
     let candidates: &[BackendId] = if attrs.contains(Attribute::ConvexQuadraticConstraints) {
         &[BackendId::Clarabel]
