@@ -16,7 +16,7 @@
 //! - two blocks (`k = 13`): `0..4` gripper, `4..8` orange block
 //!   (`orange_x, orange_y, orange_vx, orange_vy`), `8..12` pink block, `12 grasp`.
 //!
-//! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 5 substeps.
+//! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 3 substeps.
 //!
 //! Control: `[vx, vy, g]`: move the gripper by `(vx, vy)` during the step
 //! (`|v| ≤ 0.3` m per step), then set the grasp signal `g ∈ [0, 1]`
@@ -43,7 +43,7 @@ use super::{EnvError, Outcome};
 /// Step duration (s).
 pub const DT: f64 = 0.1;
 /// Physics substeps per step.
-pub const SUBSTEPS: usize = 5;
+pub const SUBSTEPS: usize = 3;
 /// Block side (m).
 pub const BLOCK: f64 = 0.1;
 /// Gripper half width and height (m).

@@ -360,8 +360,9 @@ impl World for PickWorld {
             if self.joint.is_some() || self.block_between_fingers() {
                 open = open.max(2.0 * BLOCK_HALF);
             }
+            let moved = open != self.opening;
             self.opening = open;
-            for (k, side) in [(0, -1.0), (1, 1.0)] {
+            for (k, side) in [(0, -1.0), (1, 1.0)].into_iter().filter(|_| moved) {
                 if let Some(c) = self.phys.colliders.get_mut(self.fingers[k]) {
                     c.set_translation_wrt_parent(Vector::new(0.0, finger_y(open, side), 0.0));
                 }
