@@ -316,3 +316,32 @@ fn renders_png() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn expert_trajectories_satisfy_the_hand_coded_collision_constraints() {
+    use modeplan::io::problem::Obstacle;
+    for task in [Task::PickObstacle, Task::Block2dStack] {
+        for seed in 0..20 {
+            let trial = sample_trial(task, seed).unwrap();
+            assert!(!trial.problem.obstacles.is_empty());
+            let roll = expert_rollout(&trial).unwrap();
+            for (t, row) in roll.states.iter().enumerate() {
+                for o in &trial.problem.obstacles {
+                    let Obstacle::Box {
+                        features,
+                        center,
+                        half_extents,
+                    } = o
+                    else {
+                        panic!("boxes only")
+                    };
+                    let outside = features
+                        .iter()
+                        .zip(center.iter().zip(half_extents))
+                        .any(|(&f, (c, h))| (row[f] - c).abs() >= *h);
+                    assert!(outside, "{} seed {seed} row {t} in {o:?}", task.name());
+                }
+            }
+        }
+    }
+}

@@ -190,14 +190,16 @@ impl PickScene {
     }
 
     /// Execute a plan as a position controller: step `t` targets the plan's
-    /// gripper position and opening of row `t + 1`. Score 1 when the block
+    /// gripper position and opening of row `t + 1` (clamped to the workspace
+    /// and the finger range). Score 1 when the block
     /// ends inside the mat (and the gripper never hit the obstacle).
     pub fn execute(&self, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
         check_rows(plan, HORIZON, 7)?;
         let mut w = PickWorld::new(self);
         let mut states = vec![w.observe()];
         for row in &plan[1..] {
-            let c = [row[0], row[1], row[2], row[6].clamp(0.0, MAX_OPENING)];
+            let c = [row[0], row[1], row[2], row[6]];
+            let c: [f64; 4] = std::array::from_fn(|i| c[i].clamp(BOUNDS[i].0, BOUNDS[i].1));
             w.step(&c)?;
             states.push(w.observe());
         }
