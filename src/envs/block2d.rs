@@ -151,6 +151,36 @@ impl Block2dScene {
         }
     }
 
+    /// Check the scene: finite coordinates, one block (pick, push) or two
+    /// (stack).
+    pub fn check(&self) -> Result<(), EnvError> {
+        let want = if self.kind == Block2dKind::Stack {
+            2
+        } else {
+            1
+        };
+        if self.blocks.len() != want {
+            return Err(EnvError::InvalidArgument(format!(
+                "{:?} scene needs {want} blocks, has {}",
+                self.kind,
+                self.blocks.len()
+            )));
+        }
+        let mut all = self.gripper.iter().chain(self.blocks.iter().flatten());
+        let extra = self.goal.iter().flatten().chain(
+            self.overhang
+                .iter()
+                .flat_map(|(c, h)| c.iter().chain(h.iter())),
+        );
+        if all.all(|v| v.is_finite()) && extra.clone().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(EnvError::InvalidArgument(
+                "2-D scene has a non-finite coordinate".into(),
+            ))
+        }
+    }
+
     /// Number of features.
     pub fn k(&self) -> usize {
         4 * (1 + self.blocks.len()) + 1
@@ -264,6 +294,7 @@ impl Block2dScene {
     /// `v_t` (saturated at [`MAX_SPEED`]) and then sets the grasp signal of
     /// row `t + 1` (thresholded at 0.5).
     pub fn execute(&self, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
+        self.check()?;
         let (n, g) = (self.horizon(), self.grasp_index());
         check_rows(plan, n, self.k())?;
         let mut w = Block2dWorld::new(self);

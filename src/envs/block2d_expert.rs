@@ -74,6 +74,7 @@ fn push_x(block_x: f64) -> f64 {
 
 /// The expert of a scene's task (`Stack`: push then pick).
 pub fn expert(scene: &Block2dScene, kind: Block2dKind) -> Result<Rollout, EnvError> {
+    scene.check()?;
     match kind {
         Block2dKind::Pick => pick(scene),
         Block2dKind::Push => push(scene),
@@ -109,6 +110,7 @@ fn push(scene: &Block2dScene) -> Result<Rollout, EnvError> {
 /// Combined expert for `block2d-stack`: slide under the overhang, push the
 /// orange block out, move on top of it, grasp, and carry it onto the pink one.
 pub fn push_then_pick(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    scene.check()?;
     let mut r = Runner::new(scene);
     let o = r.world.block(0);
     let s = r.grip();
@@ -141,6 +143,7 @@ pub fn push_then_pick(scene: &Block2dScene) -> Result<Rollout, EnvError> {
 /// Pick-only expert on the stacking scene: straight to the top of the
 /// orange block (through the overhang), grasp, carry onto the pink block.
 pub fn pick_only(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    scene.check()?;
     let mut r = Runner::new(scene);
     let (o, p) = (r.world.block(0), r.world.block(1));
     r.go(&[[o[0], BLOCK + 0.05], [o[0], BLOCK]], 19, 1.0)?;
@@ -161,6 +164,7 @@ pub fn pick_only(scene: &Block2dScene) -> Result<Rollout, EnvError> {
 /// Push-only expert on the stacking scene: push the orange block along the
 /// floor until it touches the pink one.
 pub fn push_only(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+    scene.check()?;
     let mut r = Runner::new(scene);
     let (o, p) = (r.world.block(0), r.world.block(1));
     let s = r.grip();

@@ -181,6 +181,21 @@ impl PickScene {
         }
     }
 
+    /// Check that every coordinate of the scene is finite.
+    pub fn check(&self) -> Result<(), EnvError> {
+        let all = self.start.iter().chain(&self.block).chain(&self.mat);
+        if all
+            .chain(self.obstacle.iter().flatten())
+            .all(|v| v.is_finite())
+        {
+            Ok(())
+        } else {
+            Err(EnvError::InvalidArgument(
+                "pick scene has a non-finite coordinate".into(),
+            ))
+        }
+    }
+
     /// Whether the block centre is inside the mat square and resting on the table.
     pub fn on_mat(&self, block: &[f64]) -> bool {
         block.len() >= 3
@@ -194,6 +209,7 @@ impl PickScene {
     /// and the finger range). Score 1 when the block
     /// ends inside the mat (and the gripper never hit the obstacle).
     pub fn execute(&self, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
+        self.check()?;
         check_rows(plan, HORIZON, 7)?;
         let mut w = PickWorld::new(self);
         let mut states = vec![w.observe()];

@@ -3,7 +3,7 @@
 //! the fingers, move back to the start. In `pick-obstacle` the transfer and
 //! return go over the obstacle.
 use super::common::{waypoint_path, World};
-use super::pick::{PickScene, PickWorld, BLOCK_HALF, HORIZON, MAX_OPENING, OBSTACLE_HALF};
+use super::pick::{PickScene, PickWorld, BLOCK_HALF, MAX_OPENING, OBSTACLE_HALF};
 use super::{EnvError, Rollout};
 
 /// Steps of the five phases (sum `HORIZON - 1`).
@@ -14,6 +14,7 @@ const CLOSED: f64 = 2.0 * BLOCK_HALF;
 /// Run the expert on a scene; the switch times are the first steps of
 /// phases 2..5.
 pub fn expert(scene: &PickScene) -> Result<Rollout, EnvError> {
+    scene.check()?;
     let (s, b, m) = (scene.start, scene.block, scene.mat);
     let travel = match scene.obstacle {
         Some(c) => c[2] + OBSTACLE_HALF[2] + BLOCK_HALF + 0.06,
@@ -58,7 +59,6 @@ pub fn expert(scene: &PickScene) -> Result<Rollout, EnvError> {
             t += 1;
         }
     }
-    debug_assert_eq!(states.len(), HORIZON);
     Ok(Rollout {
         states,
         switch_times,

@@ -126,6 +126,13 @@ fn square(c: (f64, f64), h: (f64, f64), color: RGBColor, filled: bool) -> Item {
 
 /// Draw a trial and a trajectory through it (e.g. an executed plan) to a PNG.
 pub fn render_png(trial: &Trial, states: &[Vec<f64>], path: &Path) -> Result<(), EnvError> {
+    let k = trial.problem.initial.len();
+    if let Some((row, r)) = states.iter().enumerate().find(|(_, r)| r.len() != k) {
+        return Err(EnvError::InvalidState {
+            row,
+            reason: format!("{} numbers, expected {k}", r.len()),
+        });
+    }
     register();
     let root = BitMapBackend::new(path, (1100, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
