@@ -345,3 +345,16 @@ fn expert_trajectories_satisfy_the_hand_coded_collision_constraints() {
         }
     }
 }
+
+#[test]
+fn demos_serialise_in_the_file_format() {
+    let set = make_demos("block2d-push", 2, 5).unwrap();
+    let json = serde_json::to_value(&set).unwrap();
+    assert_eq!(json["format"], "modeplan.demos/1");
+    assert_eq!(json["cost"]["squared"], serde_json::json!([2, 3]));
+    assert_eq!(json["demos"][0]["goals"][0]["t"], -1);
+    assert!(json["demos"][0]["expert_switch_times"].is_array());
+    let pick = serde_json::to_value(make_demos("pick", 1, 5).unwrap()).unwrap();
+    assert_eq!(pick["cost"]["differences"], serde_json::json!([0, 1, 2]));
+    assert_eq!(pick["demos"][0]["goals"].as_array().unwrap().len(), 2);
+}
