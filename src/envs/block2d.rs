@@ -16,7 +16,8 @@
 //! - two blocks (`k = 13`): `0..4` gripper, `4..8` orange block
 //!   (`orange_x, orange_y, orange_vx, orange_vy`), `8..12` pink block, `12 grasp`.
 //!
-//! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 3 substeps.
+//! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 3 substeps of 2
+//! solver iterations each (enough for these slow contacts, and fast).
 //!
 //! Control: `[vx, vy, g]`: move the gripper by `(vx, vy)` during the step
 //! (`|v| ≤ 0.3` m per step), then set the grasp signal `g ∈ [0, 1]`
@@ -340,6 +341,7 @@ impl Block2dWorld {
         ip.dt = (DT / SUBSTEPS as f64) as f32;
         ip.length_unit = 0.2;
         ip.normalized_prediction_distance = 0.1 / 0.2;
+        ip.num_solver_iterations = 2;
         phys.insert(
             RigidBodyBuilder::fixed().translation(v2(0.6, -0.5)),
             ColliderBuilder::cuboid(5.0, 0.5).friction(0.6),
