@@ -316,3 +316,45 @@ fn renders_png() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn expert_trajectories_satisfy_the_hand_coded_collision_constraints() {
+    use modeplan::io::problem::Obstacle;
+    for task in [Task::PickObstacle, Task::Block2dStack] {
+        for seed in 0..20 {
+            let trial = sample_trial(task, seed).unwrap();
+            assert!(!trial.problem.obstacles.is_empty());
+            let roll = expert_rollout(&trial).unwrap();
+            for (t, row) in roll.states.iter().enumerate() {
+                for o in &trial.problem.obstacles {
+                    let Obstacle::Box {
+                        features,
+                        center,
+                        half_extents,
+                    } = o
+                    else {
+                        panic!("boxes only")
+                    };
+                    let outside = features
+                        .iter()
+                        .zip(center.iter().zip(half_extents))
+                        .any(|(&f, (c, h))| (row[f] - c).abs() >= *h);
+                    assert!(outside, "{} seed {seed} row {t} in {o:?}", task.name());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn demos_serialise_in_the_file_format() {
+    let set = make_demos("block2d-push", 2, 5).unwrap();
+    let json = serde_json::to_value(&set).unwrap();
+    assert_eq!(json["format"], "modeplan.demos/1");
+    assert_eq!(json["cost"]["squared"], serde_json::json!([2, 3]));
+    assert_eq!(json["demos"][0]["goals"][0]["t"], -1);
+    assert!(json["demos"][0]["expert_switch_times"].is_array());
+    let pick = serde_json::to_value(make_demos("pick", 1, 5).unwrap()).unwrap();
+    assert_eq!(pick["cost"]["differences"], serde_json::json!([0, 1, 2]));
+    assert_eq!(pick["demos"][0]["goals"].as_array().unwrap().len(), 2);
+}

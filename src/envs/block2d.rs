@@ -16,7 +16,8 @@
 //! - two blocks (`k = 13`): `0..4` gripper, `4..8` orange block
 //!   (`orange_x, orange_y, orange_vx, orange_vy`), `8..12` pink block, `12 grasp`.
 //!
-//! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 5 substeps.
+//! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 3 substeps of 2
+//! solver iterations each (enough for these slow contacts, and fast).
 //!
 //! Control: `[vx, vy, g]`: move the gripper by `(vx, vy)` during the step
 //! (`|v| ≤ 0.3` m per step), then set the grasp signal `g ∈ [0, 1]`
@@ -43,7 +44,7 @@ use super::{EnvError, Outcome};
 /// Step duration (s).
 pub const DT: f64 = 0.1;
 /// Physics substeps per step.
-pub const SUBSTEPS: usize = 5;
+pub const SUBSTEPS: usize = 3;
 /// Block side (m).
 pub const BLOCK: f64 = 0.1;
 /// Gripper half width and height (m).
@@ -148,6 +149,36 @@ impl Block2dScene {
                     overhang: Some(OVERHANG),
                 }
             }
+        }
+    }
+
+    /// Check the scene: finite coordinates, one block (pick, push) or two
+    /// (stack).
+    pub fn check(&self) -> Result<(), EnvError> {
+        let want = if self.kind == Block2dKind::Stack {
+            2
+        } else {
+            1
+        };
+        if self.blocks.len() != want {
+            return Err(EnvError::InvalidArgument(format!(
+                "{:?} scene needs {want} blocks, has {}",
+                self.kind,
+                self.blocks.len()
+            )));
+        }
+        let mut all = self.gripper.iter().chain(self.blocks.iter().flatten());
+        let extra = self.goal.iter().flatten().chain(
+            self.overhang
+                .iter()
+                .flat_map(|(c, h)| c.iter().chain(h.iter())),
+        );
+        if all.all(|v| v.is_finite()) && extra.clone().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(EnvError::InvalidArgument(
+                "2-D scene has a non-finite coordinate".into(),
+            ))
         }
     }
 
@@ -264,6 +295,7 @@ impl Block2dScene {
     /// `v_t` (saturated at [`MAX_SPEED`]) and then sets the grasp signal of
     /// row `t + 1` (thresholded at 0.5).
     pub fn execute(&self, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
+        self.check()?;
         let (n, g) = (self.horizon(), self.grasp_index());
         check_rows(plan, n, self.k())?;
         let mut w = Block2dWorld::new(self);
@@ -309,6 +341,7 @@ impl Block2dWorld {
         ip.dt = (DT / SUBSTEPS as f64) as f32;
         ip.length_unit = 0.2;
         ip.normalized_prediction_distance = 0.1 / 0.2;
+        ip.num_solver_iterations = 2;
         phys.insert(
             RigidBodyBuilder::fixed().translation(v2(0.6, -0.5)),
             ColliderBuilder::cuboid(5.0, 0.5).friction(0.6),

@@ -181,6 +181,21 @@ impl PickScene {
         }
     }
 
+    /// Check that every coordinate of the scene is finite.
+    pub fn check(&self) -> Result<(), EnvError> {
+        let all = self.start.iter().chain(&self.block).chain(&self.mat);
+        if all
+            .chain(self.obstacle.iter().flatten())
+            .all(|v| v.is_finite())
+        {
+            Ok(())
+        } else {
+            Err(EnvError::InvalidArgument(
+                "pick scene has a non-finite coordinate".into(),
+            ))
+        }
+    }
+
     /// Whether the block centre is inside the mat square and resting on the table.
     pub fn on_mat(&self, block: &[f64]) -> bool {
         block.len() >= 3
@@ -190,14 +205,17 @@ impl PickScene {
     }
 
     /// Execute a plan as a position controller: step `t` targets the plan's
-    /// gripper position and opening of row `t + 1`. Score 1 when the block
+    /// gripper position and opening of row `t + 1` (clamped to the workspace
+    /// and the finger range). Score 1 when the block
     /// ends inside the mat (and the gripper never hit the obstacle).
     pub fn execute(&self, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
+        self.check()?;
         check_rows(plan, HORIZON, 7)?;
         let mut w = PickWorld::new(self);
         let mut states = vec![w.observe()];
         for row in &plan[1..] {
-            let c = [row[0], row[1], row[2], row[6].clamp(0.0, MAX_OPENING)];
+            let c = [row[0], row[1], row[2], row[6]];
+            let c: [f64; 4] = std::array::from_fn(|i| c[i].clamp(BOUNDS[i].0, BOUNDS[i].1));
             w.step(&c)?;
             states.push(w.observe());
         }
@@ -360,8 +378,9 @@ impl World for PickWorld {
             if self.joint.is_some() || self.block_between_fingers() {
                 open = open.max(2.0 * BLOCK_HALF);
             }
+            let moved = open != self.opening;
             self.opening = open;
-            for (k, side) in [(0, -1.0), (1, 1.0)] {
+            for (k, side) in [(0, -1.0), (1, 1.0)].into_iter().filter(|_| moved) {
                 if let Some(c) = self.phys.colliders.get_mut(self.fingers[k]) {
                     c.set_translation_wrt_parent(Vector::new(0.0, finger_y(open, side), 0.0));
                 }

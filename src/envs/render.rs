@@ -1,7 +1,6 @@
 //! PNG pictures of trials (like the paper's figures 1 and 6): top and side
 //! views with the trajectory, blocks, goals and obstacles.
 use std::path::Path;
-use std::sync::Once;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -11,17 +10,8 @@ use super::pick::{PickScene, BLOCK_HALF, MAT_HALF, OBSTACLE_HALF};
 use super::reach::{ReachScene, TOLERANCE};
 use super::{EnvError, Scene, Trial};
 
-static FONT: Once = Once::new();
-
 fn register() {
-    FONT.call_once(|| {
-        // The embedded font always parses; a failure only loses text.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!("../../assets/DejaVuSans.ttf"),
-        );
-    });
+    crate::plot::register_font();
 }
 
 const ORANGE: RGBColor = RGBColor(240, 140, 30);
@@ -126,6 +116,13 @@ fn square(c: (f64, f64), h: (f64, f64), color: RGBColor, filled: bool) -> Item {
 
 /// Draw a trial and a trajectory through it (e.g. an executed plan) to a PNG.
 pub fn render_png(trial: &Trial, states: &[Vec<f64>], path: &Path) -> Result<(), EnvError> {
+    let k = trial.problem.initial.len();
+    if let Some((row, r)) = states.iter().enumerate().find(|(_, r)| r.len() != k) {
+        return Err(EnvError::InvalidState {
+            row,
+            reason: format!("{} numbers, expected {k}", r.len()),
+        });
+    }
     register();
     let root = BitMapBackend::new(path, (1100, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
