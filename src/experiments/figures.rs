@@ -69,33 +69,60 @@ pub fn constraints_png(model: &ModeModel, path: &Path, title: &str) -> Result<()
     let rows: Vec<(String, Vec<f64>)> = model
         .modes
         .iter()
-        .flat_map(|m| sparse_basis(&m.w).into_iter().enumerate().map(move |(c, r)| (format!("{} #{c}", m.name), r)))
+        .flat_map(|m| {
+            sparse_basis(&m.w)
+                .into_iter()
+                .enumerate()
+                .map(move |(c, r)| (format!("{} #{c}", m.name), r))
+        })
         .collect();
     let cell = 44;
     let (w, h) = ((170 + 2 * k * cell) as u32, (120 + rows.len() * cell + 60) as u32);
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    root.draw(&Text::new(title.to_string(), (10, 10), ("sans-serif", 22))).map_err(err)?;
+    root.draw(&Text::new(title.to_string(), (10, 10), ("sans-serif", 22)))
+        .map_err(err)?;
     let x0 = 160i32;
     let y0 = 90i32;
     for (j, name) in model.features.iter().chain(model.features.iter()).enumerate() {
-        let label = if j < k { format!("{name}(t)") } else { format!("{name}(t+1)") };
+        let label = if j < k {
+            format!("{name}(t)")
+        } else {
+            format!("{name}(t+1)")
+        };
         let x = x0 + (j * cell) as i32 + 4;
-        root.draw(&Text::new(label, (x, y0 - 12), ("sans-serif", 11).into_font().transform(FontTransform::Rotate270)))
-            .map_err(err)?;
+        root.draw(&Text::new(
+            label,
+            (x, y0 - 12),
+            ("sans-serif", 11).into_font().transform(FontTransform::Rotate270),
+        ))
+        .map_err(err)?;
     }
     for (r, (name, row)) in rows.iter().enumerate() {
         let y = y0 + (r * cell) as i32;
-        root.draw(&Text::new(name.clone(), (8, y + cell as i32 / 3), ("sans-serif", 14))).map_err(err)?;
+        root.draw(&Text::new(
+            name.clone(),
+            (8, y + cell as i32 / 3),
+            ("sans-serif", 14),
+        ))
+        .map_err(err)?;
         for (j, &v) in row.iter().enumerate() {
             let x = x0 + (j * cell) as i32;
             let s = v.abs().min(1.0);
             let c = if v >= 0.0 {
                 RGBColor((255.0 * (1.0 - s)) as u8, (255.0 * (1.0 - 0.6 * s)) as u8, 255)
             } else {
-                RGBColor(255, (255.0 * (1.0 - 0.8 * s)) as u8, (255.0 * (1.0 - 0.8 * s)) as u8)
+                RGBColor(
+                    255,
+                    (255.0 * (1.0 - 0.8 * s)) as u8,
+                    (255.0 * (1.0 - 0.8 * s)) as u8,
+                )
             };
-            root.draw(&Rectangle::new([(x, y), (x + cell as i32 - 2, y + cell as i32 - 2)], c.filled())).map_err(err)?;
+            root.draw(&Rectangle::new(
+                [(x, y), (x + cell as i32 - 2, y + cell as i32 - 2)],
+                c.filled(),
+            ))
+            .map_err(err)?;
         }
     }
     root.present().map_err(err)?;
@@ -117,7 +144,10 @@ pub fn success_png(results: &Results, path: &Path) -> Result<(), ExperimentError
         })
         .collect();
     let mut chart = ChartBuilder::on(&root)
-        .caption("Success on the test tasks (executed in simulation)", ("sans-serif", 22))
+        .caption(
+            "Success on the test tasks (executed in simulation)",
+            ("sans-serif", 22),
+        )
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -141,12 +171,22 @@ pub fn success_png(results: &Results, path: &Path) -> Result<(), ExperimentError
     let blue = RGBColor(70, 110, 200);
     chart
         .draw_series(results.conditions.iter().enumerate().map(|(i, c)| {
-            Rectangle::new([(i as f64 - 0.3, 0.0), (i as f64 + 0.3, c.success)], blue.filled())
+            Rectangle::new(
+                [(i as f64 - 0.3, 0.0), (i as f64 + 0.3, c.success)],
+                blue.filled(),
+            )
         }))
         .map_err(err)?;
     chart
         .draw_series(results.conditions.iter().enumerate().map(|(i, c)| {
-            ErrorBar::new_vertical(i as f64, c.ci95[0], c.success, c.ci95[1], BLACK.stroke_width(2), 12)
+            ErrorBar::new_vertical(
+                i as f64,
+                c.ci95[0],
+                c.success,
+                c.ci95[1],
+                BLACK.stroke_width(2),
+                12,
+            )
         }))
         .map_err(err)?;
     root.present().map_err(err)?;

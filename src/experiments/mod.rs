@@ -11,7 +11,7 @@ use thiserror::Error;
 
 use crate::envs::{self, Task};
 use crate::io::demos::DemoSet;
-use crate::learn::{self, ModeConstraints, ModeModel, TrainOutcome, TrainSettings};
+use crate::learn::{self, ModeModel, TrainOutcome, TrainSettings};
 use crate::plan::{self, ObstacleForm, PlanSettings};
 use crate::segment::{self, SegmentCount, SegmentSettings};
 
@@ -100,35 +100,17 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Continuity `p_{t+1} - p_t - v_t = 0` for every feature pair named
-/// `{obj}_{axis}` / `{obj}_v{axis}` (forward velocities), as the fixed
-/// constraint the paper gives in Pick+Push.
-pub fn continuity(features: &[String]) -> ModeConstraints {
-    let k = features.len();
-    let mut w = Vec::new();
-    for (vi, name) in features.iter().enumerate() {
-        let Some((obj, axis)) = name.rsplit_once('_') else { continue };
-        let Some(ax) = axis.strip_prefix('v') else { continue };
-        let pos = format!("{obj}_{ax}");
-        if let Some(pi) = features.iter().position(|f| *f == pos) {
-            let mut row = vec![0.0; 2 * k];
-            row[pi] = 1.0;
-            row[vi] = 1.0;
-            row[k + pi] = -1.0;
-            let n = 3f64.sqrt();
-            row.iter_mut().for_each(|v| *v /= n);
-            w.push(row);
-        }
-    }
-    ModeConstraints { name: "continuity".into(), w, spectrum: None }
-}
+pub use crate::learn::continuity;
 
 /// Demonstrations of a training task, segmented (`segments`: `Some(1)` for
 /// one mode, `Some(K)` fixed, `None` automatic).
 pub fn demos(task: &str, n: usize, seed: u64, segments: Option<usize>) -> Result<DemoSet, ExperimentError> {
     let mut set = envs::make_demos(task, n, seed)?;
     match segments {
-        Some(1) => set.demos.iter_mut().for_each(|d| d.switch_times = Some(Vec::new())),
+        Some(1) => set
+            .demos
+            .iter_mut()
+            .for_each(|d| d.switch_times = Some(Vec::new())),
         _ => {
             let settings = SegmentSettings {
                 count: segments.map_or(SegmentCount::Auto, SegmentCount::Fixed),
@@ -174,7 +156,12 @@ pub fn evaluate(
                     let o = envs::execute(&trial, &p.states)?;
                     (o.score, ms, p.stats.nodes_expanded as f64, None)
                 }
-                Err(e) => (0.0, start.elapsed().as_secs_f64() * 1e3, f64::NAN, Some(format!("{s}: {e}"))),
+                Err(e) => (
+                    0.0,
+                    start.elapsed().as_secs_f64() * 1e3,
+                    f64::NAN,
+                    Some(format!("{s}: {e}")),
+                ),
             };
             if let Some(b) = progress {
                 b.inc(1);
@@ -257,7 +244,11 @@ pub struct ReproduceSettings {
 
 impl Default for ReproduceSettings {
     fn default() -> Self {
-        ReproduceSettings { trials: 100, seed: 0, progress: false }
+        ReproduceSettings {
+            trials: 100,
+            seed: 0,
+            progress: false,
+        }
     }
 }
 
@@ -281,18 +272,31 @@ pub fn train_all(seed: u64) -> Result<TrainedModels, ExperimentError> {
     let pick2d_set = demos("block2d-pick", 4, seed, None)?;
     let push2d_set = demos("block2d-push", 4, seed, None)?;
     let fixed = vec![continuity(&pick2d_set.features)];
-    let s2d = TrainSettings { fixed, ..TrainSettings::default() };
+    let s2d = TrainSettings {
+        fixed,
+        ..TrainSettings::default()
+    };
     let block2d_pick = train(&pick2d_set, &s2d)?.model;
     let block2d_push = train(&push2d_set, &s2d)?.model;
-    Ok(TrainedModels { reach, pick, block2d_pick, block2d_push })
+    Ok(TrainedModels {
+        reach,
+        pick,
+        block2d_pick,
+        block2d_push,
+    })
 }
 
 /// The conditions of the paper's figure 5, with the models each uses.
 pub fn conditions(models: &TrainedModels) -> Vec<(Task, Vec<ModeModel>)> {
-    let mut c: Vec<(Task, Vec<ModeModel>)> =
-        [1, 2, 4, 8].into_iter().map(|g| (Task::Multireach { goals: g }, vec![models.reach.clone()])).collect();
+    let mut c: Vec<(Task, Vec<ModeModel>)> = [1, 2, 4, 8]
+        .into_iter()
+        .map(|g| (Task::Multireach { goals: g }, vec![models.reach.clone()]))
+        .collect();
     c.push((Task::PickObstacle, vec![models.pick.clone()]));
-    c.push((Task::Block2dStack, vec![models.block2d_pick.clone(), models.block2d_push.clone()]));
+    c.push((
+        Task::Block2dStack,
+        vec![models.block2d_pick.clone(), models.block2d_push.clone()],
+    ));
     c
 }
 

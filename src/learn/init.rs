@@ -43,7 +43,11 @@ pub fn choose_count(ascending: &[f64], fixed: usize) -> usize {
         return 1;
     }
     let top = ascending[n - 1];
-    ascending[..n].iter().filter(|&&s| s < NULL_REL * top).count().clamp(1, n.max(1))
+    ascending[..n]
+        .iter()
+        .filter(|&&s| s < NULL_REL * top)
+        .count()
+        .clamp(1, n.max(1))
 }
 
 /// `c` random unit rows of length `n`.
@@ -52,7 +56,9 @@ pub fn random_rows(c: usize, n: usize, seed: u64) -> Vec<Vec<f64>> {
     (0..c)
         .map(|_| {
             // Sum of uniforms: a cheap, deterministic bell-shaped draw.
-            let r: Vec<f64> = (0..n).map(|_| (0..4).map(|_| rng.random::<f64>() - 0.5).sum()).collect();
+            let r: Vec<f64> = (0..n)
+                .map(|_| (0..4).map(|_| rng.random::<f64>() - 0.5).sum())
+                .collect();
             let nr = norm(&r).max(1e-300);
             r.iter().map(|v| v / nr).collect()
         })
@@ -87,6 +93,9 @@ mod tests {
         assert_eq!(choose_count(&s, 0), 1);
         let w = &v[0];
         let ratio = w[0] / w[2];
-        assert!((ratio + 1.0).abs() < 1e-9 && (w[1] / w[2] + 1.0).abs() < 1e-9, "{w:?}");
+        assert!(
+            (ratio + 1.0).abs() < 1e-9 && (w[1] / w[2] + 1.0).abs() < 1e-9,
+            "{w:?}"
+        );
     }
 }

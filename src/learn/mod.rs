@@ -11,6 +11,37 @@ mod train;
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 pub use train::{reconstruct, train, Init, TrainOutcome, TrainSettings};
 
+/// Continuity `p_{t+1} - p_t - v_t = 0` for every feature pair named
+/// `{obj}_{axis}` / `{obj}_v{axis}` (forward velocities), as the fixed
+/// constraint the paper gives in Pick+Push.
+pub fn continuity(features: &[String]) -> ModeConstraints {
+    let k = features.len();
+    let mut w = Vec::new();
+    for (vi, name) in features.iter().enumerate() {
+        let Some((obj, axis)) = name.rsplit_once('_') else {
+            continue;
+        };
+        let Some(ax) = axis.strip_prefix('v') else {
+            continue;
+        };
+        let pos = format!("{obj}_{ax}");
+        if let Some(pi) = features.iter().position(|f| *f == pos) {
+            let mut row = vec![0.0; 2 * k];
+            row[pi] = 1.0;
+            row[vi] = 1.0;
+            row[k + pi] = -1.0;
+            let n = 3f64.sqrt();
+            row.iter_mut().for_each(|v| *v /= n);
+            w.push(row);
+        }
+    }
+    ModeConstraints {
+        name: "continuity".into(),
+        w,
+        spectrum: None,
+    }
+}
+
 /// Why learning failed.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]

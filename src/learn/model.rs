@@ -80,7 +80,10 @@ impl ModeModel {
     /// Checks every field (see FORMATS.md).
     pub fn validate(&self) -> Result<(), FormatError> {
         if self.format != MODEL_FORMAT {
-            return Err(err("format".into(), format!("expected \"{MODEL_FORMAT}\", got \"{}\"", self.format)));
+            return Err(err(
+                "format".into(),
+                format!("expected \"{MODEL_FORMAT}\", got \"{}\"", self.format),
+            ));
         }
         let k = self.features.len();
         if k == 0 {
@@ -94,7 +97,10 @@ impl ModeModel {
                 for (r, row) in m.w.iter().enumerate() {
                     let f = format!("{name}[{i}].W[{r}]");
                     if row.len() != 2 * k {
-                        return Err(err(f, format!("expected {} numbers (2k), got {}", 2 * k, row.len())));
+                        return Err(err(
+                            f,
+                            format!("expected {} numbers (2k), got {}", 2 * k, row.len()),
+                        ));
                     }
                     if row.iter().any(|v| !v.is_finite()) {
                         return Err(err(f, "non-finite number"));
@@ -107,12 +113,18 @@ impl ModeModel {
         }
         for (i, &m) in self.mode_sequence.iter().enumerate() {
             if m >= self.modes.len() {
-                return Err(err(format!("mode_sequence[{i}]"), format!("mode {m} does not exist ({} modes)", self.modes.len())));
+                return Err(err(
+                    format!("mode_sequence[{i}]"),
+                    format!("mode {m} does not exist ({} modes)", self.modes.len()),
+                ));
             }
         }
         if let Some(s) = &self.scales {
             if s.len() != k || s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                return Err(err("scales".into(), format!("expected {k} finite positive numbers")));
+                return Err(err(
+                    "scales".into(),
+                    format!("expected {k} finite positive numbers"),
+                ));
             }
         }
         if let Some(c) = &self.cost {
@@ -134,7 +146,10 @@ impl ModeModel {
 
     /// Reads and validates a model file.
     pub fn from_path(path: &std::path::Path) -> Result<ModeModel, FormatError> {
-        let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_json(&text)
     }
 

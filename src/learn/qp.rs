@@ -88,7 +88,11 @@ impl TrajectoryQp<'_> {
         }
         let mut rows = Vec::new();
         for seg in self.segments {
-            let w = self.modes.get(seg.mode).ok_or(LearnError::Invalid(format!("segment uses mode {} of {}", seg.mode, self.modes.len())))?;
+            let w = self.modes.get(seg.mode).ok_or(LearnError::Invalid(format!(
+                "segment uses mode {} of {}",
+                seg.mode,
+                self.modes.len()
+            )))?;
             let ids = traj::add_mode(&mut p, &l, w, seg.pairs.clone())?;
             let c = w.len();
             for (n, id) in ids.into_iter().enumerate() {
@@ -115,15 +119,23 @@ pub fn solve_equality(p: &Problem) -> Result<SolvedQp, LearnError> {
     p.validate().map_err(|e| LearnError::Invalid(e.to_string()))?;
     let a = p.linear_csc();
     let b: Vec<f64> = p.linear().iter().map(|r| r.upper).collect();
-    let system = KktSystem::new(&p.p_upper_csc(), &a, &KktSettings::default()).map_err(|e| LearnError::Numerical(e.to_string()))?;
+    let system = KktSystem::new(&p.p_upper_csc(), &a, &KktSettings::default())
+        .map_err(|e| LearnError::Numerical(e.to_string()))?;
     let mq: Vec<f64> = p.objective().q.iter().map(|v| -v).collect();
-    let s = system.solve(&mq, &b).map_err(|e| LearnError::Numerical(e.to_string()))?;
+    let s = system
+        .solve(&mq, &b)
+        .map_err(|e| LearnError::Numerical(e.to_string()))?;
     let scale = 1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if !(s.res_y <= FEASIBILITY_TOL * scale) || s.x.iter().any(|v| !v.is_finite()) {
         return Err(LearnError::Infeasible { residual: s.res_y });
     }
     let rank = system.rank();
-    Ok(SolvedQp { system, z: s.x, nu: s.y, rank })
+    Ok(SolvedQp {
+        system,
+        z: s.x,
+        nu: s.y,
+        rank,
+    })
 }
 
 impl SolvedQp {
@@ -131,7 +143,10 @@ impl SolvedQp {
     pub fn adjoint(&self, g: &[f64]) -> Result<(Vec<f64>, Vec<f64>), LearnError> {
         let mg: Vec<f64> = g.iter().map(|v| -v).collect();
         let zeros = vec![0.0; self.nu.len()];
-        let s = self.system.solve(&mg, &zeros).map_err(|e| LearnError::Numerical(e.to_string()))?;
+        let s = self
+            .system
+            .solve(&mg, &zeros)
+            .map_err(|e| LearnError::Numerical(e.to_string()))?;
         Ok((s.x, s.y))
     }
 }

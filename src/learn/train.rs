@@ -101,17 +101,29 @@ pub(crate) fn feature_scales(demos: &[Demo], k: usize) -> Vec<f64> {
             n += 1;
         }
     }
-    s.iter().map(|&a| if a > 0.0 { (a / n.max(1) as f64).sqrt() } else { 1.0 }).collect()
+    s.iter()
+        .map(|&a| {
+            if a > 0.0 {
+                (a / n.max(1) as f64).sqrt()
+            } else {
+                1.0
+            }
+        })
+        .collect()
 }
 
 fn unscale(w_s: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
     let k = scales.len();
-    w_s.iter().map(|r| r.iter().enumerate().map(|(j, v)| v / scales[j % k]).collect()).collect()
+    w_s.iter()
+        .map(|r| r.iter().enumerate().map(|(j, v)| v / scales[j % k]).collect())
+        .collect()
 }
 
 fn scale_rows(w: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
     let k = scales.len();
-    w.iter().map(|r| r.iter().enumerate().map(|(j, v)| v * scales[j % k]).collect()).collect()
+    w.iter()
+        .map(|r| r.iter().enumerate().map(|(j, v)| v * scales[j % k]).collect())
+        .collect()
 }
 
 fn normalise(w: &mut [Vec<f64>]) {
@@ -134,7 +146,12 @@ struct Problem<'a> {
 
 impl Problem<'_> {
     /// Loss of one demo and, if asked, its gradient w.r.t. each mode's (unscaled) W.
-    fn demo_loss(&self, d: usize, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<(f64, Vec<Vec<Vec<f64>>>), LearnError> {
+    fn demo_loss(
+        &self,
+        d: usize,
+        modes: &[Vec<Vec<f64>>],
+        grad: bool,
+    ) -> Result<(f64, Vec<Vec<Vec<f64>>>), LearnError> {
         let demo = &self.demos[d];
         let k = self.scales.len();
         let layout = Layout::new(demo.states.len(), k);
@@ -172,10 +189,15 @@ impl Problem<'_> {
     }
 
     fn total(&self, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<(f64, Vec<Vec<Vec<f64>>>), LearnError> {
-        let parts: Vec<Result<(f64, Vec<Vec<Vec<f64>>>), LearnError>> =
-            (0..self.demos.len()).into_par_iter().map(|d| self.demo_loss(d, modes, grad)).collect();
+        let parts: Vec<Result<(f64, Vec<Vec<Vec<f64>>>), LearnError>> = (0..self.demos.len())
+            .into_par_iter()
+            .map(|d| self.demo_loss(d, modes, grad))
+            .collect();
         let mut loss = 0.0;
-        let mut g: Vec<Vec<Vec<f64>>> = modes.iter().map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect()).collect();
+        let mut g: Vec<Vec<Vec<f64>>> = modes
+            .iter()
+            .map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect())
+            .collect();
         // Summed in demo order: deterministic whatever the thread count.
         for part in parts {
             let (l, gd) = part?;
@@ -197,16 +219,16 @@ fn check_demos(set: &DemoSet) -> Result<usize, LearnError> {
     let mut m = None;
     for (i, d) in set.demos.iter().enumerate() {
         let s = d.switch_times.as_ref().ok_or_else(|| {
-            LearnError::Invalid(format!("demos[{i}] has no switch_times: segment the demonstrations first"))
+            LearnError::Invalid(format!(
+                "demos[{i}] has no switch_times: segment the demonstrations first"
+            ))
         })?;
         match m {
             None => m = Some(s.len() + 1),
-            Some(mm) if mm != s.len() + 1 => {
-                return Err(LearnError::Invalid(format!(
-                    "demos[{i}] has {} modes, demos[0] has {mm}: all demonstrations must share the mode sequence",
-                    s.len() + 1
-                )))
-            }
+            Some(mm) if mm != s.len() + 1 => return Err(LearnError::Invalid(format!(
+                "demos[{i}] has {} modes, demos[0] has {mm}: all demonstrations must share the mode sequence",
+                s.len() + 1
+            ))),
             _ => {}
         }
     }
@@ -219,8 +241,14 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     let m = check_demos(set)?;
     let k = set.features.len();
     for (i, f) in settings.fixed.iter().enumerate() {
-        if f.w.iter().any(|r| r.len() != 2 * k || r.iter().any(|v| !v.is_finite())) {
-            return Err(LearnError::Invalid(format!("fixed[{i}]: rows must have 2k = {} finite numbers", 2 * k)));
+        if f.w
+            .iter()
+            .any(|r| r.len() != 2 * k || r.iter().any(|v| !v.is_finite()))
+        {
+            return Err(LearnError::Invalid(format!(
+                "fixed[{i}]: rows must have 2k = {} finite numbers",
+                2 * k
+            )));
         }
     }
     let scales = feature_scales(&set.demos, k);
@@ -229,7 +257,11 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         .iter()
         .map(|d| {
             let st = d.switch_times.clone().unwrap_or_default();
-            segments_from_switches(d.states.len(), &st).into_iter().enumerate().map(|(j, pairs)| Segment { mode: j, pairs }).collect()
+            segments_from_switches(d.states.len(), &st)
+                .into_iter()
+                .enumerate()
+                .map(|(j, pairs)| Segment { mode: j, pairs })
+                .collect()
         })
         .collect();
     let fixed: Vec<Vec<Vec<f64>>> = settings.fixed.iter().map(|f| f.w.clone()).collect();
@@ -246,11 +278,19 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
                 pairs.push(row);
             }
         }
-        if pairs.is_empty() {
-            return Err(LearnError::Invalid(format!("mode {j} has no step pairs in any demonstration")));
+        if pairs.len() < 2 * k {
+            return Err(LearnError::Invalid(format!(
+                "mode {j} has {} step pairs over all demonstrations, fewer than 2k = {}: its constraints \
+                 cannot be identified (use fewer segments or more demonstrations)",
+                pairs.len(),
+                2 * k
+            )));
         }
         let (s, v) = spectrum(&pairs, &fixed_scaled, 2 * k);
-        let c = settings.constraints_per_mode.unwrap_or_else(|| choose_count(&s, fixed_scaled.len())).min(2 * k);
+        let c = settings
+            .constraints_per_mode
+            .unwrap_or_else(|| choose_count(&s, fixed_scaled.len()))
+            .min(2 * k);
         let rows = match settings.init {
             Init::DataDriven => v[..c].to_vec(),
             Init::Random => random_rows(c, 2 * k, settings.seed.wrapping_add(j as u64)),
@@ -258,12 +298,23 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         w_s.push(rows);
         spectra.push(s[..2 * k - fixed_scaled.len().min(2 * k)].to_vec());
     }
-    let prob = Problem { demos: &set.demos, segs, set, scales: scales.clone(), fixed, reg: settings.regularization };
-    let unscaled = |w_s: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> { w_s.iter().map(|w| unscale(w, &scales)).collect() };
+    let prob = Problem {
+        demos: &set.demos,
+        segs,
+        set,
+        scales: scales.clone(),
+        fixed,
+        reg: settings.regularization,
+    };
+    let unscaled =
+        |w_s: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> { w_s.iter().map(|w| unscale(w, &scales)).collect() };
 
     let bar = progress_bar(settings);
     let (b1, b2, eps) = (0.9, 0.999, 1e-8);
-    let mut mom: Vec<Vec<Vec<f64>>> = w_s.iter().map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect()).collect();
+    let mut mom: Vec<Vec<Vec<f64>>> = w_s
+        .iter()
+        .map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect())
+        .collect();
     let mut vel = mom.clone();
     let mut curve = Vec::new();
     let mut best = (f64::INFINITY, w_s.clone());
@@ -316,7 +367,11 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             .map(|(j, (w, s))| {
                 let mut w = w;
                 normalise(&mut w);
-                ModeConstraints { name: format!("m{j}"), w, spectrum: Some(s) }
+                ModeConstraints {
+                    name: format!("m{j}"),
+                    w,
+                    spectrum: Some(s),
+                }
             })
             .collect(),
         fixed: settings.fixed.clone(),
@@ -335,7 +390,10 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             loss_curve: curve.clone(),
         }),
     };
-    Ok(TrainOutcome { model, loss_curve: curve })
+    Ok(TrainOutcome {
+        model,
+        loss_curve: curve,
+    })
 }
 
 fn progress_bar(settings: &TrainSettings) -> Option<indicatif::ProgressBar> {
@@ -353,7 +411,12 @@ fn progress_bar(settings: &TrainSettings) -> Option<indicatif::ProgressBar> {
 /// The model's reconstruction of a demonstration: the trajectory QP with
 /// the demo's initial state, goals and switch times (`None`: equal segments
 /// over the model's training sequence). Returns `T` rows of `k` numbers.
-pub fn reconstruct(model: &ModeModel, demo: &Demo, cost: &crate::io::demos::CostSpec, reg: f64) -> Result<Vec<Vec<f64>>, LearnError> {
+pub fn reconstruct(
+    model: &ModeModel,
+    demo: &Demo,
+    cost: &crate::io::demos::CostSpec,
+    reg: f64,
+) -> Result<Vec<Vec<f64>>, LearnError> {
     let k = model.k();
     let t_len = demo.states.len();
     let scales = match &model.scales {
@@ -364,7 +427,11 @@ pub fn reconstruct(model: &ModeModel, demo: &Demo, cost: &crate::io::demos::Cost
         Some(s) if s.len() + 1 == model.mode_sequence.len() => segments_from_switches(t_len, s),
         _ => crate::traj::equal_segments(t_len, model.mode_sequence.len()),
     };
-    let segments: Vec<Segment> = ranges.into_iter().zip(&model.mode_sequence).map(|(pairs, &mode)| Segment { mode, pairs }).collect();
+    let segments: Vec<Segment> = ranges
+        .into_iter()
+        .zip(&model.mode_sequence)
+        .map(|(pairs, &mode)| Segment { mode, pairs })
+        .collect();
     let modes: Vec<Vec<Vec<f64>>> = model.modes.iter().map(|m| m.w.clone()).collect();
     let fixed: Vec<Vec<Vec<f64>>> = model.fixed.iter().map(|m| m.w.clone()).collect();
     let qp = TrajectoryQp {

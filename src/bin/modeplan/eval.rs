@@ -40,7 +40,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
             Task::Multireach { goals: args.goals }
         }
         t @ (Task::PickObstacle | Task::Block2dStack) => t,
-        t => return Err(CliError::msg(format!("`{}` is a training task; evaluate on multireach, pick-obstacle or block2d-stack", t.name()))),
+        t => {
+            return Err(CliError::msg(format!(
+                "`{}` is a training task; evaluate on multireach, pick-obstacle or block2d-stack",
+                t.name()
+            )))
+        }
     };
     if args.trials == 0 {
         return Err(CliError::msg("--trials must be at least 1"));
@@ -52,12 +57,25 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .collect::<Result<_, _>>()?;
     let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
     let bar = progress(args.trials as u64, "trials");
-    let r = experiments::evaluate(task, &models, args.trials, args.seed, &experiments::plan_settings(task), bar.as_ref())
-        .map_err(CliError::msg)?;
+    let r = experiments::evaluate(
+        task,
+        &models,
+        args.trials,
+        args.seed,
+        &experiments::plan_settings(task),
+        bar.as_ref(),
+    )
+    .map_err(CliError::msg)?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let results = Results { format: RESULTS_FORMAT.into(), conditions: vec![r] };
+    let results = Results {
+        format: RESULTS_FORMAT.into(),
+        conditions: vec![r],
+    };
     eprint!("{}", experiments::table(&results));
-    write_output(&args.output, &(serde_json::to_string_pretty(&results).map_err(CliError::msg)? + "\n"))
+    write_output(
+        &args.output,
+        &(serde_json::to_string_pretty(&results).map_err(CliError::msg)? + "\n"),
+    )
 }

@@ -7,7 +7,13 @@
 mod common;
 #[cfg(feature = "sim")]
 mod demos;
+#[cfg(feature = "sim")]
+mod eval;
+mod plan;
+#[cfg(feature = "sim")]
+mod reproduce;
 mod segment;
+mod train;
 
 use std::process::ExitCode;
 
@@ -28,6 +34,16 @@ enum Command {
     Demos(demos::Args),
     /// Fill in the switch times of every demonstration by segmentation.
     Segment(segment::Args),
+    /// Learn mode constraints from demonstrations.
+    Train(train::Args),
+    /// Plan with learned models.
+    Plan(plan::Args),
+    /// Execute plans in the simulator and print the success.
+    #[cfg(feature = "sim")]
+    Eval(eval::Args),
+    /// The paper's three experiments, end to end.
+    #[cfg(feature = "sim")]
+    Reproduce(reproduce::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +52,12 @@ fn main() -> ExitCode {
         #[cfg(feature = "sim")]
         Command::Demos(args) => demos::run(args),
         Command::Segment(args) => segment::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Plan(args) => plan::run(args),
+        #[cfg(feature = "sim")]
+        Command::Eval(args) => eval::run(args),
+        #[cfg(feature = "sim")]
+        Command::Reproduce(args) => reproduce::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

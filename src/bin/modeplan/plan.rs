@@ -39,16 +39,29 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .map(|p| ModeModel::from_path(p).map_err(|e| CliError::msg(format!("{}: {e}", p.display()))))
         .collect::<Result<_, _>>()?;
     let problem = PlanningProblem::from_path(&args.problem)?;
-    let backend = args.backend.as_deref().map(str::parse::<BackendId>).transpose().map_err(CliError::msg)?;
+    let backend = args
+        .backend
+        .as_deref()
+        .map(str::parse::<BackendId>)
+        .transpose()
+        .map_err(CliError::msg)?;
     let time_budget = match args.time_budget {
         Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
-        Some(s) => return Err(CliError::msg(format!("--time-budget must be a positive number of seconds, got {s}"))),
+        Some(s) => {
+            return Err(CliError::msg(format!(
+                "--time-budget must be a positive number of seconds, got {s}"
+            )))
+        }
         None => None,
     };
     let settings = PlanSettings {
         backend,
         time_budget,
-        obstacle_form: if args.disjunctive_obstacles { ObstacleForm::Disjunctive } else { ObstacleForm::Nonconvex },
+        obstacle_form: if args.disjunctive_obstacles {
+            ObstacleForm::Disjunctive
+        } else {
+            ObstacleForm::Nonconvex
+        },
         ..PlanSettings::default()
     };
     let p = plan::plan(&models, &problem, &settings).map_err(CliError::msg)?;

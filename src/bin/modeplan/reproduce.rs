@@ -33,7 +33,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
     eprintln!("training the models from the built-in experts...");
     let models = experiments::train_all(args.seed).map_err(CliError::msg)?;
     eprintln!("trained in {:.1} s", start.elapsed().as_secs_f64());
-    let mut results = Results { format: RESULTS_FORMAT.into(), conditions: Vec::new() };
+    let mut results = Results {
+        format: RESULTS_FORMAT.into(),
+        conditions: Vec::new(),
+    };
     for (task, task_models) in experiments::conditions(&models) {
         let label = match task {
             Task::Multireach { goals } => format!("multireach x{goals}"),
@@ -41,8 +44,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
         };
         let prepared = experiments::prepare_models(task, &task_models).map_err(CliError::msg)?;
         let bar = progress(args.trials as u64, &format!("{label:<18}"));
-        let r = experiments::evaluate(task, &prepared, args.trials, args.seed, &experiments::plan_settings(task), bar.as_ref())
-            .map_err(CliError::msg)?;
+        let r = experiments::evaluate(
+            task,
+            &prepared,
+            args.trials,
+            args.seed,
+            &experiments::plan_settings(task),
+            bar.as_ref(),
+        )
+        .map_err(CliError::msg)?;
         if let Some(b) = bar {
             b.finish_and_clear();
         }
@@ -54,18 +64,26 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let json = serde_json::to_string_pretty(&results).map_err(CliError::msg)? + "\n";
     write_output(&args.out.join("results.json"), &json)?;
     figures::success_png(&results, &args.out.join("fig5_success.png")).map_err(CliError::msg)?;
-    figures::constraints_png(&models.reach, &args.out.join("fig4_reach_constraints.png"), "Learned mode constraints for Reach")
-        .map_err(CliError::msg)?;
+    figures::constraints_png(
+        &models.reach,
+        &args.out.join("fig4_reach_constraints.png"),
+        "Learned mode constraints for Reach",
+    )
+    .map_err(CliError::msg)?;
     // Figure 6: the first successful Pick+Push trial.
-    let stack = experiments::prepare_models(Task::Block2dStack, &[models.block2d_pick.clone(), models.block2d_push.clone()])
-        .map_err(CliError::msg)?;
+    let stack = experiments::prepare_models(
+        Task::Block2dStack,
+        &[models.block2d_pick.clone(), models.block2d_push.clone()],
+    )
+    .map_err(CliError::msg)?;
     let settings = experiments::plan_settings(Task::Block2dStack);
     for i in 0..args.trials as u64 {
         let trial = envs::sample_trial(Task::Block2dStack, args.seed + i).map_err(CliError::msg)?;
         if let Ok(p) = modeplan::plan::plan(&stack, &trial.problem, &settings) {
             let outcome = envs::execute(&trial, &p.states).map_err(CliError::msg)?;
             if outcome.success {
-                envs::render_png(&trial, &outcome.states, &args.out.join("fig6_pick_push.png")).map_err(CliError::msg)?;
+                envs::render_png(&trial, &outcome.states, &args.out.join("fig6_pick_push.png"))
+                    .map_err(CliError::msg)?;
                 break;
             }
         }

@@ -3,7 +3,7 @@ use std::path::PathBuf;
 
 use modeplan::io::demos::DemoSet;
 use modeplan::learn::{self, Init, TrainSettings};
-use modeplan::segment::{segment_set, SegmentSettings};
+use modeplan::segment::{segment_set, SegmentCount, SegmentSettings};
 
 use crate::common::{write_output, CliError};
 
@@ -27,6 +27,9 @@ pub struct Args {
     /// Seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Number of modes when the file has no switch times [default: chosen automatically].
+    #[arg(long, value_name = "K")]
+    segments: Option<usize>,
     /// Give continuity p_{t+1} = p_t + v_t (for every `x`/`vx` feature pair) as a fixed constraint.
     #[arg(long)]
     fixed_continuity: bool,
@@ -41,21 +44,35 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let missing = set.demos.iter().filter(|d| d.switch_times.is_none()).count();
     if missing > 0 {
         if missing != set.demos.len() {
-            return Err(CliError::msg("some demos have switch_times and some do not: segment all or none"));
+            return Err(CliError::msg(
+                "some demos have switch_times and some do not: segment all or none",
+            ));
         }
         let signals: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
-        let seg = segment_set(&signals, &SegmentSettings::default())?;
+        let settings = SegmentSettings {
+            count: args.segments.map_or(SegmentCount::Auto, SegmentCount::Fixed),
+            ..SegmentSettings::default()
+        };
+        let seg = segment_set(&signals, &settings)?;
         eprintln!("segmented into {} modes", seg.num_segments);
         for (d, s) in set.demos.iter_mut().zip(seg.switch_times) {
             d.switch_times = Some(s);
         }
     }
-    let fixed = if args.fixed_continuity { vec![modeplan::experiments::continuity(&set.features)] } else { Vec::new() };
+    let fixed = if args.fixed_continuity {
+        vec![modeplan::learn::continuity(&set.features)]
+    } else {
+        Vec::new()
+    };
     let settings = TrainSettings {
         epochs: args.epochs,
         learning_rate: args.learning_rate,
         constraints_per_mode: args.constraints_per_mode,
-        init: if args.random_init { Init::Random } else { Init::DataDriven },
+        init: if args.random_init {
+            Init::Random
+        } else {
+            Init::DataDriven
+        },
         seed: args.seed,
         fixed,
         progress: true,
