@@ -10,12 +10,12 @@ use std::str::FromStr;
 use crate::ir::{Attribute, Attributes, Problem};
 use crate::solver::{Settings, Solution, SolveError, Solver, WarmStart};
 
+mod bnb;
 #[cfg(feature = "clarabel")]
 mod clarabel;
 mod kkt;
 #[cfg(feature = "osqp")]
 mod osqp;
-mod bnb;
 mod sqp;
 
 pub use bnb::{BnbOptions, BranchAndBound};
@@ -41,8 +41,13 @@ pub enum BackendId {
 
 impl BackendId {
     /// Every backend, in the chooser's order of preference.
-    pub const ALL: [BackendId; 5] =
-        [BackendId::Kkt, BackendId::Clarabel, BackendId::Osqp, BackendId::Sqp, BackendId::Bnb];
+    pub const ALL: [BackendId; 5] = [
+        BackendId::Kkt,
+        BackendId::Clarabel,
+        BackendId::Osqp,
+        BackendId::Sqp,
+        BackendId::Bnb,
+    ];
 
     /// The backend's name as used on the command line.
     pub fn name(self) -> &'static str {
@@ -146,10 +151,17 @@ pub fn convex_backend_id() -> Option<BackendId> {
 /// has no quadratic constraints).
 pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let attrs = problem.attributes();
-    if attrs.is_subset(&Attributes::of(&[Attribute::QuadraticCost, Attribute::LinearEqualities])) {
+    if attrs.is_subset(&Attributes::of(&[
+        Attribute::QuadraticCost,
+        Attribute::LinearEqualities,
+    ])) {
         return Ok(BackendId::Kkt);
     }
-    let discrete = [Attribute::BinaryVariables, Attribute::Complementarity, Attribute::Indicators];
+    let discrete = [
+        Attribute::BinaryVariables,
+        Attribute::Complementarity,
+        Attribute::Indicators,
+    ];
     if discrete.iter().any(|a| attrs.contains(*a)) {
         return match convex_backend_id() {
             Some(_) => Ok(BackendId::Bnb),

@@ -8,16 +8,29 @@ use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::TrainSettings;
 
 fn main() {
-    let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let trials: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
     let run = || -> Result<Results, experiments::ExperimentError> {
         let set = experiments::demos("reach", 5, 0, Some(1))?;
         let model = experiments::train(&set, &TrainSettings::default())?.model;
         let mut conditions = Vec::new();
         for goals in [1, 2, 4, 8] {
             let task = Task::Multireach { goals };
-            conditions.push(experiments::evaluate(task, &[model.clone()], trials, 0, &experiments::plan_settings(task), None)?);
+            conditions.push(experiments::evaluate(
+                task,
+                &[model.clone()],
+                trials,
+                0,
+                &experiments::plan_settings(task),
+                None,
+            )?);
         }
-        Ok(Results { format: RESULTS_FORMAT.into(), conditions })
+        Ok(Results {
+            format: RESULTS_FORMAT.into(),
+            conditions,
+        })
     };
     match run() {
         Ok(r) => {

@@ -9,13 +9,19 @@ use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::TrainSettings;
 
 fn main() {
-    let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let trials: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
     let run = || -> Result<Results, experiments::ExperimentError> {
         let set = experiments::demos("pick", 5, 0, Some(5))?;
         let model = experiments::train(&set, &TrainSettings::default())?.model;
         let task = Task::PickObstacle;
         let c = experiments::evaluate(task, &[model], trials, 0, &experiments::plan_settings(task), None)?;
-        Ok(Results { format: RESULTS_FORMAT.into(), conditions: vec![c] })
+        Ok(Results {
+            format: RESULTS_FORMAT.into(),
+            conditions: vec![c],
+        })
     };
     match run() {
         Ok(r) => {

@@ -10,16 +10,28 @@ use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::TrainSettings;
 
 fn main() {
-    let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let trials: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
     let run = || -> Result<Results, experiments::ExperimentError> {
         let pick = experiments::demos("block2d-pick", 4, 0, None)?;
         let push = experiments::demos("block2d-push", 4, 0, None)?;
-        let settings = TrainSettings { fixed: vec![experiments::continuity(&pick.features)], ..TrainSettings::default() };
-        let models = vec![experiments::train(&pick, &settings)?.model, experiments::train(&push, &settings)?.model];
+        let settings = TrainSettings {
+            fixed: vec![experiments::continuity(&pick.features)],
+            ..TrainSettings::default()
+        };
+        let models = vec![
+            experiments::train(&pick, &settings)?.model,
+            experiments::train(&push, &settings)?.model,
+        ];
         let task = Task::Block2dStack;
         let lifted = experiments::prepare_models(task, &models)?;
         let c = experiments::evaluate(task, &lifted, trials, 0, &experiments::plan_settings(task), None)?;
-        Ok(Results { format: RESULTS_FORMAT.into(), conditions: vec![c] })
+        Ok(Results {
+            format: RESULTS_FORMAT.into(),
+            conditions: vec![c],
+        })
     };
     match run() {
         Ok(r) => {

@@ -19,12 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let outcome = execute(&trial, &expert.states)?;
         let path = out.join(file);
         render_png(&trial, &outcome.states, &path)?;
-        println!(
-            "{}: score {} -> {}",
-            task.name(),
-            outcome.score,
-            path.display()
-        );
+        println!("{}: score {} -> {}", task.name(), outcome.score, path.display());
     }
     Ok(())
 }

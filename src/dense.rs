@@ -117,7 +117,7 @@ mod tests {
     fn svd_of_rank_one() {
         let rows = vec![vec![1.0, 2.0, 2.0], vec![2.0, 4.0, 4.0]];
         let (s, v) = svd_right(&rows, 3);
-        assert!((s[0] - 15f64.sqrt()).abs() < 1e-12);
+        assert!((s[0] - 45f64.sqrt()).abs() < 1e-12);
         assert!(s[1].abs() < 1e-12 && s[2].abs() < 1e-12);
         let v0 = &v[0];
         assert!((v0[0].abs() - 1.0 / 3.0).abs() < 1e-12);

@@ -288,6 +288,8 @@ fn reference() -> Option<BackendId> {
 }
 
 #[cfg(feature = "clarabel")]
+// The direct equality-QP backend: always compiled, equality-only.
+conformance_suite!(kkt, BackendId::Kkt, inequalities: false, certifies_infeasibility: true);
 conformance_suite!(clarabel, BackendId::Clarabel, inequalities: true, certifies_infeasibility: true);
 #[cfg(feature = "osqp")]
 // OSQP's ADMM does not certify the infeasibility of two contradictory rows
