@@ -363,10 +363,13 @@ impl<S: Solver> Solver for BranchAndBound<S> {
             .iter()
             .find(|v| v.kind == VarKind::Binary && !(v.lower >= 0.0 && v.upper <= 1.0))
         {
-            return Err(SolveError::InvalidSettings(format!(
-                "bnb: binary variable with bounds [{}, {}] (must lie within [0, 1])",
-                v.lower, v.upper
-            )));
+            return Err(SolveError::Setup {
+                backend: NAME,
+                reason: format!(
+                    "binary variable with bounds [{}, {}] (must lie within [0, 1])",
+                    v.lower, v.upper
+                ),
+            });
         }
         let start = Instant::now();
         let deadline = settings.time_limit.map(|t| start + t);

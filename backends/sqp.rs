@@ -48,7 +48,7 @@
 //! the best solved result. `Settings::max_iter` bounds the outer iterations
 //! (status `IterationLimit`) and `Settings::time_limit` the wall time
 //! (`TimeLimit`); the last accepted iterate is returned in both cases.
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -449,7 +449,7 @@ impl<S: Solver> Solver for Sqp<S> {
             duals,
             objective,
             iterations,
-            solve_time: start.elapsed().max(Duration::ZERO),
+            solve_time: start.elapsed(),
             backend: NAME,
             bound: None,
             equality_rank: None,

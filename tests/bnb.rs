@@ -293,3 +293,44 @@ fn scaling_node_counts() {
         println!("{nb} binaries: nodes {counts:?}");
     }
 }
+
+/// Random 0-1 knapsacks with a convex coupling term, against direct
+/// enumeration (no QP needed): weak relaxations, so node counts grow with
+/// the number of binaries.
+#[test]
+fn knapsack_scaling_matches_enumeration() {
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    for nb in [10, 14, 18] {
+        let mut counts = Vec::new();
+        for _ in 0..3 {
+            let c: Vec<f64> = (0..nb).map(|_| rng.random_range(1.0..10.0)).collect();
+            let a: Vec<f64> = (0..nb).map(|_| rng.random_range(1.0..10.0)).collect();
+            let cap = 0.4 * a.iter().sum::<f64>();
+            let mut p = Problem::new();
+            let z: Vec<VarId> = (0..nb).map(|_| p.add_binary("")).collect();
+            let sum = LinExpr::from_terms(z.iter().map(|&v| (v, 1.0)));
+            p.add_squared_cost(&(sum - (nb as f64 / 3.0)), 0.1);
+            p.add_linear_objective(&LinExpr::from_terms(z.iter().zip(&c).map(|(&v, &ci)| (v, -ci))));
+            p.add_constraint(LinExpr::from_terms(z.iter().zip(&a).map(|(&v, &ai)| (v, ai))).le(cap));
+            let mut best = f64::INFINITY;
+            for bits in 0..(1u32 << nb) {
+                let x: Vec<f64> = (0..nb).map(|i| f64::from((bits >> i) & 1)).collect();
+                if p.max_violation(&x) <= 0.0 {
+                    best = best.min(p.objective_value(&x));
+                }
+            }
+            let sol = bnb(&p, &settings());
+            assert_eq!(sol.status, Status::Optimal);
+            assert!(
+                (sol.objective - best).abs() <= 1e-6 * (1.0 + best.abs()),
+                "{} vs {best}",
+                sol.objective
+            );
+            counts.push(sol.iterations);
+        }
+        println!(
+            "knapsack, {nb} binaries: nodes {counts:?} (2^{nb} = {} leaves)",
+            1u64 << nb
+        );
+    }
+}

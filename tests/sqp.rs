@@ -27,6 +27,11 @@ fn quad(terms: &[(VarId, VarId, f64)], lin: &[(VarId, f64)]) -> QuadExpr {
 }
 
 fn assert_optimum(sol: &Solution, p: &Problem, f_star: f64, x_star: &[f64]) {
+    println!(
+        "f* = {f_star}: {} iterations, |f - f*| = {:.1e}",
+        sol.iterations,
+        (sol.objective - f_star).abs()
+    );
     assert_eq!(sol.status, Status::Optimal, "{sol:?}");
     assert!(
         (sol.objective - f_star).abs() <= 1e-6,
@@ -167,6 +172,7 @@ fn path_around_sphere() {
     );
     let sol = solve_from(&p, &line, &Settings::default());
     assert_eq!(sol.status, Status::Optimal, "{sol:?}");
+    println!("sphere path: {} iterations", sol.iterations);
     let point = |k: usize| [sol.x[3 * k], sol.x[3 * k + 1], sol.x[3 * k + 2]];
     let dist = |u: [f64; 3], v: [f64; 3]| (0..3).map(|d| (u[d] - v[d]).powi(2)).sum::<f64>().sqrt();
     let mut length = 0.0;

@@ -91,25 +91,17 @@ fn sense_pos(toks: &[Token]) -> Option<usize> {
         .rposition(|t| matches!(t.tok, Tok::Le | Tok::Ge | Tok::Eq))
 }
 
-/// True when the statement holds a sense followed by a right-hand side.
+/// True when the statement ends with a sense and a right-hand side
+/// (checked at line ends, in constant time).
 pub(crate) fn complete(toks: &[Token]) -> bool {
-    let Some(p) = sense_pos(toks) else { return false };
-    if let Some(a) = toks.iter().position(|t| t.tok == Tok::Arrow) {
-        if p < a {
-            return false;
-        }
+    let sense = |t: &Token| matches!(t.tok, Tok::Le | Tok::Ge | Tok::Eq);
+    match toks {
+        [.., s, Token { tok: Tok::Num(_), .. }] if sense(s) => true,
+        [.., s, Token {
+            tok: Tok::Sign(_), ..
+        }, Token { tok: Tok::Num(_), .. }] => sense(s),
+        _ => false,
     }
-    matches!(
-        &toks[p + 1..],
-        [Token { tok: Tok::Num(_), .. }]
-            | [
-                Token {
-                    tok: Tok::Sign(_),
-                    ..
-                },
-                Token { tok: Tok::Num(_), .. }
-            ]
-    )
 }
 
 fn rhs_value(toks: &[Token], line: usize) -> Result<f64, LpError> {
