@@ -31,6 +31,7 @@
 //!   relaxation fails numerically, the result is at best `AlmostOptimal`.
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::rc::Rc;
 use std::time::Instant;
 
 use crate::ir::{Attribute, Attributes, Problem, VarKind};
@@ -94,9 +95,17 @@ enum Fix {
     Comp(usize, bool),
 }
 
+/// A node's branching decisions, shared with its ancestors (constant
+/// memory per node).
+#[derive(Debug)]
+struct Chain {
+    fix: Fix,
+    parent: Option<Rc<Chain>>,
+}
+
 #[derive(Debug, Clone)]
 struct Node {
-    fixes: Vec<Fix>,
+    fixes: Option<Rc<Chain>>,
     bound: f64,
     id: u64,
 }
@@ -127,14 +136,17 @@ struct NodeState {
     comp: Vec<Option<bool>>,
 }
 
-fn node_state(p: &Problem, fixes: &[Fix]) -> NodeState {
+fn node_state(p: &Problem, fixes: Option<&Rc<Chain>>) -> NodeState {
     let mut s = NodeState {
         lower: p.vars().iter().map(|v| v.lower).collect(),
         upper: p.vars().iter().map(|v| v.upper).collect(),
         comp: vec![None; p.complementarity().len()],
     };
-    for f in fixes {
-        match *f {
+    // Walks from the node to the root; each variable / pair is fixed once on a path.
+    let mut link = fixes;
+    while let Some(c) = link {
+        link = c.parent.as_ref();
+        match c.fix {
             Fix::Bin(i, v) => {
                 let b = if v { 1.0 } else { 0.0 };
                 s.lower[i] = b;
@@ -392,7 +404,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
         let mut heap = BinaryHeap::new();
         let mut next_id = 0u64;
         let mut dive = Some(Node {
-            fixes: Vec::new(),
+            fixes: None,
             bound: f64::NEG_INFINITY,
             id: 0,
         });
@@ -426,7 +438,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
             };
             inner_settings.time_limit = left;
             nodes += 1;
-            let state = node_state(&base, &node.fixes);
+            let state = node_state(&base, node.fixes.as_ref());
             let relax = relaxation(&base, &state);
             let sol = self.inner.solve(&relax, &inner_settings, None)?;
             let (decision, bound) = match sol.status {
@@ -465,10 +477,11 @@ impl<S: Solver> Solver for BranchAndBound<S> {
                 Decision::Branch(first, second) => {
                     for (k, fix) in [(0, first), (1, second)] {
                         next_id += 1;
-                        let mut fixes = node.fixes.clone();
-                        fixes.push(fix);
                         let child = Node {
-                            fixes,
+                            fixes: Some(Rc::new(Chain {
+                                fix,
+                                parent: node.fixes.clone(),
+                            })),
                             bound,
                             id: next_id,
                         };

@@ -334,3 +334,22 @@ fn knapsack_scaling_matches_enumeration() {
         );
     }
 }
+
+#[test]
+fn binaries_with_nonconvex_constraints_are_a_typed_error() {
+    let mut p = Problem::new();
+    let z = p.add_binary("z");
+    let x = p.add_var("x", -2.0, 2.0);
+    let mut q = modeplan::ir::QuadExpr::new();
+    q.add_quad(x, x, -1.0);
+    p.add_quadratic_constraint(&q, -1.0);
+    p.add_linear_objective(&(LinExpr::from(x) + z));
+    let e = backends::solve(&p).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            modeplan::solver::SolveError::Unsupported { backend: "bnb", .. }
+        ),
+        "{e}"
+    );
+}

@@ -349,3 +349,21 @@ fn solve_lp_text_reports_solution_json() {
     let e = modeplan::io::solve_lp_text("Minimize\n obj: x\nGenerals\n x\nEnd\n", None).unwrap_err();
     assert!(e.to_string().starts_with("line 3:"), "{e}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+    /// Mutated files never panic, and any problem read is valid.
+    #[test]
+    fn mutated_files_do_not_panic(cuts in proptest::collection::vec((0usize..400, 0usize..6, "[ -~\n]{0,4}"), 1..6)) {
+        let mut text = EXAMPLE.to_string();
+        for (at, del, ins) in cuts {
+            let at = at.min(text.len());
+            let end = (at + del).min(text.len());
+            text.replace_range(at..end, &ins);
+        }
+        if let Ok(m) = read_lp(&text) {
+            prop_assert!(m.problem.validate().is_ok(), "{:?}\n{text}", m.problem.validate());
+            prop_assert_eq!(m.var_names.len(), m.problem.num_vars());
+        }
+    }
+}

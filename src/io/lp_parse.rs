@@ -202,6 +202,9 @@ impl Cursor<'_> {
         }
         if let Some(Tok::Num(v)) = self.peek() {
             let v = *v;
+            if !v.is_finite() {
+                return Err(self.err("infinite coefficient"));
+            }
             self.bump();
             if self.peek() == Some(&Tok::Star) {
                 self.bump();
