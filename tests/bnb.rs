@@ -353,3 +353,48 @@ fn binaries_with_nonconvex_constraints_are_a_typed_error() {
         "{e}"
     );
 }
+
+/// A 2-D point-to-goal path around a box obstacle that the straight line
+/// crosses: each interior point picks a face with a binary (`z = 1 ⇒` the
+/// point is beyond that face, via indicators) and at least one face holds.
+#[test]
+fn path_around_box_with_binaries() {
+    let (a, b) = ([-1.0, 0.1], [1.0, 0.1]);
+    let h = 0.3;
+    let t = 8;
+    let mut p = Problem::new();
+    let pts: Vec<[VarId; 2]> = (0..t)
+        .map(|k| {
+            let var = |p: &mut Problem, d: usize| match k {
+                0 => p.add_var("", a[d], a[d]),
+                k if k == t - 1 => p.add_var("", b[d], b[d]),
+                _ => p.add_var("", -2.0, 2.0),
+            };
+            [var(&mut p, 0), var(&mut p, 1)]
+        })
+        .collect();
+    for k in 0..t - 1 {
+        for d in 0..2 {
+            p.add_squared_cost(&(pts[k + 1][d] - pts[k][d]), 1.0);
+        }
+    }
+    for pt in &pts[1..t - 1] {
+        let faces: Vec<VarId> = (0..4).map(|_| p.add_binary("")).collect();
+        p.add_indicator(faces[0], true, LinExpr::from(pt[0]).le(-h));
+        p.add_indicator(faces[1], true, LinExpr::from(pt[0]).ge(h));
+        p.add_indicator(faces[2], true, LinExpr::from(pt[1]).le(-h));
+        p.add_indicator(faces[3], true, LinExpr::from(pt[1]).ge(h));
+        p.add_constraint(LinExpr::from_terms(faces.iter().map(|&f| (f, 1.0))).ge(1.0));
+    }
+    let sol = bnb(&p, &settings());
+    assert_eq!(sol.status, Status::Optimal, "{sol:?}");
+    println!("box path: {} binaries, {} nodes", 4 * (t - 2), sol.iterations);
+    for (k, pt) in pts.iter().enumerate() {
+        let (x, y) = (sol.x[pt[0].index()], sol.x[pt[1].index()]);
+        let outside = x <= -h + 1e-6 || x >= h - 1e-6 || y <= -h + 1e-6 || y >= h - 1e-6;
+        assert!(outside, "point {k} ({x}, {y}) inside the box");
+    }
+    // The path goes over the top (the goal side of the offset).
+    assert!(pts[1..t - 1].iter().any(|pt| sol.x[pt[1].index()] >= h - 1e-6));
+    assert!(pts.iter().all(|pt| sol.x[pt[1].index()] > -h));
+}
