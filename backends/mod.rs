@@ -10,11 +10,11 @@ use std::str::FromStr;
 use crate::ir::{Attribute, Problem};
 use crate::solver::{Settings, Solution, SolveError, Solver, WarmStart};
 
+mod bnb;
 #[cfg(feature = "clarabel")]
 mod clarabel;
 #[cfg(feature = "osqp")]
 mod osqp;
-mod bnb;
 mod sqp;
 
 pub use bnb::{BnbOptions, BranchAndBound};
@@ -38,7 +38,12 @@ pub enum BackendId {
 
 impl BackendId {
     /// Every backend, in the chooser's order of preference.
-    pub const ALL: [BackendId; 4] = [BackendId::Clarabel, BackendId::Osqp, BackendId::Sqp, BackendId::Bnb];
+    pub const ALL: [BackendId; 4] = [
+        BackendId::Clarabel,
+        BackendId::Osqp,
+        BackendId::Sqp,
+        BackendId::Bnb,
+    ];
 
     /// The backend's name as used on the command line.
     pub fn name(self) -> &'static str {
@@ -137,7 +142,11 @@ pub fn convex_backend_id() -> Option<BackendId> {
 /// has no quadratic constraints).
 pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let attrs = problem.attributes();
-    let discrete = [Attribute::BinaryVariables, Attribute::Complementarity, Attribute::Indicators];
+    let discrete = [
+        Attribute::BinaryVariables,
+        Attribute::Complementarity,
+        Attribute::Indicators,
+    ];
     if discrete.iter().any(|a| attrs.contains(*a)) {
         return match convex_backend_id() {
             Some(_) => Ok(BackendId::Bnb),
