@@ -2,6 +2,7 @@
 //! and the CPLEX LP format ([`read_lp`], [`crate::ir::Problem::write_lp`], [`solve_lp_text`]).
 pub mod demos;
 pub mod problem;
+
 pub mod lp;
 mod lp_error;
 mod lp_parse;
