@@ -79,7 +79,8 @@ fn stalled(p: &Problem, x: &[f64], feas_tol: f64) -> Status {
     }
 }
 
-/// Options of the SQP backend (tolerances are absolute).
+/// Options of the SQP backend. Tolerances are absolute; the effective
+/// value is the larger of the option and `Settings::eps_abs`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SqpOptions {
     /// Largest constraint violation accepted at a solution.
