@@ -121,6 +121,10 @@ fn hs43_rosen_suzuki() {
     );
     let sol = solve_from(&p, &[0.0; 4], &Settings::default());
     assert_optimum(&sol, &p, -44.0, &[0.0, 1.0, 2.0, -1.0]);
+    // Multipliers (1, 0, 2): grad f + 1 grad c1 + 2 grad c3 = 0 at x*.
+    for (m, want) in sol.duals.quadratic.iter().zip([1.0, 0.0, 2.0]) {
+        assert!((m - want).abs() <= 1e-6, "multipliers {:?}", sol.duals.quadratic);
+    }
 }
 
 /// Keeps every point `p_t` (`t` in `ts`) outside the sphere `||p - c|| >= r`,
