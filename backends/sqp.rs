@@ -48,7 +48,7 @@
 //! the best solved result. `Settings::max_iter` bounds the outer iterations
 //! (status `IterationLimit`) and `Settings::time_limit` the wall time
 //! (`TimeLimit`); the last accepted iterate is returned in both cases.
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -79,7 +79,8 @@ fn stalled(p: &Problem, x: &[f64], feas_tol: f64) -> Status {
     }
 }
 
-/// Options of the SQP backend (tolerances are absolute).
+/// Options of the SQP backend. Tolerances are absolute; the effective
+/// value is the larger of the option and `Settings::eps_abs`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SqpOptions {
     /// Largest constraint violation accepted at a solution.
@@ -453,7 +454,7 @@ impl<S: Solver> Solver for Sqp<S> {
             duals,
             objective,
             iterations,
-            solve_time: start.elapsed().max(Duration::ZERO),
+            solve_time: start.elapsed(),
             backend: NAME,
             bound: None,
             equality_rank: None,

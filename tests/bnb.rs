@@ -293,3 +293,108 @@ fn scaling_node_counts() {
         println!("{nb} binaries: nodes {counts:?}");
     }
 }
+
+/// Random 0-1 knapsacks with a convex coupling term, against direct
+/// enumeration (no QP needed): weak relaxations, so node counts grow with
+/// the number of binaries.
+#[test]
+fn knapsack_scaling_matches_enumeration() {
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    for nb in [10, 14, 18] {
+        let mut counts = Vec::new();
+        for _ in 0..3 {
+            let c: Vec<f64> = (0..nb).map(|_| rng.random_range(1.0..10.0)).collect();
+            let a: Vec<f64> = (0..nb).map(|_| rng.random_range(1.0..10.0)).collect();
+            let cap = 0.4 * a.iter().sum::<f64>();
+            let mut p = Problem::new();
+            let z: Vec<VarId> = (0..nb).map(|_| p.add_binary("")).collect();
+            let sum = LinExpr::from_terms(z.iter().map(|&v| (v, 1.0)));
+            p.add_squared_cost(&(sum - (nb as f64 / 3.0)), 0.1);
+            p.add_linear_objective(&LinExpr::from_terms(z.iter().zip(&c).map(|(&v, &ci)| (v, -ci))));
+            p.add_constraint(LinExpr::from_terms(z.iter().zip(&a).map(|(&v, &ai)| (v, ai))).le(cap));
+            let mut best = f64::INFINITY;
+            for bits in 0..(1u32 << nb) {
+                let x: Vec<f64> = (0..nb).map(|i| f64::from((bits >> i) & 1)).collect();
+                if p.max_violation(&x) <= 0.0 {
+                    best = best.min(p.objective_value(&x));
+                }
+            }
+            let sol = bnb(&p, &settings());
+            assert_eq!(sol.status, Status::Optimal);
+            assert!(
+                (sol.objective - best).abs() <= 1e-6 * (1.0 + best.abs()),
+                "{} vs {best}",
+                sol.objective
+            );
+            counts.push(sol.iterations);
+        }
+        println!(
+            "knapsack, {nb} binaries: nodes {counts:?} (2^{nb} = {} leaves)",
+            1u64 << nb
+        );
+    }
+}
+
+#[test]
+fn binaries_with_nonconvex_constraints_are_a_typed_error() {
+    let mut p = Problem::new();
+    let z = p.add_binary("z");
+    let x = p.add_var("x", -2.0, 2.0);
+    let mut q = modeplan::ir::QuadExpr::new();
+    q.add_quad(x, x, -1.0);
+    p.add_quadratic_constraint(&q, -1.0);
+    p.add_linear_objective(&(LinExpr::from(x) + z));
+    let e = backends::solve(&p).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            modeplan::solver::SolveError::Unsupported { backend: "bnb", .. }
+        ),
+        "{e}"
+    );
+}
+
+/// A 2-D point-to-goal path around a box obstacle that the straight line
+/// crosses: each interior point picks a face with a binary (`z = 1 ⇒` the
+/// point is beyond that face, via indicators) and at least one face holds.
+#[test]
+fn path_around_box_with_binaries() {
+    let (a, b) = ([-1.0, 0.1], [1.0, 0.1]);
+    let h = 0.3;
+    let t = 8;
+    let mut p = Problem::new();
+    let pts: Vec<[VarId; 2]> = (0..t)
+        .map(|k| {
+            let var = |p: &mut Problem, d: usize| match k {
+                0 => p.add_var("", a[d], a[d]),
+                k if k == t - 1 => p.add_var("", b[d], b[d]),
+                _ => p.add_var("", -2.0, 2.0),
+            };
+            [var(&mut p, 0), var(&mut p, 1)]
+        })
+        .collect();
+    for k in 0..t - 1 {
+        for d in 0..2 {
+            p.add_squared_cost(&(pts[k + 1][d] - pts[k][d]), 1.0);
+        }
+    }
+    for pt in &pts[1..t - 1] {
+        let faces: Vec<VarId> = (0..4).map(|_| p.add_binary("")).collect();
+        p.add_indicator(faces[0], true, LinExpr::from(pt[0]).le(-h));
+        p.add_indicator(faces[1], true, LinExpr::from(pt[0]).ge(h));
+        p.add_indicator(faces[2], true, LinExpr::from(pt[1]).le(-h));
+        p.add_indicator(faces[3], true, LinExpr::from(pt[1]).ge(h));
+        p.add_constraint(LinExpr::from_terms(faces.iter().map(|&f| (f, 1.0))).ge(1.0));
+    }
+    let sol = bnb(&p, &settings());
+    assert_eq!(sol.status, Status::Optimal, "{sol:?}");
+    println!("box path: {} binaries, {} nodes", 4 * (t - 2), sol.iterations);
+    for (k, pt) in pts.iter().enumerate() {
+        let (x, y) = (sol.x[pt[0].index()], sol.x[pt[1].index()]);
+        let outside = x <= -h + 1e-6 || x >= h - 1e-6 || y <= -h + 1e-6 || y >= h - 1e-6;
+        assert!(outside, "point {k} ({x}, {y}) inside the box");
+    }
+    // The path goes over the top (the goal side of the offset).
+    assert!(pts[1..t - 1].iter().any(|pt| sol.x[pt[1].index()] >= h - 1e-6));
+    assert!(pts.iter().all(|pt| sol.x[pt[1].index()] > -h));
+}

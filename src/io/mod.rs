@@ -2,11 +2,22 @@
 //!
 //! Readers validate everything they read and report the first problem as a
 //! [`FormatError`] whose `Display` is one line naming the field and index,
-//! e.g. `demos[2].states[5]: expected 6 numbers, got 5`.
+//! e.g. `demos[2].states[5]: expected 6 numbers, got 5`. Also the CPLEX LP
+//! format ([`read_lp`], [`crate::ir::Problem::write_lp`], [`solve_lp_text`]).
 #![warn(missing_docs)]
 pub mod demos;
 pub mod json;
 pub mod problem;
+
+pub mod lp;
+mod lp_error;
+mod lp_parse;
+mod lp_solve;
+mod lp_stmt;
+mod lp_write;
+
+pub use lp::{read_lp, LpError, LpModel};
+pub use lp_solve::{solve_lp_text, LpSolveError};
 
 use std::path::PathBuf;
 
