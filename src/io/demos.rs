@@ -160,10 +160,7 @@ impl DemoSet {
             ));
         }
         if self.features.is_empty() {
-            return Err(FormatError::invalid(
-                "features",
-                "must name at least one feature",
-            ));
+            return Err(FormatError::invalid("features", "must name at least one feature"));
         }
         for (i, name) in self.features.iter().enumerate() {
             if self.features[..i].contains(name) {
@@ -244,10 +241,7 @@ impl CostSpec {
                 "names no feature: give `squared` and/or `differences`",
             ));
         }
-        for (name, list) in [
-            ("squared", &self.squared),
-            ("differences", &self.differences),
-        ] {
+        for (name, list) in [("squared", &self.squared), ("differences", &self.differences)] {
             for (i, &f) in list.iter().enumerate() {
                 if f >= k {
                     return Err(FormatError::invalid(
@@ -425,15 +419,10 @@ impl Goal {
             }
         };
         match self {
-            Goal::Point {
-                features, value, ..
-            } => {
+            Goal::Point { features, value, .. } => {
                 let fpath = json::join(path, "features");
                 if features.is_empty() {
-                    return Err(FormatError::invalid(
-                        fpath,
-                        "must name at least one feature",
-                    ));
+                    return Err(FormatError::invalid(fpath, "must name at least one feature"));
                 }
                 for (i, &f) in features.iter().enumerate() {
                     check_feature(f, index(&fpath, i))?;

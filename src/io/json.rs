@@ -137,9 +137,7 @@ pub fn index_value(v: &Value, path: &str) -> Result<usize, FormatError> {
         Value::Number(n) => n
             .as_u64()
             .and_then(|u| usize::try_from(u).ok())
-            .ok_or_else(|| {
-                FormatError::invalid(path, format!("expected a non-negative integer, got {n}"))
-            }),
+            .ok_or_else(|| FormatError::invalid(path, format!("expected a non-negative integer, got {n}"))),
         other => Err(FormatError::invalid(
             path,
             format!("expected a non-negative integer, got {}", kind(other)),

@@ -69,14 +69,9 @@ fn rejects_malformed_json_and_wrong_types() {
     assert!(e.starts_with("not valid JSON: EOF while parsing"), "{e}");
     let e = DemoSet::from_json("[1, 2]").unwrap_err().to_string();
     assert_eq!(e, "(top level): expected an object, got an array");
-    let e = DemoSet::from_json("{\"dt\": 1e999}")
-        .unwrap_err()
-        .to_string();
+    let e = DemoSet::from_json("{\"dt\": 1e999}").unwrap_err().to_string();
     assert!(e.contains("number out of range"), "{e}");
-    reject(
-        with("/dt", json!("fast")),
-        "dt: expected a number, got a string",
-    );
+    reject(with("/dt", json!("fast")), "dt: expected a number, got a string");
     reject(
         with("/demos/0/states/1/2", json!(null)),
         "demos[0].states[1][2]: expected a number, got null",
@@ -162,10 +157,7 @@ fn rejects_bad_states() {
         with("/demos/1/states", json!([[0.0, 0.0, 1.0]])),
         "demos[1].states: expected at least 2 rows, got 1",
     );
-    reject(
-        without_states(),
-        "demos[0].states: required field is missing",
-    );
+    reject(without_states(), "demos[0].states: required field is missing");
     let mut set = DemoSet::from_json(&good().to_string()).unwrap();
     set.demos[1].states[1][2] = f64::NAN;
     assert_eq!(
