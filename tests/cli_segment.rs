@@ -83,17 +83,8 @@ fn assert_close(found: &DemoSet, truth: &[Vec<usize>]) {
 fn fills_switch_times_of_a_good_file() {
     let (input, truth) = write_good("good.json");
     let output = tmp("good.out.json");
-    let out = modeplan(&[
-        "segment",
-        input.to_str().unwrap(),
-        "-o",
-        output.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = modeplan(&["segment", input.to_str().unwrap(), "-o", output.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("into 3 segments"), "{stderr}");
     let set = DemoSet::from_path(&output).unwrap();
@@ -141,16 +132,10 @@ fn rejects_bad_files_with_a_one_line_reason() {
     let mut no_cost = value.clone();
     no_cost.as_object_mut().unwrap().remove("cost");
     let e = rejected("no_cost.json", &no_cost.to_string(), &[]);
-    assert!(
-        e.starts_with("error: cost: required field is missing"),
-        "{e}"
-    );
+    assert!(e.starts_with("error: cost: required field is missing"), "{e}");
 
     let mut ragged = value.clone();
-    ragged["demos"][1]["states"][7]
-        .as_array_mut()
-        .unwrap()
-        .pop();
+    ragged["demos"][1]["states"][7].as_array_mut().unwrap().pop();
     let e = rejected("ragged.json", &ragged.to_string(), &[]);
     assert_eq!(e, "error: demos[1].states[7]: expected 4 numbers, got 3");
 

@@ -17,7 +17,14 @@ fn per_step_error(a: &[Vec<f64>], b: &[Vec<f64>], feats: &[usize]) -> f64 {
 fn reach_learns_continuity_and_reconstructs_held_out_demos() {
     let set = experiments::demos("reach", 5, 0, Some(1)).unwrap();
     for init in [Init::DataDriven, Init::Random] {
-        let out = experiments::train(&set, &TrainSettings { init, ..TrainSettings::default() }).unwrap();
+        let out = experiments::train(
+            &set,
+            &TrainSettings {
+                init,
+                ..TrainSettings::default()
+            },
+        )
+        .unwrap();
         let m = &out.model;
         let w = &m.modes[0].w;
         // Continuity p_{t+1} - p_t - v_t = 0 on each axis.
@@ -30,7 +37,10 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
                 r
             })
             .collect();
-        let ang: Vec<f64> = principal_angles(&truth, w).iter().map(|a| a.to_degrees()).collect();
+        let ang: Vec<f64> = principal_angles(&truth, w)
+            .iter()
+            .map(|a| a.to_degrees())
+            .collect();
         let held = experiments::demos("reach", 20, 1000, Some(1)).unwrap();
         let mut err = 0.0;
         for d in &held.demos {

@@ -13,8 +13,8 @@
 //! optimum only.
 use modeplan::segment::synth::{piecewise_linear, SynthSpec, Synthetic};
 use modeplan::segment::{
-    bottom_up, optimal, segment, segment_set, top_down, Method, Normalisation, SegmentCost,
-    SegmentCount, SegmentError, SegmentSettings,
+    bottom_up, optimal, segment, segment_set, top_down, Method, Normalisation, SegmentCost, SegmentCount,
+    SegmentError, SegmentSettings,
 };
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -58,10 +58,7 @@ fn fixed(method: Method, segments: usize) -> SegmentSettings {
 fn assert_within(found: &[usize], truth: &[usize], tolerance: usize, what: &str) {
     assert_eq!(found.len(), truth.len(), "{what}: {found:?} vs {truth:?}");
     for (f, t) in found.iter().zip(truth) {
-        assert!(
-            f.abs_diff(*t) <= tolerance,
-            "{what}: {found:?} vs {truth:?}"
-        );
+        assert!(f.abs_diff(*t) <= tolerance, "{what}: {found:?} vs {truth:?}");
     }
 }
 
@@ -71,10 +68,7 @@ fn the_signals_cover_the_requested_ranges() {
     let lens: Vec<usize> = s.iter().map(|x| x.signal.len()).collect();
     let ks: Vec<usize> = s.iter().map(|x| x.signal[0].len()).collect();
     let segs: Vec<usize> = s.iter().map(|x| x.switch_times.len() + 1).collect();
-    assert_eq!(
-        (lens.iter().min(), lens.iter().max()),
-        (Some(&20), Some(&500))
-    );
+    assert_eq!((lens.iter().min(), lens.iter().max()), (Some(&20), Some(&500)));
     assert_eq!((ks.iter().min(), ks.iter().max()), (Some(&2), Some(&9)));
     assert_eq!((segs.iter().min(), segs.iter().max()), (Some(&1), Some(&6)));
 }
@@ -96,12 +90,7 @@ fn one_percent_noise_breaks_within_one_step() {
         for (i, s) in signals(0.01, 4).iter().enumerate() {
             let k = s.switch_times.len() + 1;
             let found = segment(&s.signal, &fixed(method, k)).unwrap();
-            assert_within(
-                &found,
-                &s.switch_times,
-                1,
-                &format!("{method:?}, signal {i}"),
-            );
+            assert_within(&found, &s.switch_times, 1, &format!("{method:?}, signal {i}"));
         }
     }
 }
@@ -181,10 +170,7 @@ fn a_signal_without_a_break_gives_one_segment() {
                 count: SegmentCount::Threshold(2.0 * noise + 1e-9),
                 ..Default::default()
             };
-            assert_eq!(
-                segment_set(&[&s.signal], &threshold).unwrap().num_segments,
-                1
-            );
+            assert_eq!(segment_set(&[&s.signal], &threshold).unwrap().num_segments, 1);
         }
     }
 }
@@ -241,10 +227,7 @@ fn too_many_segments_is_a_clear_error() {
     };
     assert!(matches!(
         segment(&s.signal, &bad).unwrap_err(),
-        SegmentError::InvalidSettings {
-            field: "min_len",
-            ..
-        }
+        SegmentError::InvalidSettings { field: "min_len", .. }
     ));
 }
 

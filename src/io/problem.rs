@@ -83,8 +83,10 @@ impl PlanningProblem {
     /// Reads, parses and validates a problem file.
     pub fn from_path(path: impl AsRef<std::path::Path>) -> Result<PlanningProblem, FormatError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| FormatError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_json(&text)
     }
 
@@ -97,14 +99,20 @@ impl PlanningProblem {
             ));
         }
         if self.horizon < 2 {
-            return Err(FormatError::invalid("horizon", format!("must be at least 2, got {}", self.horizon)));
+            return Err(FormatError::invalid(
+                "horizon",
+                format!("must be at least 2, got {}", self.horizon),
+            ));
         }
         let k = self.initial.len();
         if k == 0 {
             return Err(FormatError::invalid("initial", "must not be empty"));
         }
         if let Some(i) = self.initial.iter().position(|v| !v.is_finite()) {
-            return Err(FormatError::invalid(format!("initial[{i}]"), "number is not finite"));
+            return Err(FormatError::invalid(
+                format!("initial[{i}]"),
+                "number is not finite",
+            ));
         }
         for (i, g) in self.goals.iter().enumerate() {
             g.validate(k, self.horizon, &format!("goals[{i}]"))?;
@@ -112,14 +120,28 @@ impl PlanningProblem {
         for (i, o) in self.obstacles.iter().enumerate() {
             let at = |f: &str| format!("obstacles[{i}].{f}");
             let (features, center, ext): (&Vec<usize>, &Vec<f64>, Vec<f64>) = match o {
-                Obstacle::Box { features, center, half_extents } => (features, center, half_extents.clone()),
-                Obstacle::Sphere { features, center, radius } => (features, center, vec![*radius]),
+                Obstacle::Box {
+                    features,
+                    center,
+                    half_extents,
+                } => (features, center, half_extents.clone()),
+                Obstacle::Sphere {
+                    features,
+                    center,
+                    radius,
+                } => (features, center, vec![*radius]),
             };
             if !(2..=3).contains(&features.len()) {
-                return Err(FormatError::invalid(at("features"), format!("needs 2 or 3 features, got {}", features.len())));
+                return Err(FormatError::invalid(
+                    at("features"),
+                    format!("needs 2 or 3 features, got {}", features.len()),
+                ));
             }
             if let Some(&f) = features.iter().find(|&&f| f >= k) {
-                return Err(FormatError::invalid(at("features"), format!("feature index {f} out of range (k = {k})")));
+                return Err(FormatError::invalid(
+                    at("features"),
+                    format!("feature index {f} out of range (k = {k})"),
+                ));
             }
             if center.len() != features.len() {
                 return Err(FormatError::invalid(
@@ -134,7 +156,10 @@ impl PlanningProblem {
                 ));
             }
             if center.iter().any(|v| !v.is_finite()) || ext.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                return Err(FormatError::invalid(at("center"), "centre must be finite and sizes finite and > 0"));
+                return Err(FormatError::invalid(
+                    at("center"),
+                    "centre must be finite and sizes finite and > 0",
+                ));
             }
         }
         match &self.search {
@@ -148,7 +173,10 @@ impl PlanningProblem {
         }
         if let Some(c) = &self.cost {
             if let Some(&f) = c.squared.iter().chain(&c.differences).find(|&&f| f >= k) {
-                return Err(FormatError::invalid("cost", format!("feature index {f} out of range (k = {k})")));
+                return Err(FormatError::invalid(
+                    "cost",
+                    format!("feature index {f} out of range (k = {k})"),
+                ));
             }
         }
         Ok(())

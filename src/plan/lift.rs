@@ -13,12 +13,21 @@ use crate::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
 
 use super::PlanError;
 
-fn map_row(row: &[f64], from: &[String], to: &[String], rename: &dyn Fn(&str) -> String) -> Result<Vec<f64>, PlanError> {
+fn map_row(
+    row: &[f64],
+    from: &[String],
+    to: &[String],
+    rename: &dyn Fn(&str) -> String,
+) -> Result<Vec<f64>, PlanError> {
     let (k, kk) = (from.len(), to.len());
     let mut out = vec![0.0; 2 * kk];
     for (i, name) in from.iter().enumerate() {
         let target = rename(name);
-        let j = to.iter().position(|f| *f == target).ok_or_else(|| PlanError::Lift(format!("feature `{target}` (from `{name}`) is not in the target features")))?;
+        let j = to.iter().position(|f| *f == target).ok_or_else(|| {
+            PlanError::Lift(format!(
+                "feature `{target}` (from `{name}`) is not in the target features"
+            ))
+        })?;
         out[j] += row[i];
         out[kk + j] += row[k + i];
     }
@@ -27,7 +36,12 @@ fn map_row(row: &[f64], from: &[String], to: &[String], rename: &dyn Fn(&str) ->
 
 /// Lifts `model` (whose object features start with `prefix_`) to the
 /// features `target`, one copy of each mode per object in `objects`.
-pub fn lift(model: &ModeModel, target: &[String], prefix: &str, objects: &[&str]) -> Result<ModeModel, PlanError> {
+pub fn lift(
+    model: &ModeModel,
+    target: &[String],
+    prefix: &str,
+    objects: &[&str],
+) -> Result<ModeModel, PlanError> {
     let from = &model.features;
     let kk = target.len();
     let pre = format!("{prefix}_");
@@ -54,13 +68,27 @@ pub fn lift(model: &ModeModel, target: &[String], prefix: &str, objects: &[&str]
             }
         }
         for m in &model.modes {
-            let mut w: Vec<Vec<f64>> = m.w.iter().map(|r| map_row(r, from, target, &rename)).collect::<Result<_, _>>()?;
+            let mut w: Vec<Vec<f64>> =
+                m.w.iter()
+                    .map(|r| map_row(r, from, target, &rename))
+                    .collect::<Result<_, _>>()?;
             w.extend(stationary.iter().cloned());
-            modes.push(ModeConstraints { name: format!("{}@{obj}", m.name), w, spectrum: None });
+            modes.push(ModeConstraints {
+                name: format!("{}@{obj}", m.name),
+                w,
+                spectrum: None,
+            });
         }
         for f in &model.fixed {
-            let w: Vec<Vec<f64>> = f.w.iter().map(|r| map_row(r, from, target, &rename)).collect::<Result<_, _>>()?;
-            fixed.push(ModeConstraints { name: format!("{}@{obj}", f.name), w, spectrum: None });
+            let w: Vec<Vec<f64>> =
+                f.w.iter()
+                    .map(|r| map_row(r, from, target, &rename))
+                    .collect::<Result<_, _>>()?;
+            fixed.push(ModeConstraints {
+                name: format!("{}@{obj}", f.name),
+                w,
+                spectrum: None,
+            });
         }
     }
     Ok(ModeModel {
@@ -78,14 +106,25 @@ pub fn lift(model: &ModeModel, target: &[String], prefix: &str, objects: &[&str]
     })
 }
 
-fn remap_cost(c: &crate::io::demos::CostSpec, from: &[String], to: &[String]) -> Result<crate::io::demos::CostSpec, PlanError> {
+fn remap_cost(
+    c: &crate::io::demos::CostSpec,
+    from: &[String],
+    to: &[String],
+) -> Result<crate::io::demos::CostSpec, PlanError> {
     let map = |v: &[usize]| -> Result<Vec<usize>, PlanError> {
         v.iter()
             .map(|&i| {
-                let name = from.get(i).ok_or_else(|| PlanError::Lift(format!("cost feature {i} out of range")))?;
-                to.iter().position(|f| f == name).ok_or_else(|| PlanError::Lift(format!("cost feature `{name}` is not in the target features")))
+                let name = from
+                    .get(i)
+                    .ok_or_else(|| PlanError::Lift(format!("cost feature {i} out of range")))?;
+                to.iter().position(|f| f == name).ok_or_else(|| {
+                    PlanError::Lift(format!("cost feature `{name}` is not in the target features"))
+                })
             })
             .collect()
     };
-    Ok(crate::io::demos::CostSpec { squared: map(&c.squared)?, differences: map(&c.differences)? })
+    Ok(crate::io::demos::CostSpec {
+        squared: map(&c.squared)?,
+        differences: map(&c.differences)?,
+    })
 }

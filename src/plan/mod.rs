@@ -167,24 +167,38 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
         return Err(PlanError::Invalid("at least one model is needed".into()));
     }
     for (i, m) in models.iter().enumerate() {
-        m.validate().map_err(|e| PlanError::Invalid(format!("model {i}: {e}")))?;
+        m.validate()
+            .map_err(|e| PlanError::Invalid(format!("model {i}: {e}")))?;
     }
     let k = models[0].k();
     if let Some((i, m)) = models.iter().enumerate().find(|(_, m)| m.k() != k) {
-        return Err(PlanError::Invalid(format!("model {i} has {} features, model 0 has {k}", m.k())));
+        return Err(PlanError::Invalid(format!(
+            "model {i} has {} features, model 0 has {k}",
+            m.k()
+        )));
     }
     if problem.initial.len() != k {
-        return Err(PlanError::Invalid(format!("problem initial state has {} numbers, the model has {k} features", problem.initial.len())));
+        return Err(PlanError::Invalid(format!(
+            "problem initial state has {} numbers, the model has {k} features",
+            problem.initial.len()
+        )));
     }
     if problem.horizon < 2 {
-        return Err(PlanError::Invalid(format!("horizon must be at least 2 steps, got {}", problem.horizon)));
+        return Err(PlanError::Invalid(format!(
+            "horizon must be at least 2 steps, got {}",
+            problem.horizon
+        )));
     }
     if problem.initial.iter().any(|v| !v.is_finite()) {
-        return Err(PlanError::Invalid("problem initial state has a non-finite number".into()));
+        return Err(PlanError::Invalid(
+            "problem initial state has a non-finite number".into(),
+        ));
     }
     for (i, o) in problem.obstacles.iter().enumerate() {
         if inside(o, &problem.initial) {
-            return Err(PlanError::Invalid(format!("obstacles[{i}] contains the initial state")));
+            return Err(PlanError::Invalid(format!(
+                "obstacles[{i}] contains the initial state"
+            )));
         }
     }
     Ok(k)
@@ -192,12 +206,24 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
 
 fn inside(o: &Obstacle, x: &[f64]) -> bool {
     match o {
-        Obstacle::Box { features, center, half_extents } => features
+        Obstacle::Box {
+            features,
+            center,
+            half_extents,
+        } => features
             .iter()
             .zip(center.iter().zip(half_extents))
             .all(|(&f, (c, h))| x.get(f).is_some_and(|v| (v - c).abs() < *h)),
-        Obstacle::Sphere { features, center, radius } => {
-            features.iter().zip(center).map(|(&f, c)| x.get(f).map_or(f64::INFINITY, |v| (v - c) * (v - c))).sum::<f64>()
+        Obstacle::Sphere {
+            features,
+            center,
+            radius,
+        } => {
+            features
+                .iter()
+                .zip(center)
+                .map(|(&f, c)| x.get(f).map_or(f64::INFINITY, |v| (v - c) * (v - c)))
+                .sum::<f64>()
                 < radius * radius
         }
     }
@@ -207,8 +233,11 @@ impl Context<'_> {
     fn eval(&self, seq: &[usize]) -> Result<NodeResult, PlanError> {
         let start = Instant::now();
         let l = self.layout;
-        let segments: Vec<Segment> =
-            equal_segments(l.steps, seq.len()).into_iter().zip(seq).map(|(pairs, &mode)| Segment { mode, pairs }).collect();
+        let segments: Vec<Segment> = equal_segments(l.steps, seq.len())
+            .into_iter()
+            .zip(seq)
+            .map(|(pairs, &mode)| Segment { mode, pairs })
+            .collect();
         let qp = TrajectoryQp {
             layout: l,
             x0: &self.problem.initial,
@@ -221,7 +250,9 @@ impl Context<'_> {
             segments: &segments,
         };
         let (mut p, _) = qp.build()?;
-        let solve = |p: &crate::ir::Problem, warm: Option<&WarmStart>| -> Result<crate::solver::Solution, PlanError> {
+        let solve = |p: &crate::ir::Problem,
+                     warm: Option<&WarmStart>|
+         -> Result<crate::solver::Solution, PlanError> {
             let id = match self.settings.backend {
                 Some(id) => id,
                 None => backends::choose(p)?,
@@ -237,7 +268,10 @@ impl Context<'_> {
                     if !free.is_solved() {
                         return Ok(self.infeasible(start, free.status, free.backend));
                     }
-                    warm = Some(WarmStart { x: free.x, duals: Default::default() });
+                    warm = Some(WarmStart {
+                        x: free.x,
+                        duals: Default::default(),
+                    });
                     for o in &self.problem.obstacles {
                         traj::add_obstacle_nonconvex(&mut p, &l, o, obstacle_steps.clone())?;
                     }
@@ -264,7 +298,14 @@ impl Context<'_> {
     }
 
     fn infeasible(&self, start: Instant, status: Status, backend: &'static str) -> NodeResult {
-        NodeResult { feasible: false, ms: start.elapsed().as_secs_f64() * 1e3, states: Vec::new(), objective: f64::NAN, status, backend }
+        NodeResult {
+            feasible: false,
+            ms: start.elapsed().as_secs_f64() * 1e3,
+            states: Vec::new(),
+            objective: f64::NAN,
+            status,
+            backend,
+        }
     }
 }
 
@@ -289,19 +330,41 @@ pub fn sequences(m: usize, d: usize) -> Vec<Vec<usize>> {
 
 /// Plans for `problem` with the union of the models' modes (mode `i` of
 /// model 1 is mode `modes(model 0) + i`, and so on).
-pub fn plan(models: &[ModeModel], problem: &PlanningProblem, settings: &PlanSettings) -> Result<Plan, PlanError> {
+pub fn plan(
+    models: &[ModeModel],
+    problem: &PlanningProblem,
+    settings: &PlanSettings,
+) -> Result<Plan, PlanError> {
     let k = check_inputs(models, problem)?;
     settings.solver.validate()?;
-    let modes: Vec<Vec<Vec<f64>>> = models.iter().flat_map(|m| m.modes.iter().map(|c| c.w.clone())).collect();
+    let modes: Vec<Vec<Vec<f64>>> = models
+        .iter()
+        .flat_map(|m| m.modes.iter().map(|c| c.w.clone()))
+        .collect();
     let mut fixed: Vec<Vec<Vec<f64>>> = Vec::new();
     for f in models.iter().flat_map(|m| m.fixed.iter()) {
         if !fixed.contains(&f.w) {
             fixed.push(f.w.clone());
         }
     }
-    let cost = problem.cost.clone().or_else(|| models[0].cost.clone()).ok_or_else(|| PlanError::Invalid("neither the problem nor the model gives a cost".into()))?;
-    let scales = models.iter().find_map(|m| m.scales.clone()).unwrap_or_else(|| vec![1.0; k]);
-    let ctx = Context { problem, modes, fixed, cost, scales, settings, layout: Layout::new(problem.horizon, k) };
+    let cost = problem
+        .cost
+        .clone()
+        .or_else(|| models[0].cost.clone())
+        .ok_or_else(|| PlanError::Invalid("neither the problem nor the model gives a cost".into()))?;
+    let scales = models
+        .iter()
+        .find_map(|m| m.scales.clone())
+        .unwrap_or_else(|| vec![1.0; k]);
+    let ctx = Context {
+        problem,
+        modes,
+        fixed,
+        cost,
+        scales,
+        settings,
+        layout: Layout::new(problem.horizon, k),
+    };
     let start = Instant::now();
     let (depths, fixed_seq): (Vec<usize>, Option<Vec<usize>>) = match &problem.search {
         Search::Sequence { sequence } => {
@@ -309,7 +372,10 @@ pub fn plan(models: &[ModeModel], problem: &PlanningProblem, settings: &PlanSett
                 return Err(PlanError::Invalid("search.sequence is empty".into()));
             }
             if let Some(&bad) = sequence.iter().find(|&&m| m >= ctx.modes.len()) {
-                return Err(PlanError::Invalid(format!("search.sequence names mode {bad}, the models have {}", ctx.modes.len())));
+                return Err(PlanError::Invalid(format!(
+                    "search.sequence names mode {bad}, the models have {}",
+                    ctx.modes.len()
+                )));
             }
             (vec![sequence.len()], Some(sequence.clone()))
         }
@@ -349,7 +415,11 @@ pub fn plan(models: &[ModeModel], problem: &PlanningProblem, settings: &PlanSett
             let r = r?;
             node_ms.push(r.ms);
             if r.feasible {
-                let switch_times = equal_segments(problem.horizon, s.len()).iter().skip(1).map(|r| r.start).collect();
+                let switch_times = equal_segments(problem.horizon, s.len())
+                    .iter()
+                    .skip(1)
+                    .map(|r| r.start)
+                    .collect();
                 return Ok(Plan {
                     format: PLAN_FORMAT.to_string(),
                     status: r.status.as_str().to_string(),
@@ -357,17 +427,29 @@ pub fn plan(models: &[ModeModel], problem: &PlanningProblem, settings: &PlanSett
                     switch_times,
                     states: ctx.layout.to_rows(&r.states),
                     objective: r.objective,
-                    stats: PlanStats { nodes_expanded: node_ms.len(), solve_ms: node_ms.iter().sum(), backend: r.backend.to_string(), node_ms },
+                    stats: PlanStats {
+                        nodes_expanded: node_ms.len(),
+                        solve_ms: node_ms.iter().sum(),
+                        backend: r.backend.to_string(),
+                        node_ms,
+                    },
                 });
             }
         }
         if let Some(b) = settings.time_budget {
             if start.elapsed() > b {
-                return Err(PlanError::TimeBudget { budget_ms: b.as_millis(), nodes: node_ms.len(), depth: d });
+                return Err(PlanError::TimeBudget {
+                    budget_ms: b.as_millis(),
+                    nodes: node_ms.len(),
+                    depth: d,
+                });
             }
         }
     }
-    Err(PlanError::NoFeasiblePlan { depth: max_depth, nodes: node_ms.len() })
+    Err(PlanError::NoFeasiblePlan {
+        depth: max_depth,
+        nodes: node_ms.len(),
+    })
 }
 
 #[cfg(test)]

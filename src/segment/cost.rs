@@ -21,6 +21,9 @@ use super::{check_signal, SegmentError};
 #[derive(Debug, Clone)]
 pub struct SegmentCost {
     len: usize,
+    /// Rows `0..fitted` are fitted; later rows count as part of a segment
+    /// but add no error (see [`SegmentCost::with_fitted_rows`]).
+    fitted: usize,
     k: usize,
     centre: f64,
     /// Feature-major: `sy[j * (T + 1) + t] = Σ_{s<t} y_s[j]`.
@@ -122,6 +125,7 @@ impl SegmentCost {
         let half = (0..w).map(|a| a as f64 / 2.0).collect();
         Ok(SegmentCost {
             len,
+            fitted: len,
             k,
             centre,
             sy,
@@ -131,6 +135,21 @@ impl SegmentCost {
             inv_sxx,
             half,
         })
+    }
+
+    /// Fit only rows `0..rows` (at most `T`): a segment `[a, b)` then costs
+    /// the error of its rows below `rows`, so rows from `rows` on belong to
+    /// the last segment without constraining its line. Segmenting uses it
+    /// to leave out a demonstration's last row, whose forward velocities
+    /// are placeholders (see the [module docs](super)).
+    pub fn with_fitted_rows(mut self, rows: usize) -> Self {
+        self.fitted = rows.min(self.len);
+        self
+    }
+
+    /// Number of rows fitted (`T` unless [`SegmentCost::with_fitted_rows`] said fewer).
+    pub fn fitted_rows(&self) -> usize {
+        self.fitted
     }
 
     /// Number of steps `T`.
@@ -149,13 +168,15 @@ impl SegmentCost {
     }
 
     /// The least-squares error of the best line through every feature on
-    /// steps `a..b`. Zero for segments of fewer than 3 steps (a line fits
-    /// them exactly); NaN if `a > b` or `b > T`.
+    /// steps `a..b` (those of them that are fitted). Zero for segments of
+    /// fewer than 3 fitted steps (a line fits them exactly); NaN if `a > b`
+    /// or `b > T`.
     pub fn cost(&self, a: usize, b: usize) -> f64 {
         if a > b || b > self.len {
             return f64::NAN;
         }
-        let n = b - a;
+        let b = b.min(self.fitted);
+        let n = b.saturating_sub(a);
         if n < 3 {
             return 0.0;
         }
@@ -179,6 +200,15 @@ impl SegmentCost {
     pub fn costs_ending_at(&self, b: usize, starts: std::ops::Range<usize>, out: &mut [f64]) {
         let (lo, hi) = (starts.start, starts.end);
         if lo > hi || hi > b + 1 || b > self.len || out.len() < hi - lo {
+            return;
+        }
+        // Rows from `fitted` on add nothing: cost the segments up to there,
+        // and those starting beyond it are empty.
+        let b = b.min(self.fitted);
+        let cut = hi.min(b + 1).max(lo);
+        out[cut - lo..hi - lo].fill(0.0);
+        let hi = cut;
+        if hi == lo {
             return;
         }
         let out = &mut out[..hi - lo];
@@ -259,11 +289,7 @@ mod tests {
             .collect();
         let c = SegmentCost::new(&signal).unwrap();
         let expected = 200.0 * 0.25e-6; // residual of a ±0.5e-3 square wave
-        assert!(
-            (c.total() - expected).abs() < 1e-3 * expected,
-            "{}",
-            c.total()
-        );
+        assert!((c.total() - expected).abs() < 1e-3 * expected, "{}", c.total());
     }
 
     #[test]

@@ -21,6 +21,18 @@
 //! through a single point is meaningless (it fits anything), and a mode
 //! needs at least one step pair `(x_t, x_{t+1})` for its constraints.
 //!
+//! **The last row.** Segments are ranges of steps: a mode's constraints
+//! bind its step pairs `(x_t, x_{t+1})` for `t` in `[s_j, s_{j+1})`, and
+//! each step is fitted by its first row `x_t`. Demonstrations store forward
+//! velocities (`v_t = p_{t+1} - p_t`), so the velocity of the last row,
+//! which begins no step, is a placeholder (0), not an observation; fitting
+//! it would make every demo end with a one-row jump and buy a spurious last
+//! segment. So by default each demo's last row is left out of the fits and
+//! of the feature scales; it still belongs to the last segment (a last
+//! segment of `min_len` rows thus fits `min_len - 1` of them). Signals
+//! whose last row is a real observation lose one point of their last line;
+//! [`SegmentSettings::fit_last_row`] fits it.
+//!
 //! **One K for a set.** All demonstrations of a task share the mode
 //! sequence, so [`segment_set`] gives every demo the same number of
 //! segments (each demo gets its own switch times). The number is fixed
@@ -182,11 +194,7 @@ pub(crate) fn check_signal(signal: &[Vec<f64>], demo: usize) -> Result<usize, Se
             });
         }
         if let Some(feature) = row.iter().position(|x| !x.is_finite()) {
-            return Err(SegmentError::NotFinite {
-                demo,
-                step,
-                feature,
-            });
+            return Err(SegmentError::NotFinite { demo, step, feature });
         }
     }
     Ok(k)

@@ -49,11 +49,7 @@ pub fn feature_scales<S: AsRef<[Vec<f64>]>>(
         .collect();
     let largest = ranges.iter().cloned().fold(0.0, f64::max);
     let floor = min_scale_ratio * largest;
-    let active = ranges
-        .iter()
-        .filter(|&&r| r > floor && r > 0.0)
-        .count()
-        .max(1);
+    let active = ranges.iter().filter(|&&r| r > floor && r > 0.0).count().max(1);
     let scales = match normalisation {
         Normalisation::Range if largest > 0.0 => ranges.iter().map(|&r| r.max(floor)).collect(),
         _ => vec![1.0; k],

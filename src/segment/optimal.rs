@@ -110,14 +110,8 @@ mod tests {
             for (i, err) in path.errors.iter().enumerate() {
                 let mut out = Vec::new();
                 all(13, i + 1, m, 0, &mut Vec::new(), &mut out);
-                let brute = out
-                    .iter()
-                    .map(|s| cost.cost_of(s))
-                    .fold(f64::INFINITY, f64::min);
-                assert!(
-                    (err - brute).abs() <= 1e-12 * (1.0 + brute),
-                    "{err} vs {brute}"
-                );
+                let brute = out.iter().map(|s| cost.cost_of(s)).fold(f64::INFINITY, f64::min);
+                assert!((err - brute).abs() <= 1e-12 * (1.0 + brute), "{err} vs {brute}");
                 assert!((cost.cost_of(&path.switch_times[i]) - err).abs() <= 1e-12 * (1.0 + brute));
                 assert!(path.switch_times[i].windows(2).all(|w| w[1] - w[0] >= m));
             }

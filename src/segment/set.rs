@@ -1,7 +1,7 @@
 //! Segmenting a set of demonstrations with one shared number of segments.
 use super::{
-    bottom_up, check_signal, choose_count, feature_scales, optimal, refine, top_down, Method,
-    SegmentCost, SegmentCount, SegmentError, SegmentSettings,
+    bottom_up, check_signal, choose_count, feature_scales, optimal, refine, top_down, Method, SegmentCost,
+    SegmentCount, SegmentError, SegmentSettings,
 };
 
 /// The segmentation found for each number of segments `1, 2, …` of one signal.
@@ -128,12 +128,18 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
             });
         }
     }
-    let scales = feature_scales(demos, k, settings.normalisation, settings.min_scale_ratio);
+    // Rows fitted per demo: all, or all but the last (it begins no step).
+    let fitted = |d: &[Vec<f64>]| if settings.fit_last_row { d.len() } else { d.len() - 1 };
+    let fitted_rows: Vec<&[Vec<f64>]> = demos.iter().map(|d| &d.as_ref()[..fitted(d.as_ref())]).collect();
+    let scales = feature_scales(&fitted_rows, k, settings.normalisation, settings.min_scale_ratio);
     let costs = demos
         .iter()
-        .map(|d| SegmentCost::with_scales(d.as_ref(), &scales.scales))
+        .map(|d| {
+            let d = d.as_ref();
+            SegmentCost::with_scales(d, &scales.scales).map(|c| c.with_fitted_rows(fitted(d)))
+        })
         .collect::<Result<Vec<_>, _>>()?;
-    let observations: Vec<usize> = costs.iter().map(|c| c.len() * scales.active).collect();
+    let observations: Vec<usize> = costs.iter().map(|c| c.fitted_rows().max(1) * scales.active).collect();
     let rms = |d: usize, e: f64| (e.max(0.0) / observations[d] as f64).sqrt();
     let method = settings.method;
     let mut criterion = Vec::new();
@@ -146,13 +152,7 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
                 }
                 let path = run(method, cost, segments, m, settings.refine);
                 if path.max_segments() < segments {
-                    return Err(short_path_error(
-                        d,
-                        segments,
-                        cost.len(),
-                        m,
-                        path.max_segments(),
-                    ));
+                    return Err(short_path_error(d, segments, cost.len(), m, path.max_segments()));
                 }
                 paths.push(path);
             }
@@ -203,8 +203,7 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
                 .map(|c| run(method, c, cap, m, settings.refine))
                 .collect();
             let errors: Vec<&[f64]> = paths.iter().map(|p| p.errors.as_slice()).collect();
-            let (segments, values) =
-                choose_count(&errors, &observations, scales.active, settings.penalty);
+            let (segments, values) = choose_count(&errors, &observations, scales.active, settings.penalty);
             criterion = values;
             (segments, paths)
         }
@@ -226,10 +225,7 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
 }
 
 /// Segments one signal: [`segment_set`] with a set of one; returns its switch times.
-pub fn segment(
-    signal: &[Vec<f64>],
-    settings: &SegmentSettings,
-) -> Result<Vec<usize>, SegmentError> {
+pub fn segment(signal: &[Vec<f64>], settings: &SegmentSettings) -> Result<Vec<usize>, SegmentError> {
     let mut result = segment_set(&[signal], settings)?;
     Ok(result.switch_times.pop().unwrap_or_default())
 }
@@ -283,20 +279,12 @@ mod tests {
         let other_k = vec![zigzag(20, 7), vec![vec![1.0]; 10]];
         assert!(matches!(
             segment_set(&other_k, &s).unwrap_err(),
-            SegmentError::Ragged {
-                demo: 1,
-                step: 0,
-                ..
-            }
+            SegmentError::Ragged { demo: 1, step: 0, .. }
         ));
         let short = vec![vec![vec![1.0, 2.0]]];
         assert!(matches!(
             segment_set(&short, &s).unwrap_err(),
-            SegmentError::TooManySegments {
-                demo: 0,
-                len: 1,
-                ..
-            }
+            SegmentError::TooManySegments { demo: 0, len: 1, .. }
         ));
     }
 
@@ -329,10 +317,7 @@ mod tests {
 
     #[test]
     fn threshold_takes_the_largest_count_needed() {
-        let demos = vec![
-            zigzag(20, 7),
-            (0..20).map(|t| vec![t as f64, 0.0]).collect(),
-        ];
+        let demos = vec![zigzag(20, 7), (0..20).map(|t| vec![t as f64, 0.0]).collect()];
         let s = SegmentSettings {
             count: SegmentCount::Threshold(1e-6),
             ..Default::default()

@@ -76,6 +76,11 @@ pub struct SegmentSettings {
     /// between its neighbours until none moves (default true; never raises
     /// the error). Without it `TopDown` is exactly Keogh's algorithm.
     pub refine: bool,
+    /// Whether each demo's last row is fitted (default false: it is left
+    /// out of the fits and the feature scales but still belongs to the last
+    /// segment, because with forward velocities it begins no step and its
+    /// velocities are placeholders; see the [module docs](super)).
+    pub fit_last_row: bool,
 }
 
 impl Default for SegmentSettings {
@@ -89,6 +94,7 @@ impl Default for SegmentSettings {
             normalisation: Normalisation::Range,
             min_scale_ratio: 1e-3,
             refine: true,
+            fit_last_row: false,
         }
     }
 }
@@ -114,10 +120,7 @@ impl SegmentSettings {
         if !(self.penalty.is_finite() && self.penalty > 0.0) {
             return bad("penalty", "must be positive and finite");
         }
-        if !(self.min_scale_ratio.is_finite()
-            && self.min_scale_ratio > 0.0
-            && self.min_scale_ratio <= 1.0)
-        {
+        if !(self.min_scale_ratio.is_finite() && self.min_scale_ratio > 0.0 && self.min_scale_ratio <= 1.0) {
             return bad("min_scale_ratio", "must be in (0, 1]");
         }
         match self.count {

@@ -46,10 +46,7 @@ fn normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
 
 /// Generates a signal as described in the module docs. Errors if
 /// `segments · min_len > len`, or a field is out of range.
-pub fn piecewise_linear<R: Rng + ?Sized>(
-    rng: &mut R,
-    spec: &SynthSpec,
-) -> Result<Synthetic, SegmentError> {
+pub fn piecewise_linear<R: Rng + ?Sized>(rng: &mut R, spec: &SynthSpec) -> Result<Synthetic, SegmentError> {
     let bad = |field, reason: &str| SegmentError::InvalidSettings {
         field,
         reason: reason.to_string(),
@@ -76,9 +73,7 @@ pub fn piecewise_linear<R: Rng + ?Sized>(
         });
     }
     let extra = spec.len - spec.segments * spec.min_len;
-    let mut cuts: Vec<usize> = (1..spec.segments)
-        .map(|_| rng.random_range(0..=extra))
-        .collect();
+    let mut cuts: Vec<usize> = (1..spec.segments).map(|_| rng.random_range(0..=extra)).collect();
     cuts.sort_unstable();
     let mut bounds = vec![0];
     for (i, &c) in cuts.iter().enumerate() {
@@ -167,10 +162,7 @@ mod tests {
         for &t in &s.switch_times {
             assert!((s.signal[t][0] - s.signal[t - 1][0]).abs() >= 0.3);
         }
-        let too_many = SynthSpec {
-            segments: 9,
-            ..spec
-        };
+        let too_many = SynthSpec { segments: 9, ..spec };
         assert!(piecewise_linear(&mut rng, &too_many).is_err());
     }
 }
