@@ -13,6 +13,7 @@ mod plan;
 #[cfg(feature = "sim")]
 mod reproduce;
 mod segment;
+mod solve;
 mod train;
 
 use std::process::ExitCode;
@@ -38,6 +39,8 @@ enum Command {
     Train(train::Args),
     /// Plan with learned models.
     Plan(plan::Args),
+    /// Solve an LP-format (QP / MIQP) problem.
+    Solve(solve::Args),
     /// Execute plans in the simulator and print the success.
     #[cfg(feature = "sim")]
     Eval(eval::Args),
@@ -54,6 +57,7 @@ fn main() -> ExitCode {
         Command::Segment(args) => segment::run(args),
         Command::Train(args) => train::run(args),
         Command::Plan(args) => plan::run(args),
+        Command::Solve(args) => solve::run(args),
         #[cfg(feature = "sim")]
         Command::Eval(args) => eval::run(args),
         #[cfg(feature = "sim")]
