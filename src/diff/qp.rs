@@ -102,7 +102,7 @@ impl DiffQp {
             }
         };
         let sol = backends::solve_with(id, problem, &settings.solver, None)?;
-        Self::from_solution(problem, &sol, settings)
+        Self::from_checked_solution(problem, &sol, settings)
     }
 
     /// Rebuilds the active set of `solution` from its duals, polishes it and
@@ -113,6 +113,15 @@ impl DiffQp {
         settings: &DiffSettings,
     ) -> Result<DiffQp, DiffError> {
         check(problem)?;
+        Self::from_checked_solution(problem, solution, settings)
+    }
+
+    /// [`DiffQp::from_solution`] for a problem already checked.
+    fn from_checked_solution(
+        problem: &Problem,
+        solution: &Solution,
+        settings: &DiffSettings,
+    ) -> Result<DiffQp, DiffError> {
         if !solution.is_solved() {
             return Err(DiffError::NotOptimal(solution.status));
         }

@@ -79,7 +79,6 @@ pub struct KktSystem {
     m: usize,
     p: CscMatrix,
     a: CscMatrix,
-    at: CscMatrix,
     /// `perm[new] = old` over the `n + m` KKT indices.
     perm: Vec<usize>,
     rho: f64,
@@ -140,12 +139,15 @@ impl KktSystem {
             h = 1.0;
         }
         let rho = settings.rho_rel * h;
-        let at = a.transpose();
-        let mu: Vec<f64> = (0..m)
-            .map(|r| {
-                let s: f64 = at.col(r).map(|(_, v)| v * v).sum();
-                settings.mu_rel * if s > 0.0 { s } else { 1.0 } / h
-            })
+        let mut norms = vec![0.0; m];
+        for c in 0..n {
+            for (r, v) in a.col(c) {
+                norms[r] += v * v;
+            }
+        }
+        let mu: Vec<f64> = norms
+            .iter()
+            .map(|&s| settings.mu_rel * if s > 0.0 { s } else { 1.0 } / h)
             .collect();
         let perm = ordering(n, a);
         let mut iperm = vec![0usize; n + m];
@@ -193,7 +195,6 @@ impl KktSystem {
             m,
             p: p_upper.clone(),
             a: a.clone(),
-            at,
             perm,
             rho,
             mu,
@@ -325,7 +326,7 @@ impl KktSystem {
 
     /// `A' y`.
     pub fn at_mul(&self, y: &[f64]) -> Vec<f64> {
-        self.at.mul_vec(y)
+        self.a.tmul_vec(y)
     }
 }
 
