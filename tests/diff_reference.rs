@@ -43,9 +43,9 @@ fn general_problem(c: &Value) -> (Problem, usize, usize) {
     let (b, h) = (flat(&c["b"]), flat(&c["h"]));
     let mut p = Problem::new();
     p.add_free_vars(n);
-    for i in 0..n {
-        for j in i..n {
-            p.add_objective_p(i, j, qm[i][j]);
+    for (i, row) in qm.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate().skip(i) {
+            p.add_objective_p(i, j, v);
         }
         p.add_objective_q(i, q[i]);
     }
