@@ -333,3 +333,88 @@ fn batch_results_equal_the_sequential_path() {
     .unwrap();
     assert_eq!(again.len(), 9);
 }
+
+/// Random QP with equalities, two-sided ranges and variable bounds, built
+/// so that some ranges and bounds are active at the optimum.
+#[cfg(feature = "clarabel")]
+fn mixed_problem(seed: u64) -> (Problem, Vec<f64>) {
+    let mut r = Rng(seed);
+    let n = 7;
+    let mut p = Problem::new();
+    let v = p.add_free_vars(n);
+    for _ in 0..n {
+        let e = modeplan::ir::LinExpr::from_terms(v.iter().map(|&vi| (vi, r.next())));
+        p.add_squared_cost(&e, 0.5);
+    }
+    for &vi in &v {
+        p.add_squared_cost(&modeplan::ir::LinExpr::from(vi), 0.1);
+        p.add_objective_q(vi.index(), 3.0 * r.next());
+    }
+    for _ in 0..2 {
+        let row: Vec<(usize, f64)> = (0..n).map(|j| (j, r.next())).collect();
+        let b = 0.3 * r.next();
+        p.add_linear_raw(row, b, b);
+    }
+    for _ in 0..4 {
+        let row: Vec<(usize, f64)> = (0..n).map(|j| (j, r.next())).collect();
+        let l = -0.5 + 0.2 * r.next();
+        p.add_linear_raw(row, l, l + 0.6);
+    }
+    for &vi in &v[..4] {
+        p.set_bounds(vi, -0.4, 0.4);
+    }
+    let c: Vec<f64> = (0..n).map(|_| r.next()).collect();
+    (p, c)
+}
+
+#[cfg(feature = "clarabel")]
+#[test]
+fn active_set_path_agrees_with_polished_clarabel() {
+    let mut active_seen = 0;
+    let mut with_inequalities = 0;
+    for seed in 0..40 {
+        let (p, c) = mixed_problem(seed);
+        let fast = DiffQp::solve(&p, &DiffSettings::default()).unwrap();
+        let slow_settings = DiffSettings {
+            active_set_iter: 0,
+            ..DiffSettings::default()
+        };
+        let slow = DiffQp::solve(&p, &slow_settings).unwrap();
+        assert_eq!(slow.solution().backend, "polished");
+        if fast.solution().backend == "kkt-active-set" {
+            active_seen += 1;
+        }
+        if fast.num_active() > 2 {
+            with_inequalities += 1;
+        }
+        for (a, b) in fast.x().iter().zip(slow.x()) {
+            assert!(
+                (a - b).abs() <= 1e-8,
+                "seed {seed}: {:?} vs {:?}",
+                fast.x(),
+                slow.x()
+            );
+        }
+        assert_eq!(fast.linear_sides(), slow.linear_sides(), "seed {seed}");
+        let (gf, gs) = (fast.backward(&c).unwrap(), slow.backward(&c).unwrap());
+        for (a, b) in gf.q().iter().zip(gs.q()) {
+            assert!((a - b).abs() <= 1e-8 * (1.0 + b.abs()));
+        }
+        for r in 0..p.linear().len() {
+            for (a, b) in gf.row_dense(r).iter().zip(gs.row_dense(r)) {
+                assert!((a - b).abs() <= 1e-8 * (1.0 + b.abs()), "seed {seed} row {r}");
+            }
+        }
+        for (a, b) in gf.bounds.iter().zip(&gs.bounds) {
+            assert!((a.lower - b.lower).abs() <= 1e-8 && (a.upper - b.upper).abs() <= 1e-8);
+        }
+    }
+    assert!(
+        active_seen >= 30,
+        "active-set path used {active_seen} times of 40"
+    );
+    assert!(
+        with_inequalities >= 20,
+        "only {with_inequalities} of 40 optima have an active inequality"
+    );
+}

@@ -20,12 +20,21 @@
 //! [`DiffQp::solve`] does the forward solve itself. An equality-only problem
 //! is solved by one factorisation of its KKT matrix (the same code as the
 //! `kkt` backend) and the backward and forward-mode passes reuse it. A
-//! problem with inequalities is solved by a convex backend from the
-//! registry (clarabel by default); [`DiffQp::from_solution`] then rebuilds
+//! problem with inequalities is first tried with a short active-set loop
+//! over the same factorisation code: starting from the equalities, drop the
+//! active side with the most wrongly signed multiplier, else add the most
+//! violated inactive side, until the equality QP on the active set is a
+//! verified KKT point (primal feasible, multipliers of the right sign, with
+//! the tolerances below — for a convex QP that is the optimum). After
+//! `active_set_iter` changes without success, or when an intermediate system
+//! fails, the problem goes to a convex backend from the registry (clarabel
+//! by default); [`DiffQp::from_solution`] then rebuilds
 //! the active set from the duals and *polishes*: it solves the equality QP
 //! on the active set with one factorisation, checks that the polished point
 //! is primal and dual feasible, and keeps that factorisation for the
-//! derivatives.
+//! derivatives. The solution's `backend` says which path produced it:
+//! `kkt` (equality-only), `kkt-active-set`, or `polished` (a backend's
+//! solution polished on its active set).
 //!
 //! # Active set rule
 //!
@@ -48,6 +57,7 @@
 //! that is not optimal is an error ([`DiffError::NotOptimal`]); so is a
 //! backward system that cannot be solved to `BACKWARD_TOL` (the solution is
 //! not unique along a direction the loss sees: [`DiffError::NotUnique`]).
+mod active_set;
 mod batch;
 mod grad;
 mod qp;

@@ -2,7 +2,7 @@
 //! reduced KKT system for derivatives.
 use crate::backends::{self, BackendId};
 use crate::ir::{Attribute, Attributes, CscMatrix, Problem};
-use crate::linalg::eqp::{inf_norm, solve_eqp};
+use crate::linalg::eqp::{inf_norm, solve_eqp, Eqp};
 use crate::linalg::{KktSettings, KktSystem};
 use crate::solver::{Duals, Settings, Solution, Status};
 
@@ -32,6 +32,10 @@ pub struct DiffSettings {
     pub active_tol: f64,
     /// Relative tolerance of the polishing checks (module docs).
     pub polish_tol: f64,
+    /// Largest number of active-set changes tried over the KKT
+    /// factorisation before handing a problem with inequalities to the
+    /// backend (0: go to the backend directly).
+    pub active_set_iter: usize,
 }
 
 impl Default for DiffSettings {
@@ -42,6 +46,7 @@ impl Default for DiffSettings {
             backend: None,
             active_tol: 1e-9,
             polish_tol: 1e-7,
+            active_set_iter: 30,
         }
     }
 }
@@ -93,7 +98,10 @@ impl DiffQp {
             let active = (0..problem.linear().len())
                 .map(|i| Active::Row(i, Side::Equality))
                 .collect();
-            return Self::on_active_set(problem, active, settings);
+            return Self::on_active_set(problem, active, settings, "kkt");
+        }
+        if let Some(qp) = super::active_set::solve(problem, settings)? {
+            return Ok(qp);
         }
         let id = match settings.backend {
             Some(id) => id,
@@ -157,37 +165,18 @@ impl DiffQp {
                 active.push(Active::Bound(v, s));
             }
         }
-        Self::on_active_set(problem, active, settings)
+        Self::on_active_set(problem, active, settings, "polished")
     }
 
     /// Solves the equality QP on `active`, checks it against the full
     /// problem and keeps the factorisation.
-    fn on_active_set(
+    pub(crate) fn on_active_set(
         problem: &Problem,
         active: Vec<Active>,
         settings: &DiffSettings,
+        backend: &'static str,
     ) -> Result<DiffQp, DiffError> {
-        let n = problem.num_vars();
-        let mut t = Vec::new();
-        let mut b = Vec::with_capacity(active.len());
-        for (r, a) in active.iter().enumerate() {
-            match *a {
-                Active::Row(i, s) => {
-                    let row = &problem.linear()[i];
-                    t.extend(row.coeffs.iter().map(|&(c, v)| (r, c, v)));
-                    b.push(if s == Side::Lower { row.lower } else { row.upper });
-                }
-                Active::Bound(v, s) => {
-                    let var = &problem.vars()[v];
-                    t.push((r, v, 1.0));
-                    b.push(if s == Side::Lower { var.lower } else { var.upper });
-                }
-            }
-        }
-        let a = CscMatrix::from_triplets(active.len(), n, &t);
-        let p = problem.p_upper_csc();
-        let q = &problem.objective().q;
-        let e = solve_eqp(&p, q, &a, &b, &settings.kkt, &settings.solver)?;
+        let e = eqp_on(problem, &active, settings)?;
         if !e.status.is_solved() {
             return Err(
                 if active.iter().all(|a| matches!(a, Active::Row(_, Side::Equality))) {
@@ -197,40 +186,22 @@ impl DiffQp {
                 },
             );
         }
-        // Checks: inactive sides feasible, multipliers with the right sign.
-        let lam_max = inf_norm(&e.y);
-        let ptol = settings.polish_tol;
-        for (r, act) in active.iter().enumerate() {
-            let wrong = match *act {
-                Active::Row(_, Side::Upper) | Active::Bound(_, Side::Upper) => -e.y[r],
-                Active::Row(_, Side::Lower) | Active::Bound(_, Side::Lower) => e.y[r],
-                _ => 0.0,
-            };
-            if wrong > ptol * (1.0 + lam_max) {
-                return Err(DiffError::ActiveSet(format!(
-                    "multiplier of active row {r} has the wrong sign"
-                )));
-            }
+        let w = worst(problem, &active, &e, settings);
+        if let Some((r, _)) = w.wrong_sign {
+            return Err(DiffError::ActiveSet(format!(
+                "multiplier of active row {r} has the wrong sign"
+            )));
         }
-        for (i, row) in problem.linear().iter().enumerate() {
-            let v = row.eval(&e.x);
-            let scale = 1.0 + row.lower.abs().min(row.upper.abs()).min(v.abs());
-            if row.violation(&e.x) > ptol * scale {
-                return Err(DiffError::ActiveSet(format!(
-                    "polished point violates linear constraint {i}"
-                )));
-            }
+        if let Some((act, _)) = w.violated {
+            return Err(DiffError::ActiveSet(format!("polished point violates {act:?}")));
         }
-        for (v, var) in problem.vars().iter().enumerate() {
-            let xv = e.x[v];
-            if var.lower - xv > ptol * (1.0 + var.lower.abs())
-                || xv - var.upper > ptol * (1.0 + var.upper.abs())
-            {
-                return Err(DiffError::ActiveSet(format!(
-                    "polished point violates the bounds of variable {v}"
-                )));
-            }
-        }
+        Ok(Self::finish(problem, active, e, backend))
+    }
+
+    /// Wraps a verified equality QP on `active` as a [`DiffQp`] whose
+    /// solution names `backend`.
+    pub(crate) fn finish(problem: &Problem, active: Vec<Active>, e: Eqp, backend: &'static str) -> DiffQp {
+        let n = problem.num_vars();
         let mut duals = Duals {
             linear: vec![0.0; problem.linear().len()],
             quadratic: Vec::new(),
@@ -242,20 +213,20 @@ impl DiffQp {
                 Active::Bound(v, _) => duals.bounds[v] = e.y[r],
             }
         }
-        let mut solution = Solution::empty(e.status, "kkt");
+        let mut solution = Solution::empty(e.status, backend);
         solution.objective = problem.objective_value(&e.x);
         solution.iterations = 1 + e.steps;
         solution.equality_rank = Some(e.system.rank());
         solution.x = e.x;
         solution.duals = duals;
-        Ok(DiffQp {
+        DiffQp {
             solution,
             system: e.system,
             active,
             y: e.y,
             num_linear: problem.linear().len(),
-            p_pattern: p_pattern(&p),
-        })
+            p_pattern: p_pattern(&problem.p_upper_csc()),
+        }
     }
 
     /// The (polished) solution.
@@ -307,4 +278,105 @@ fn check(problem: &Problem) -> Result<(), DiffError> {
         .validate_convex_cost()
         .map_err(|e| DiffError::Solve(e.into()))?;
     Ok(())
+}
+
+/// Factorises and solves the equality QP on `active`.
+pub(crate) fn eqp_on(
+    problem: &Problem,
+    active: &[Active],
+    settings: &DiffSettings,
+) -> Result<Eqp, DiffError> {
+    let n = problem.num_vars();
+    let mut t = Vec::new();
+    let mut b = Vec::with_capacity(active.len());
+    for (r, a) in active.iter().enumerate() {
+        match *a {
+            Active::Row(i, s) => {
+                let row = &problem.linear()[i];
+                t.extend(row.coeffs.iter().map(|&(c, v)| (r, c, v)));
+                b.push(if s == Side::Lower { row.lower } else { row.upper });
+            }
+            Active::Bound(v, s) => {
+                let var = &problem.vars()[v];
+                t.push((r, v, 1.0));
+                b.push(if s == Side::Lower { var.lower } else { var.upper });
+            }
+        }
+    }
+    let a = CscMatrix::from_triplets(active.len(), n, &t);
+    let p = problem.p_upper_csc();
+    Ok(solve_eqp(
+        &p,
+        &problem.objective().q,
+        &a,
+        &b,
+        &settings.kkt,
+        &settings.solver,
+    )?)
+}
+
+/// The worst optimality defects of an equality QP solved on an active set.
+pub(crate) struct Worst {
+    /// Reduced row whose multiplier has the wrong sign, by how much
+    /// (relative to `1 + max |y|`), when above `polish_tol`.
+    pub wrong_sign: Option<(usize, f64)>,
+    /// Inactive side violated the most, by how much (relative to
+    /// `1 + |bound|`), when above `polish_tol`.
+    pub violated: Option<(Active, f64)>,
+}
+
+pub(crate) fn worst(problem: &Problem, active: &[Active], e: &Eqp, settings: &DiffSettings) -> Worst {
+    let ptol = settings.polish_tol;
+    let lam_scale = 1.0 + inf_norm(&e.y);
+    let mut wrong_sign: Option<(usize, f64)> = None;
+    for (r, act) in active.iter().enumerate() {
+        let wrong = match *act {
+            Active::Row(_, Side::Upper) | Active::Bound(_, Side::Upper) => -e.y[r],
+            Active::Row(_, Side::Lower) | Active::Bound(_, Side::Lower) => e.y[r],
+            _ => 0.0,
+        } / lam_scale;
+        if wrong > ptol && wrong_sign.is_none_or(|(_, w)| wrong > w) {
+            wrong_sign = Some((r, wrong));
+        }
+    }
+    let mut violated: Option<(Active, f64)> = None;
+    let mut consider = |act: Active, amount: f64| {
+        if amount > ptol && violated.is_none_or(|(_, w)| amount > w) {
+            violated = Some((act, amount));
+        }
+    };
+    for (i, row) in problem.linear().iter().enumerate() {
+        if row.is_equality() {
+            continue;
+        }
+        let v = row.eval(&e.x);
+        if row.upper.is_finite() {
+            consider(
+                Active::Row(i, Side::Upper),
+                (v - row.upper) / (1.0 + row.upper.abs()),
+            );
+        }
+        if row.lower.is_finite() {
+            consider(
+                Active::Row(i, Side::Lower),
+                (row.lower - v) / (1.0 + row.lower.abs()),
+            );
+        }
+    }
+    for (v, var) in problem.vars().iter().enumerate() {
+        let xv = e.x[v];
+        if var.upper.is_finite() {
+            consider(
+                Active::Bound(v, Side::Upper),
+                (xv - var.upper) / (1.0 + var.upper.abs()),
+            );
+        }
+        if var.lower.is_finite() {
+            consider(
+                Active::Bound(v, Side::Lower),
+                (var.lower - xv) / (1.0 + var.lower.abs()),
+            );
+        }
+    }
+    Worst { wrong_sign, violated }
 }
