@@ -1,6 +1,7 @@
 //! Forward + backward through QP solutions (`modeplan::diff`):
 //! (a) the qpth comparison size, n = 120, 80 equalities, 12 inequalities,
-//!     batch of 5 (sequential, one thread, and the rayon batch);
+//!     batch of 5 (sequential, one thread, and the rayon batch; the default
+//!     active-set path, and clarabel + polish);
 //! (b) the Reach training QP (T = 20, k = 6, equality-only);
 //! (c) a trajectory QP with T = 50, k = 7 (equality-only).
 //!
@@ -165,6 +166,16 @@ fn bench(c: &mut Criterion) {
         bch.iter(|| {
             let out = diff::solve_and_differentiate(black_box(&problems), &s, |i, _| (0.0, batch[i].dl_dz.clone()));
             out.map(|v| v.len()).unwrap_or(0)
+        })
+    });
+    let via_backend = DiffSettings { active_set_iter: 0, ..DiffSettings::default() };
+    g.bench_function("qpth_batch5_sequential_clarabel_polish", |bch| {
+        bch.iter(|| {
+            let mut acc = 0.0;
+            for (p, d) in problems.iter().zip(&batch) {
+                acc += forward_backward(black_box(p), &d.dl_dz, &via_backend);
+            }
+            acc
         })
     });
     for (name, d) in [("reach_T20_k6", &reach), ("traj_T50_k7", &t50)] {

@@ -174,7 +174,7 @@ impl KktSystem {
             push(n + r, n + r, -mr);
         }
         let k = CscMatrix::from_triplets(n + m, n + m, &t);
-        let ldl = Ldl::factor(Symbolic::analyse(&k)?, &k)?;
+        let ldl = Ldl::factor_auto(Symbolic::analyse(&k)?, &k)?;
         let d = ldl.diag();
         let mut dependent = Vec::new();
         for (new, &old) in perm.iter().enumerate() {

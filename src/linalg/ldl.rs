@@ -5,6 +5,14 @@
 //! The input is the upper triangle of the (already permuted) matrix in CSC
 //! form, diagonal included. The factor keeps `L` unit lower triangular
 //! (strictly lower part stored by columns) and the diagonal `D`.
+//!
+//! When the symbolic analysis predicts a factor that is essentially dense
+//! (at least [`DENSE_MIN_N`] rows and [`DENSE_FILL`] of the strictly lower
+//! triangle filled), the same no-pivoting `LDL'` is computed by faer's dense
+//! blocked routine instead (sequential), which is much faster there.
+use faer::linalg::solvers::{Ldlt, SolveCore};
+use faer::{Conj, Mat, MatMut, Side};
+
 use crate::ir::CscMatrix;
 
 use super::LinalgError;
@@ -68,16 +76,77 @@ impl Symbolic {
     }
 }
 
+/// Smallest dimension for which the dense path is considered.
+pub const DENSE_MIN_N: usize = 64;
+/// Fraction of the strictly lower triangle above which the dense path is used.
+pub const DENSE_FILL: f64 = 0.25;
+
+#[derive(Debug, Clone)]
+enum Storage {
+    Sparse { li: Vec<usize>, lx: Vec<f64> },
+    Dense(Ldlt<f64>),
+}
+
 /// A numeric `LDL'` factor.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Ldl {
     sym: Symbolic,
-    li: Vec<usize>,
-    lx: Vec<f64>,
+    storage: Storage,
     d: Vec<f64>,
 }
 
+impl PartialEq for Ldl {
+    fn eq(&self, other: &Ldl) -> bool {
+        let same = match (&self.storage, &other.storage) {
+            (Storage::Sparse { li: a, lx: b }, Storage::Sparse { li: c, lx: d }) => a == c && b == d,
+            (Storage::Dense(a), Storage::Dense(b)) => a.L() == b.L(),
+            _ => false,
+        };
+        same && self.sym == other.sym && self.d == other.d
+    }
+}
+
 impl Ldl {
+    /// Factorises with the sparse or the dense path (module docs).
+    pub fn factor_auto(sym: Symbolic, a: &CscMatrix) -> Result<Ldl, LinalgError> {
+        let n = sym.n;
+        let full = n.saturating_mul(n.saturating_sub(1)) / 2;
+        if n >= DENSE_MIN_N && sym.nnz_l() as f64 >= DENSE_FILL * full as f64 {
+            Self::factor_dense(sym, a)
+        } else {
+            Self::factor(sym, a)
+        }
+    }
+
+    /// The dense path: faer's `LDL'` without pivoting.
+    pub fn factor_dense(sym: Symbolic, a: &CscMatrix) -> Result<Ldl, LinalgError> {
+        let n = sym.n;
+        if a.ncols != n || a.nrows != n {
+            return Err(LinalgError::NotSquare { nrows: a.nrows, ncols: a.ncols });
+        }
+        let mut m = Mat::<f64>::zeros(n, n);
+        for j in 0..n {
+            for (i, v) in a.col(j) {
+                if i > j {
+                    return Err(LinalgError::NotUpper { row: i, col: j });
+                }
+                m[(j, i)] += v;
+            }
+        }
+        let f = Ldlt::new(m.as_ref(), Side::Lower).map_err(|e| {
+            let index = match e {
+                faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => index,
+            };
+            LinalgError::BadPivot { index, value: 0.0 }
+        })?;
+        let dcol = f.D().column_vector();
+        let d: Vec<f64> = (0..n).map(|i| dcol[i]).collect();
+        if let Some(index) = d.iter().position(|v| *v == 0.0 || !v.is_finite()) {
+            return Err(LinalgError::BadPivot { index, value: d[index] });
+        }
+        Ok(Ldl { sym, storage: Storage::Dense(f), d })
+    }
+
     /// Factorises the upper triangle `a` with the symbolic analysis `sym`
     /// (which must come from a matrix with the same pattern). Fails on a
     /// zero or non-finite pivot.
@@ -147,7 +216,7 @@ impl Ldl {
             }
             dinv[k] = 1.0 / d[k];
         }
-        Ok(Ldl { sym, li, lx, d })
+        Ok(Ldl { sym, storage: Storage::Sparse { li, lx }, d })
     }
 
     /// The pivots `D`.
@@ -158,12 +227,19 @@ impl Ldl {
     /// Solves `L D L' x = b` in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
         let n = self.sym.n;
+        let (li, lx) = match &self.storage {
+            Storage::Sparse { li, lx } => (li, lx),
+            Storage::Dense(f) => {
+                f.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(x, n, 1));
+                return;
+            }
+        };
         let lp = &self.sym.lp;
         for i in 0..n {
             let xi = x[i];
             if xi != 0.0 {
                 for p in lp[i]..lp[i + 1] {
-                    x[self.li[p]] -= self.lx[p] * xi;
+                    x[li[p]] -= lx[p] * xi;
                 }
             }
         }
@@ -173,15 +249,23 @@ impl Ldl {
         for i in (0..n).rev() {
             let mut s = x[i];
             for p in lp[i]..lp[i + 1] {
-                s -= self.lx[p] * x[self.li[p]];
+                s -= lx[p] * x[li[p]];
             }
             x[i] = s;
         }
     }
 
-    /// Stored entries of `L`.
+    /// Stored entries of `L` (the strictly lower triangle's size on the dense path).
     pub fn nnz_l(&self) -> usize {
-        self.sym.nnz_l()
+        match self.storage {
+            Storage::Sparse { .. } => self.sym.nnz_l(),
+            Storage::Dense(_) => self.sym.n * self.sym.n.saturating_sub(1) / 2,
+        }
+    }
+
+    /// Whether the dense path was used.
+    pub fn is_dense(&self) -> bool {
+        matches!(self.storage, Storage::Dense(_))
     }
 }
 
@@ -231,6 +315,35 @@ mod tests {
         f.solve_in_place(&mut x);
         let r = sym_mul(&a, &x);
         assert!(r.iter().zip(&b).all(|(r, b)| (r - b).abs() < 1e-12));
+    }
+
+    #[test]
+    fn dense_path_matches_sparse_path() {
+        // dense quasi-definite matrix of size 80: SPD block 60, negative block 20.
+        let n = 80;
+        let mut t = Vec::new();
+        for j in 0..n {
+            for i in 0..=j {
+                let v = ((i * 7 + j * 3) as f64).sin() * 0.1;
+                let diag = if j < 60 { 10.0 } else { -10.0 };
+                t.push((i, j, if i == j { diag } else if i >= 60 || j < 60 { v } else { 1.0 + v }));
+            }
+        }
+        let a = CscMatrix::from_triplets(n, n, &t);
+        let sym = Symbolic::analyse(&a).unwrap();
+        let sparse = Ldl::factor(sym.clone(), &a).unwrap();
+        let dense = Ldl::factor_auto(sym, &a).unwrap();
+        assert!(dense.is_dense() && !sparse.is_dense());
+        for (x, y) in sparse.diag().iter().zip(dense.diag()) {
+            assert!((x - y).abs() <= 1e-10 * x.abs());
+        }
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).cos()).collect();
+        let (mut x1, mut x2) = (b.clone(), b.clone());
+        sparse.solve_in_place(&mut x1);
+        dense.solve_in_place(&mut x2);
+        let r = sym_mul(&a, &x2);
+        assert!(r.iter().zip(&b).all(|(r, b)| (r - b).abs() < 1e-10));
+        assert!(x1.iter().zip(&x2).all(|(a, b)| (a - b).abs() < 1e-10));
     }
 
     #[test]
