@@ -16,8 +16,9 @@ pub(crate) fn solve(problem: &Problem, settings: &DiffSettings) -> Result<Option
         .map(|i| Active::Row(i, Side::Equality))
         .collect();
     let num_eq = active.len();
+    let p = problem.p_upper_csc();
     for _ in 0..=settings.active_set_iter {
-        let e = match eqp_on(problem, &active, settings) {
+        let e = match eqp_on(problem, &p, &active, settings) {
             Ok(e) => e,
             Err(DiffError::Linalg(_)) => return Ok(None),
             Err(other) => return Err(other),

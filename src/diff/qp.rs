@@ -176,7 +176,7 @@ impl DiffQp {
         settings: &DiffSettings,
         backend: &'static str,
     ) -> Result<DiffQp, DiffError> {
-        let e = eqp_on(problem, &active, settings)?;
+        let e = eqp_on(problem, &problem.p_upper_csc(), &active, settings)?;
         if !e.status.is_solved() {
             return Err(
                 if active.iter().all(|a| matches!(a, Active::Row(_, Side::Equality))) {
@@ -280,9 +280,11 @@ fn check(problem: &Problem) -> Result<(), DiffError> {
     Ok(())
 }
 
-/// Factorises and solves the equality QP on `active`.
+/// Factorises and solves the equality QP on `active` (`p`: the problem's
+/// `P`, upper triangle).
 pub(crate) fn eqp_on(
     problem: &Problem,
+    p: &CscMatrix,
     active: &[Active],
     settings: &DiffSettings,
 ) -> Result<Eqp, DiffError> {
