@@ -306,9 +306,8 @@ pub(crate) fn eqp_on(
         }
     }
     let a = CscMatrix::from_triplets(active.len(), n, &t);
-    let p = problem.p_upper_csc();
     Ok(solve_eqp(
-        &p,
+        p,
         &problem.objective().q,
         &a,
         &b,
