@@ -57,6 +57,38 @@
 //! that is not optimal is an error ([`DiffError::NotOptimal`]); so is a
 //! backward system that cannot be solved to `BACKWARD_TOL` (the solution is
 //! not unique along a direction the loss sees: [`DiffError::NotUnique`]).
+//!
+//! # Example: a batch of equality QPs and the gradient of a shared row
+//!
+//! ```
+//! use modeplan::diff::{self, DiffSettings};
+//! use modeplan::ir::Problem;
+//!
+//! // Two problems sharing the coefficient w of `x0 + w x1 = 1`.
+//! let w = 0.5;
+//! let targets = [[1.0, 1.0], [0.0, 2.0]];
+//! let problems: Vec<Problem> = (0..2)
+//!     .map(|_| {
+//!         let mut p = Problem::new();
+//!         let x = p.add_free_vars(2);
+//!         p.add_squared_cost(&(x[0] + 0.0), 1.0);
+//!         p.add_squared_cost(&(x[1] + 0.0), 1.0);
+//!         p.add_linear_raw(vec![(0, 1.0), (1, w)], 1.0, 1.0); // LinId 0
+//!         p
+//!     })
+//!     .collect();
+//! // loss_i = |x - target_i|^2, evaluated in parallel with the solves.
+//! let items = diff::solve_and_differentiate(&problems, &DiffSettings::default(), |i, x| {
+//!     let d: Vec<f64> = x.iter().zip(&targets[i]).map(|(a, b)| a - b).collect();
+//!     (d.iter().map(|v| v * v).sum(), d.iter().map(|v| 2.0 * v).collect())
+//! })
+//! .unwrap();
+//! assert_eq!(items[0].qp.rank(), 1);
+//! let grads: Vec<_> = items.into_iter().map(|it| it.grads).collect();
+//! // dl/dw summed over the batch: the coefficient of x1 in row 0.
+//! let g = diff::sum_shared(&grads, 1, |_, g| vec![g.row_coeff(0, 1)]).unwrap();
+//! assert!(g[0].is_finite());
+//! ```
 mod active_set;
 mod batch;
 mod grad;
