@@ -115,6 +115,71 @@ fn ordering(n: usize, a: &CscMatrix) -> Vec<usize> {
     perm
 }
 
+/// The upper triangle of the permuted `K_reg` in CSC form, built directly
+/// (column counts, scatter, one sort per column).
+fn assemble(p_upper: &CscMatrix, a: &CscMatrix, iperm: &[usize], rho: f64, mu: &[f64]) -> CscMatrix {
+    let (n, m) = (p_upper.ncols, a.nrows);
+    let dim = n + m;
+    let mut diag = vec![0.0; dim];
+    for c in 0..n {
+        diag[iperm[c]] = rho;
+    }
+    for (r, &mr) in mu.iter().enumerate() {
+        diag[iperm[n + r]] = -mr;
+    }
+    let mut count = vec![1usize; dim];
+    for c in 0..n {
+        for (r, _) in p_upper.col(c) {
+            if r < c {
+                count[iperm[r].max(iperm[c])] += 1;
+            }
+        }
+        for (r, _) in a.col(c) {
+            count[iperm[n + r].max(iperm[c])] += 1;
+        }
+    }
+    let mut colptr = Vec::with_capacity(dim + 1);
+    colptr.push(0);
+    for c in &count {
+        let last = colptr.last().copied().unwrap_or(0);
+        colptr.push(last + c);
+    }
+    let nnz = colptr[dim];
+    let mut entries = vec![(0usize, 0.0f64); nnz];
+    let mut next = colptr[..dim].to_vec();
+    let mut put = |i: usize, j: usize, v: f64| {
+        let (row, col) = (i.min(j), i.max(j));
+        entries[next[col]] = (row, v);
+        next[col] += 1;
+    };
+    for c in 0..n {
+        for (r, v) in p_upper.col(c) {
+            if r < c {
+                put(iperm[r], iperm[c], v);
+            } else if r == c {
+                diag[iperm[c]] += v;
+            }
+        }
+        for (r, v) in a.col(c) {
+            put(iperm[n + r], iperm[c], v);
+        }
+    }
+    for (j, &d) in diag.iter().enumerate() {
+        put(j, j, d);
+    }
+    for j in 0..dim {
+        entries[colptr[j]..colptr[j + 1]].sort_unstable_by_key(|e| e.0);
+    }
+    let (rowind, values) = entries.into_iter().unzip();
+    CscMatrix {
+        nrows: dim,
+        ncols: dim,
+        colptr,
+        rowind,
+        values,
+    }
+}
+
 impl KktSystem {
     /// Factorises the KKT matrix of `P` (upper triangle, `n x n`) and the
     /// constraint matrix `a` (`m x n`).
@@ -154,26 +219,7 @@ impl KktSystem {
         for (new, &old) in perm.iter().enumerate() {
             iperm[old] = new;
         }
-        let mut t: Vec<(usize, usize, f64)> = Vec::with_capacity(p_upper.nnz() + a.nnz() + n + m);
-        let mut push = |i: usize, j: usize, v: f64| {
-            let (pi, pj) = (iperm[i], iperm[j]);
-            t.push((pi.min(pj), pi.max(pj), v));
-        };
-        for c in 0..n {
-            for (r, v) in p_upper.col(c) {
-                if r <= c {
-                    push(r, c, v);
-                }
-            }
-            push(c, c, rho);
-            for (r, v) in a.col(c) {
-                push(n + r, c, v);
-            }
-        }
-        for (r, &mr) in mu.iter().enumerate() {
-            push(n + r, n + r, -mr);
-        }
-        let k = CscMatrix::from_triplets(n + m, n + m, &t);
+        let k = assemble(p_upper, a, &iperm, rho, &mu);
         let ldl = Ldl::factor_auto(Symbolic::analyse(&k)?, &k)?;
         let d = ldl.diag();
         let mut dependent = Vec::new();
