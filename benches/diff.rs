@@ -18,7 +18,10 @@ use serde_json::json;
 struct Rng(u64);
 impl Rng {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 }
@@ -43,7 +46,8 @@ impl Dense {
             .map(|i| {
                 (0..n)
                     .map(|j| {
-                        (0..n).map(|k| m[i][k] * m[j][k]).sum::<f64>() / n as f64 + if i == j { 1.0 } else { 0.0 }
+                        (0..n).map(|k| m[i][k] * m[j][k]).sum::<f64>() / n as f64
+                            + if i == j { 1.0 } else { 0.0 }
                     })
                     .collect()
             })
@@ -54,9 +58,20 @@ impl Dense {
         let a: Vec<Vec<f64>> = (0..m_eq).map(|_| (0..n).map(|_| r.next()).collect()).collect();
         let b = a.iter().map(|row| dot(row, &z0)).collect();
         let g: Vec<Vec<f64>> = (0..m_in).map(|_| (0..n).map(|_| r.next()).collect()).collect();
-        let h = g.iter().map(|row| dot(row, &z0) + 0.5 * (r.next() + 1.0)).collect();
+        let h = g
+            .iter()
+            .map(|row| dot(row, &z0) + 0.5 * (r.next() + 1.0))
+            .collect();
         let dl_dz = (0..n).map(|_| r.next()).collect();
-        Dense { q_mat, q, a, b, g, h, dl_dz }
+        Dense {
+            q_mat,
+            q,
+            a,
+            b,
+            g,
+            h,
+            dl_dz,
+        }
     }
 
     fn problem(&self) -> Problem {
@@ -113,14 +128,25 @@ fn trajectory(t_len: usize, k: usize, seed: u64) -> Dense {
     }
     for t in 0..t_len - 1 {
         for i in 0..3 {
-            unit(&[(t * k + i, 1.0), (t * k + 3 + i, 1.0), ((t + 1) * k + i, -1.0)], 0.0);
+            unit(
+                &[(t * k + i, 1.0), (t * k + 3 + i, 1.0), ((t + 1) * k + i, -1.0)],
+                0.0,
+            );
         }
         for i in 6..k {
             unit(&[(t * k + i, 1.0), ((t + 1) * k + i, -1.0)], 0.0);
         }
     }
     let dl_dz = (0..n).map(|_| r.next()).collect();
-    Dense { q_mat, q: vec![0.0; n], a, b, g: Vec::new(), h: Vec::new(), dl_dz }
+    Dense {
+        q_mat,
+        q: vec![0.0; n],
+        a,
+        b,
+        g: Vec::new(),
+        h: Vec::new(),
+        dl_dz,
+    }
 }
 
 fn forward_backward(p: &Problem, dl_dz: &[f64], s: &DiffSettings) -> f64 {
@@ -152,7 +178,9 @@ fn bench(c: &mut Criterion) {
     export(&batch, &reach, &t50);
     let problems: Vec<Problem> = batch.iter().map(Dense::problem).collect();
     let mut g = c.benchmark_group("diff");
-    g.sample_size(20).measurement_time(Duration::from_secs(4)).warm_up_time(Duration::from_secs(1));
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_secs(1));
     g.bench_function("qpth_batch5_sequential", |bch| {
         bch.iter(|| {
             let mut acc = 0.0;
@@ -164,11 +192,15 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("qpth_batch5_rayon", |bch| {
         bch.iter(|| {
-            let out = diff::solve_and_differentiate(black_box(&problems), &s, |i, _| (0.0, batch[i].dl_dz.clone()));
+            let out =
+                diff::solve_and_differentiate(black_box(&problems), &s, |i, _| (0.0, batch[i].dl_dz.clone()));
             out.map(|v| v.len()).unwrap_or(0)
         })
     });
-    let via_backend = DiffSettings { active_set_iter: 0, ..DiffSettings::default() };
+    let via_backend = DiffSettings {
+        active_set_iter: 0,
+        ..DiffSettings::default()
+    };
     g.bench_function("qpth_batch5_sequential_clarabel_polish", |bch| {
         bch.iter(|| {
             let mut acc = 0.0;
@@ -180,7 +212,9 @@ fn bench(c: &mut Criterion) {
     });
     for (name, d) in [("reach_T20_k6", &reach), ("traj_T50_k7", &t50)] {
         let p = d.problem();
-        g.bench_function(name, |bch| bch.iter(|| forward_backward(black_box(&p), &d.dl_dz, &s)));
+        g.bench_function(name, |bch| {
+            bch.iter(|| forward_backward(black_box(&p), &d.dl_dz, &s))
+        });
     }
     g.finish();
 }

@@ -122,7 +122,10 @@ impl Ldl {
     pub fn factor_dense(sym: Symbolic, a: &CscMatrix) -> Result<Ldl, LinalgError> {
         let n = sym.n;
         if a.ncols != n || a.nrows != n {
-            return Err(LinalgError::NotSquare { nrows: a.nrows, ncols: a.ncols });
+            return Err(LinalgError::NotSquare {
+                nrows: a.nrows,
+                ncols: a.ncols,
+            });
         }
         let mut m = Mat::<f64>::zeros(n, n);
         for j in 0..n {
@@ -142,9 +145,16 @@ impl Ldl {
         let dcol = f.D().column_vector();
         let d: Vec<f64> = (0..n).map(|i| dcol[i]).collect();
         if let Some(index) = d.iter().position(|v| *v == 0.0 || !v.is_finite()) {
-            return Err(LinalgError::BadPivot { index, value: d[index] });
+            return Err(LinalgError::BadPivot {
+                index,
+                value: d[index],
+            });
         }
-        Ok(Ldl { sym, storage: Storage::Dense(f), d })
+        Ok(Ldl {
+            sym,
+            storage: Storage::Dense(f),
+            d,
+        })
     }
 
     /// Factorises the upper triangle `a` with the symbolic analysis `sym`
@@ -216,7 +226,11 @@ impl Ldl {
             }
             dinv[k] = 1.0 / d[k];
         }
-        Ok(Ldl { sym, storage: Storage::Sparse { li, lx }, d })
+        Ok(Ldl {
+            sym,
+            storage: Storage::Sparse { li, lx },
+            d,
+        })
     }
 
     /// The pivots `D`.
@@ -326,7 +340,17 @@ mod tests {
             for i in 0..=j {
                 let v = ((i * 7 + j * 3) as f64).sin() * 0.1;
                 let diag = if j < 60 { 10.0 } else { -10.0 };
-                t.push((i, j, if i == j { diag } else if i >= 60 || j < 60 { v } else { 1.0 + v }));
+                t.push((
+                    i,
+                    j,
+                    if i == j {
+                        diag
+                    } else if i >= 60 || j < 60 {
+                        v
+                    } else {
+                        1.0 + v
+                    },
+                ));
             }
         }
         let a = CscMatrix::from_triplets(n, n, &t);
