@@ -24,8 +24,9 @@
 //! is the number of rows minus the dependent ones.
 //!
 //! Refinement iterates `s ← s + K_reg⁻¹ (rhs − K s)` until the residual
-//! stops halving. On a consistent singular system (redundant rows, or a
-//! direction free of cost and constraints with no load on it) the residual
+//! stops halving or reaches the rounding level `4 ε ‖rhs‖∞`. On a
+//! consistent singular system (redundant rows, or a direction free of cost
+//! and constraints with no load on it) the residual
 //! still converges; on an inconsistent one it stalls, which the caller sees
 //! in [`KktSolve::res_x`] / [`KktSolve::res_y`].
 use crate::ir::CscMatrix;
@@ -336,7 +337,9 @@ impl KktSystem {
         let (mut sx, mut sy) = residual(&x, &y);
         let mut best = norm(&sx).max(norm(&sy));
         let mut steps = 0;
-        while steps < self.settings.max_refine && best > 0.0 && best.is_finite() {
+        // Rounding level of the right-hand side: no step can improve on it.
+        let floor = 4.0 * f64::EPSILON * norm(rx).max(norm(ry));
+        while steps < self.settings.max_refine && best > floor && best.is_finite() {
             let (dx, dy) = self.solve_reg(&sx, &sy);
             let nx: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + b).collect();
             let ny: Vec<f64> = y.iter().zip(&dy).map(|(a, b)| a + b).collect();
