@@ -9,7 +9,9 @@
 //! When the symbolic analysis predicts a factor that is essentially dense
 //! (at least [`DENSE_MIN_N`] rows and [`DENSE_FILL`] of the strictly lower
 //! triangle filled), the same no-pivoting `LDL'` is computed by faer's dense
-//! blocked routine instead (sequential), which is much faster there.
+//! blocked routine instead, which is much faster there. It runs with faer's
+//! global parallelism, which is sequential with the faer features this crate
+//! enables (no `rayon`), so results do not depend on the thread count.
 use faer::linalg::solvers::{Ldlt, SolveCore};
 use faer::{Conj, Mat, MatMut, Side};
 
