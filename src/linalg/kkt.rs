@@ -24,8 +24,9 @@
 //! is the number of rows minus the dependent ones.
 //!
 //! Refinement iterates `s ← s + K_reg⁻¹ (rhs − K s)` until the residual
-//! stops halving. On a consistent singular system (redundant rows, or a
-//! direction free of cost and constraints with no load on it) the residual
+//! stops halving or reaches the rounding level `4 ε ‖rhs‖∞`. On a
+//! consistent singular system (redundant rows, or a direction free of cost
+//! and constraints with no load on it) the residual
 //! still converges; on an inconsistent one it stalls, which the caller sees
 //! in [`KktSolve::res_x`] / [`KktSolve::res_y`].
 use crate::ir::CscMatrix;
@@ -79,7 +80,6 @@ pub struct KktSystem {
     m: usize,
     p: CscMatrix,
     a: CscMatrix,
-    at: CscMatrix,
     /// `perm[new] = old` over the `n + m` KKT indices.
     perm: Vec<usize>,
     rho: f64,
@@ -116,6 +116,71 @@ fn ordering(n: usize, a: &CscMatrix) -> Vec<usize> {
     perm
 }
 
+/// The upper triangle of the permuted `K_reg` in CSC form, built directly
+/// (column counts, scatter, one sort per column).
+fn assemble(p_upper: &CscMatrix, a: &CscMatrix, iperm: &[usize], rho: f64, mu: &[f64]) -> CscMatrix {
+    let (n, m) = (p_upper.ncols, a.nrows);
+    let dim = n + m;
+    let mut diag = vec![0.0; dim];
+    for c in 0..n {
+        diag[iperm[c]] = rho;
+    }
+    for (r, &mr) in mu.iter().enumerate() {
+        diag[iperm[n + r]] = -mr;
+    }
+    let mut count = vec![1usize; dim];
+    for c in 0..n {
+        for (r, _) in p_upper.col(c) {
+            if r < c {
+                count[iperm[r].max(iperm[c])] += 1;
+            }
+        }
+        for (r, _) in a.col(c) {
+            count[iperm[n + r].max(iperm[c])] += 1;
+        }
+    }
+    let mut colptr = Vec::with_capacity(dim + 1);
+    colptr.push(0);
+    for c in &count {
+        let last = colptr.last().copied().unwrap_or(0);
+        colptr.push(last + c);
+    }
+    let nnz = colptr[dim];
+    let mut entries = vec![(0usize, 0.0f64); nnz];
+    let mut next = colptr[..dim].to_vec();
+    let mut put = |i: usize, j: usize, v: f64| {
+        let (row, col) = (i.min(j), i.max(j));
+        entries[next[col]] = (row, v);
+        next[col] += 1;
+    };
+    for c in 0..n {
+        for (r, v) in p_upper.col(c) {
+            if r < c {
+                put(iperm[r], iperm[c], v);
+            } else if r == c {
+                diag[iperm[c]] += v;
+            }
+        }
+        for (r, v) in a.col(c) {
+            put(iperm[n + r], iperm[c], v);
+        }
+    }
+    for (j, &d) in diag.iter().enumerate() {
+        put(j, j, d);
+    }
+    for j in 0..dim {
+        entries[colptr[j]..colptr[j + 1]].sort_unstable_by_key(|e| e.0);
+    }
+    let (rowind, values) = entries.into_iter().unzip();
+    CscMatrix {
+        nrows: dim,
+        ncols: dim,
+        colptr,
+        rowind,
+        values,
+    }
+}
+
 impl KktSystem {
     /// Factorises the KKT matrix of `P` (upper triangle, `n x n`) and the
     /// constraint matrix `a` (`m x n`).
@@ -140,39 +205,23 @@ impl KktSystem {
             h = 1.0;
         }
         let rho = settings.rho_rel * h;
-        let at = a.transpose();
-        let mu: Vec<f64> = (0..m)
-            .map(|r| {
-                let s: f64 = at.col(r).map(|(_, v)| v * v).sum();
-                settings.mu_rel * if s > 0.0 { s } else { 1.0 } / h
-            })
+        let mut norms = vec![0.0; m];
+        for c in 0..n {
+            for (r, v) in a.col(c) {
+                norms[r] += v * v;
+            }
+        }
+        let mu: Vec<f64> = norms
+            .iter()
+            .map(|&s| settings.mu_rel * if s > 0.0 { s } else { 1.0 } / h)
             .collect();
         let perm = ordering(n, a);
         let mut iperm = vec![0usize; n + m];
         for (new, &old) in perm.iter().enumerate() {
             iperm[old] = new;
         }
-        let mut t: Vec<(usize, usize, f64)> = Vec::with_capacity(p_upper.nnz() + a.nnz() + n + m);
-        let mut push = |i: usize, j: usize, v: f64| {
-            let (pi, pj) = (iperm[i], iperm[j]);
-            t.push((pi.min(pj), pi.max(pj), v));
-        };
-        for c in 0..n {
-            for (r, v) in p_upper.col(c) {
-                if r <= c {
-                    push(r, c, v);
-                }
-            }
-            push(c, c, rho);
-            for (r, v) in a.col(c) {
-                push(n + r, c, v);
-            }
-        }
-        for (r, &mr) in mu.iter().enumerate() {
-            push(n + r, n + r, -mr);
-        }
-        let k = CscMatrix::from_triplets(n + m, n + m, &t);
-        let ldl = Ldl::factor(Symbolic::analyse(&k)?, &k)?;
+        let k = assemble(p_upper, a, &iperm, rho, &mu);
+        let ldl = Ldl::factor_auto(Symbolic::analyse(&k)?, &k)?;
         let d = ldl.diag();
         let mut dependent = Vec::new();
         for (new, &old) in perm.iter().enumerate() {
@@ -193,7 +242,6 @@ impl KktSystem {
             m,
             p: p_upper.clone(),
             a: a.clone(),
-            at,
             perm,
             rho,
             mu,
@@ -289,7 +337,9 @@ impl KktSystem {
         let (mut sx, mut sy) = residual(&x, &y);
         let mut best = norm(&sx).max(norm(&sy));
         let mut steps = 0;
-        while steps < self.settings.max_refine && best > 0.0 && best.is_finite() {
+        // Rounding level of the right-hand side: no step can improve on it.
+        let floor = 4.0 * f64::EPSILON * norm(rx).max(norm(ry));
+        while steps < self.settings.max_refine && best > floor && best.is_finite() {
             let (dx, dy) = self.solve_reg(&sx, &sy);
             let nx: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + b).collect();
             let ny: Vec<f64> = y.iter().zip(&dy).map(|(a, b)| a + b).collect();
@@ -325,7 +375,7 @@ impl KktSystem {
 
     /// `A' y`.
     pub fn at_mul(&self, y: &[f64]) -> Vec<f64> {
-        self.at.mul_vec(y)
+        self.a.tmul_vec(y)
     }
 }
 
