@@ -57,6 +57,7 @@ impl Rows {
 
 /// `Q = F'F` for a small PSD `Q` (upper-triangle entries), by Jacobi
 /// eigen-decomposition. Returns the rows of `F` over the original indices.
+#[allow(clippy::needless_range_loop)]
 fn psd_factor(q_upper: &[(usize, usize, f64)]) -> Vec<Vec<(usize, f64)>> {
     let mut idx: Vec<usize> = q_upper.iter().flat_map(|&(i, j, _)| [i, j]).collect();
     idx.sort_unstable();

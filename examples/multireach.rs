@@ -20,7 +20,7 @@ fn main() {
             let task = Task::Multireach { goals };
             conditions.push(experiments::evaluate(
                 task,
-                &[model.clone()],
+                std::slice::from_ref(&model),
                 trials,
                 0,
                 &experiments::plan_settings(task),

@@ -3,6 +3,7 @@
 
 /// Singular values (descending) and right singular vectors (`v[j]` is the
 /// vector of `s[j]`) of an `m x n` row-major matrix.
+#[allow(clippy::needless_range_loop)]
 pub fn svd_right(rows: &[Vec<f64>], n: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
     // Work on columns: a[j] is column j of the data matrix.
     let m = rows.len();

@@ -81,9 +81,8 @@ impl Settings {
         if self.node_limit == 0 {
             return bad("node_limit must be >= 1");
         }
-        if !(self.mip_gap_abs.is_finite() && self.mip_gap_abs >= 0.0)
-            || !(self.mip_gap_rel.is_finite() && self.mip_gap_rel >= 0.0)
-        {
+        let gap_ok = |g: f64| g.is_finite() && g >= 0.0;
+        if !gap_ok(self.mip_gap_abs) || !gap_ok(self.mip_gap_rel) {
             return bad("MIP gaps must be finite and >= 0");
         }
         Ok(())

@@ -374,8 +374,8 @@ fn path_around_box_with_binaries() {
         })
         .collect();
     for k in 0..t - 1 {
-        for d in 0..2 {
-            p.add_squared_cost(&(pts[k + 1][d] - pts[k][d]), 1.0);
+        for (&a, &b) in pts[k + 1].iter().zip(&pts[k]) {
+            p.add_squared_cost(&(a - b), 1.0);
         }
     }
     for pt in &pts[1..t - 1] {

@@ -42,8 +42,8 @@ fn pick_reconstructs_held_out_demos() {
     for d in &held.demos {
         let r = reconstruct(m, d, &held.cost, TrainSettings::default().regularization).unwrap();
         err += per_step_error(&r, &d.states, &[0, 1, 2, 3, 4, 5, 6]);
-        for i in 0..7 {
-            worst[i] = worst[i].max(per_step_error(&r, &d.states, &[i]));
+        for (i, w) in worst.iter_mut().enumerate() {
+            *w = w.max(per_step_error(&r, &d.states, &[i]));
         }
     }
     err /= held.demos.len() as f64;

@@ -131,6 +131,9 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Ex
     Ok(learn::train(set, settings)?)
 }
 
+/// One trial: score, planning ms, nodes expanded, failure reason.
+type TrialRun = (f64, f64, f64, Option<String>);
+
 /// Plans and executes `trials` seeded trials of `task` (seeds `seed`,
 /// `seed + 1`, ...) with the given models, in parallel, deterministically.
 pub fn evaluate(
@@ -144,7 +147,7 @@ pub fn evaluate(
     if trials == 0 {
         return Err(ExperimentError::Invalid("trials must be at least 1".into()));
     }
-    let runs: Vec<Result<(f64, f64, f64, Option<String>), ExperimentError>> = (0..trials as u64)
+    let runs: Vec<Result<TrialRun, ExperimentError>> = (0..trials as u64)
         .into_par_iter()
         .map(|i| {
             let s = seed.wrapping_add(i);

@@ -68,7 +68,7 @@ pub fn check_psd(n: usize, upper: &[(usize, usize, f64)]) -> PsdCheck {
                 s -= band[i * w + (i - k)] * band[j * w + (j - k)];
             }
             if i == j {
-                if !(s > 0.0) {
+                if s.is_nan() || s <= 0.0 {
                     return PsdCheck::NotPsd {
                         index: j,
                         pivot: s - eps,

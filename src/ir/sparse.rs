@@ -110,6 +110,7 @@ impl CscMatrix {
     }
 
     /// `y = M x`.
+    #[allow(clippy::needless_range_loop)]
     pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.nrows];
         for c in 0..self.ncols {
@@ -154,6 +155,7 @@ impl CscMatrix {
     }
 
     /// A dense row-major copy (for small matrices and tests).
+    #[allow(clippy::needless_range_loop)]
     pub fn to_dense(&self) -> Vec<Vec<f64>> {
         let mut d = vec![vec![0.0; self.ncols]; self.nrows];
         for c in 0..self.ncols {

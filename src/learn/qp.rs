@@ -11,8 +11,11 @@ use crate::traj::{self, Layout};
 use super::LearnError;
 
 /// Residual above which an equality trajectory QP counts as infeasible
-/// (relative to `1 + max |b|`).
-pub const FEASIBILITY_TOL: f64 = 1e-2;
+/// (relative to `1 + max |b|`). Learned rows are exact only to
+/// [`super::init::NULL_REL`] of the data's scale, so rows that are
+/// dependent in exact arithmetic may disagree at that level; ten times it is
+/// still far below any physical tolerance (0.1 mm on metre-scale data).
+pub const FEASIBILITY_TOL: f64 = 1e-4;
 
 /// One segment of a trajectory: `mode` holds on the step pairs `pairs`.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,7 +129,7 @@ pub fn solve_equality(p: &Problem) -> Result<SolvedQp, LearnError> {
         .solve(&mq, &b)
         .map_err(|e| LearnError::Numerical(e.to_string()))?;
     let scale = 1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if !(s.res_y <= FEASIBILITY_TOL * scale) || s.x.iter().any(|v| !v.is_finite()) {
+    if s.res_y.is_nan() || s.res_y > FEASIBILITY_TOL * scale || s.x.iter().any(|v| !v.is_finite()) {
         return Err(LearnError::Infeasible { residual: s.res_y });
     }
     let rank = system.rank();

@@ -135,6 +135,9 @@ fn normalise(w: &mut [Vec<f64>]) {
     }
 }
 
+/// A loss and its gradient per mode (rows of `W`).
+type LossGrad = (f64, Vec<Vec<Vec<f64>>>);
+
 struct Problem<'a> {
     demos: &'a [Demo],
     segs: Vec<Vec<Segment>>,
@@ -151,7 +154,7 @@ impl Problem<'_> {
         d: usize,
         modes: &[Vec<Vec<f64>>],
         grad: bool,
-    ) -> Result<(f64, Vec<Vec<Vec<f64>>>), LearnError> {
+    ) -> Result<LossGrad, LearnError> {
         let demo = &self.demos[d];
         let k = self.scales.len();
         let layout = Layout::new(demo.states.len(), k);
@@ -188,8 +191,8 @@ impl Problem<'_> {
         Ok((loss, g))
     }
 
-    fn total(&self, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<(f64, Vec<Vec<Vec<f64>>>), LearnError> {
-        let parts: Vec<Result<(f64, Vec<Vec<Vec<f64>>>), LearnError>> = (0..self.demos.len())
+    fn total(&self, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<LossGrad, LearnError> {
+        let parts: Vec<Result<LossGrad, LearnError>> = (0..self.demos.len())
             .into_par_iter()
             .map(|d| self.demo_loss(d, modes, grad))
             .collect();
@@ -269,6 +272,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     // Initial constraints per mode, in scaled space.
     let mut w_s: Vec<Vec<Vec<f64>>> = Vec::with_capacity(m);
     let mut spectra = Vec::with_capacity(m);
+    #[allow(clippy::needless_range_loop)]
     for j in 0..m {
         let mut pairs = Vec::new();
         for (d, demo) in set.demos.iter().enumerate() {
