@@ -7,7 +7,7 @@
 //! fixed collider) midway between the block and the mat.
 //!
 //! Features (`k = 7`): `0..3` gripper grasp centre xyz (between the finger
-//! tips), `3..6` block centre xyz, `6` finger opening (m, `0..=0.08`).
+//! tips), `3..6` block centre xyz, `6` finger opening (m, `0..=0.12`).
 //! `T = 50`, `dt = 0.1` s (4 physics substeps).
 //!
 //! Control (position controller): `[x, y, z, opening]`, the gripper's target
@@ -23,7 +23,14 @@
 //! within 1.5 cm of the grasp centre, a fixed joint between gripper and
 //! block is created (contacts between them disabled), keeping the block's
 //! offset. When the commanded opening exceeds [`GRASP_WIDTH`] the joint is
-//! removed and the block falls under gravity.
+//! removed after the step's first substep (the fingers let go as they
+//! start to open: until then the block moves, or stops, with the gripper,
+//! so a block carried at speed is not flung) and the block falls under
+//! gravity.
+//!
+//! The block is let settle on the table for [`SETTLE_SUBSTEPS`] substeps
+//! before step 0 (it sinks about 0.07 mm into its contact), so every
+//! trajectory starts with everything at rest.
 //!
 //! The kinematic gripper would pass through the obstacle, so the gripper's
 //! boxes are checked against it after every substep: any overlap marks the
@@ -40,12 +47,20 @@ use super::{EnvError, Outcome};
 pub const DT: f64 = 0.1;
 /// Physics substeps per step.
 pub const SUBSTEPS: usize = 4;
+/// Friction coefficient of the table (the smaller of the two coefficients
+/// is used): a smooth table, so that the block slides along it in the grasp
+/// and lies still where it is let go.
+pub const TABLE_FRICTION: f64 = 0.05;
+/// Physics substeps run before step 0 to let the block come to rest (1 s).
+pub const SETTLE_SUBSTEPS: usize = 40;
 /// Number of steps of a trial.
 pub const HORIZON: usize = 50;
 /// Half side of the block (m).
 pub const BLOCK_HALF: f64 = 0.02;
-/// Maximal finger opening (m).
-pub const MAX_OPENING: f64 = 0.08;
+/// Maximal finger opening (m). Wide enough (4 cm of clearance on each side
+/// of the 4 cm block) that fingers coming down on a straight slanted line
+/// from the start pass beside the block, never onto it.
+pub const MAX_OPENING: f64 = 0.12;
 /// A commanded opening at or below this closes the grasp (m).
 pub const GRASP_WIDTH: f64 = 0.045;
 /// Half side of the goal mat (a 2 cm-wide square).
@@ -57,9 +72,11 @@ pub const OBSTACLE_HALF: [f64; 3] = [0.03, 0.05, 0.07];
 const FINGER: [f64; 3] = [0.012, 0.005, 0.018];
 const PALM_Z: f64 = 0.03;
 const PALM_HALF_Z: f64 = 0.006;
+/// Half width (`y`) of the palm: it spans the fingers at full opening.
+const PALM_HALF_Y: f64 = 0.5 * MAX_OPENING + 2.0 * FINGER[1];
 /// How much the obstacle is grown for the gripper point and the block
 /// point in the planning problem's collision constraints (m).
-pub const GRIPPER_INFLATION: [f64; 3] = [0.02, 0.06, 0.045];
+pub const GRIPPER_INFLATION: [f64; 3] = [0.02, 0.08, 0.045];
 /// See [`GRIPPER_INFLATION`].
 pub const BLOCK_INFLATION: [f64; 3] = [0.03, 0.03, 0.03];
 const BOUNDS: [(f64, f64); 4] = [(-0.6, 0.6), (-0.6, 0.6), (-0.05, 0.6), (0.0, MAX_OPENING)];
@@ -102,11 +119,7 @@ impl PickScene {
             r.random_range(-0.15..0.15),
             BLOCK_HALF,
         ];
-        let mat = [
-            r.random_range(0.15..0.3),
-            r.random_range(-0.15..0.15),
-            BLOCK_HALF,
-        ];
+        let mat = [r.random_range(0.15..0.3), r.random_range(-0.15..0.15), BLOCK_HALF];
         let obstacle = obstacle.then(|| {
             [
                 0.5 * (block[0] + mat[0]),
@@ -128,14 +141,15 @@ impl PickScene {
         vec![s[0], s[1], s[2], b[0], b[1], b[2], MAX_OPENING]
     }
 
-    /// Goal constraints: block at the mat and gripper back at the start, both
-    /// at the last step.
+    /// Goal constraints: block on the mat (its `x, y` at the mat centre; its
+    /// height is the table's, where physics rests it) and gripper back at the
+    /// start, both at the last step.
     pub fn goals(&self) -> Vec<Goal> {
         vec![
             Goal::Point {
                 t: -1,
-                features: vec![3, 4, 5],
-                value: self.mat.to_vec(),
+                features: vec![3, 4],
+                value: self.mat[..2].to_vec(),
             },
             Goal::Point {
                 t: -1,
@@ -184,10 +198,7 @@ impl PickScene {
     /// Check that every coordinate of the scene is finite.
     pub fn check(&self) -> Result<(), EnvError> {
         let all = self.start.iter().chain(&self.block).chain(&self.mat);
-        if all
-            .chain(self.obstacle.iter().flatten())
-            .all(|v| v.is_finite())
-        {
+        if all.chain(self.obstacle.iter().flatten()).all(|v| v.is_finite()) {
             Ok(())
         } else {
             Err(EnvError::InvalidArgument(
@@ -253,7 +264,9 @@ impl PickWorld {
         phys.integration_parameters.normalized_prediction_distance = 0.1;
         phys.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)),
-            ColliderBuilder::cuboid(0.6, 0.6, 0.05).friction(0.8),
+            ColliderBuilder::cuboid(0.6, 0.6, 0.05)
+                .friction(TABLE_FRICTION as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min),
         );
         let (block, _) = phys.insert(
             RigidBodyBuilder::dynamic()
@@ -265,7 +278,7 @@ impl PickWorld {
         );
         let (gripper, _) = phys.insert(
             RigidBodyBuilder::kinematic_position_based().translation(v3(scene.start)),
-            ColliderBuilder::cuboid(FINGER[0] as f32, 0.05, PALM_HALF_Z as f32)
+            ColliderBuilder::cuboid(FINGER[0] as f32, PALM_HALF_Y as f32, PALM_HALF_Z as f32)
                 .translation(Vector::new(0.0, 0.0, PALM_Z as f32)),
         );
         let mut finger = |side: f64| {
@@ -286,6 +299,9 @@ impl PickWorld {
                     OBSTACLE_HALF[2] as f32,
                 ),
             );
+        }
+        for _ in 0..SETTLE_SUBSTEPS {
+            phys.step();
         }
         PickWorld {
             phys,
@@ -314,11 +330,7 @@ impl PickWorld {
 
     fn offset(&self) -> [f64; 3] {
         let b = self.block();
-        [
-            b[0] - self.grip[0],
-            b[1] - self.grip[1],
-            b[2] - self.grip[2],
-        ]
+        [b[0] - self.grip[0], b[1] - self.grip[1], b[2] - self.grip[2]]
     }
 
     fn block_between_fingers(&self) -> bool {
@@ -333,7 +345,7 @@ impl PickWorld {
             return false;
         };
         let g = self.grip;
-        let half_y = 0.5 * self.opening + 2.0 * FINGER[1];
+        let half_y = PALM_HALF_Y.max(0.5 * self.opening + 2.0 * FINGER[1]);
         let lo = [g[0] - FINGER[0], g[1] - half_y, g[2] - FINGER[2]];
         let hi = [g[0] + FINGER[0], g[1] + half_y, g[2] + PALM_Z + PALM_HALF_Z];
         (0..3).all(|i| lo[i] < c[i] + OBSTACLE_HALF[i] && hi[i] > c[i] - OBSTACLE_HALF[i])
@@ -365,11 +377,7 @@ impl World for PickWorld {
         check_control(control, &BOUNDS)?;
         let target = [control[0], control[1], control[2]];
         let cmd = control[3];
-        if cmd > GRASP_WIDTH {
-            if let Some(j) = self.joint.take() {
-                self.phys.impulse_joints.remove(j, true);
-            }
-        }
+        let release = cmd > GRASP_WIDTH;
         let (from, open_from) = (self.grip, self.opening);
         for s in 1..=SUBSTEPS {
             let f = s as f64 / SUBSTEPS as f64;
@@ -389,6 +397,11 @@ impl World for PickWorld {
                 b.set_next_kinematic_translation(v3(self.grip));
             }
             self.phys.step();
+            if release && s == 1 {
+                if let Some(j) = self.joint.take() {
+                    self.phys.impulse_joints.remove(j, true);
+                }
+            }
             self.collided |= self.hits_obstacle();
         }
         if self.joint.is_none() && cmd <= GRASP_WIDTH {
@@ -398,12 +411,11 @@ impl World for PickWorld {
                     .local_anchor1(v3(d))
                     .local_anchor2(Vector::ZERO)
                     .contacts_enabled(false);
-                self.joint = Some(self.phys.impulse_joints.insert(
-                    self.gripper,
-                    self.block,
-                    joint,
-                    true,
-                ));
+                self.joint = Some(
+                    self.phys
+                        .impulse_joints
+                        .insert(self.gripper, self.block, joint, true),
+                );
             }
         }
         Ok(())

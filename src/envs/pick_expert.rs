@@ -1,50 +1,78 @@
 //! The scripted pick expert, in the paper's five phases (its Table I):
 //! move to the grasping position, close the fingers, move to the goal, open
-//! the fingers, move back to the start. In `pick-obstacle` the transfer and
-//! return go over the obstacle.
+//! the fingers, move back to the start.
+//!
+//! On `pick` every phase is **one straight line at constant velocity**
+//! (the same displacement of the gripper and the same change of the
+//! opening at every step of the phase, first and last included), as the
+//! learned modes assume:
+//!
+//! | phase | steps | gripper | opening |
+//! |---|---|---|---|
+//! | approach | 14 | start → block centre | open ([`MAX_OPENING`]) |
+//! | close | 4 | still | → block width |
+//! | carry | 16 | block centre → mat centre, at table height | closed |
+//! | release | 4 | still | → open |
+//! | return | 11 | mat centre → start | open |
+//!
+//! The approach comes down on a slanted line; the wide opening keeps the
+//! fingers beside the block (they pass it in `y` with at least 4 cm to
+//! spare at any height where they could reach it) and the palm stays above
+//! its top. The block is carried at table height: the fixed joint slides
+//! it along the table (the grasp holds; it follows the gripper to well
+//! under a millimetre), so releasing leaves it at rest on the mat.
+//!
+//! On `pick-obstacle` (a test task; this expert only shows that it is
+//! solvable) the carry and the return go over the obstacle through extra
+//! waypoints, and the block is released just above the mat.
 use super::common::{waypoint_path, World};
 use super::pick::{PickScene, PickWorld, BLOCK_HALF, MAX_OPENING, OBSTACLE_HALF};
 use super::{EnvError, Rollout};
 
 /// Steps of the five phases (sum `HORIZON - 1`).
-const PHASES: [usize; 5] = [14, 5, 15, 3, 12];
+pub const PHASES: [usize; 5] = [14, 4, 16, 4, 11];
 /// Opening the expert closes to (the block width).
 const CLOSED: f64 = 2.0 * BLOCK_HALF;
 
 /// Run the expert on a scene; the switch times are the first steps of
-/// phases 2..5.
+/// phases 2..5 (step `t` moves the world from row `t` to row `t + 1`).
 pub fn expert(scene: &PickScene) -> Result<Rollout, EnvError> {
     scene.check()?;
-    let (s, b, m) = (scene.start, scene.block, scene.mat);
-    let travel = match scene.obstacle {
-        Some(c) => c[2] + OBSTACLE_HALF[2] + BLOCK_HALF + 0.06,
-        None => b[2] + 0.08,
-    };
-    let release = m[2] + 0.005;
     let v = |p: [f64; 3], w: f64| vec![p[0], p[1], p[2], w];
-    let legs: [Vec<Vec<f64>>; 5] = [
-        vec![
-            v(s, MAX_OPENING),
-            v([b[0], b[1], b[2] + 0.06], MAX_OPENING),
-            v(b, MAX_OPENING),
+    let (s, b, m) = (scene.start, scene.block, scene.mat);
+    let legs: [Vec<Vec<f64>>; 5] = match scene.obstacle {
+        None => [
+            vec![v(s, MAX_OPENING), v(b, MAX_OPENING)],
+            vec![v(b, MAX_OPENING), v(b, CLOSED)],
+            vec![v(b, CLOSED), v(m, CLOSED)],
+            vec![v(m, CLOSED), v(m, MAX_OPENING)],
+            vec![v(m, MAX_OPENING), v(s, MAX_OPENING)],
         ],
-        vec![v(b, MAX_OPENING), v(b, CLOSED)],
-        vec![
-            v(b, CLOSED),
-            v([b[0], b[1], travel], CLOSED),
-            v([m[0], m[1], travel], CLOSED),
-            v([m[0], m[1], release], CLOSED),
-        ],
-        vec![
-            v([m[0], m[1], release], CLOSED),
-            v([m[0], m[1], release], MAX_OPENING),
-        ],
-        vec![
-            v([m[0], m[1], release], MAX_OPENING),
-            v([m[0], m[1], travel.max(s[2])], MAX_OPENING),
-            v(s, MAX_OPENING),
-        ],
-    ];
+        Some(c) => {
+            let travel = c[2] + OBSTACLE_HALF[2] + BLOCK_HALF + 0.06;
+            let release = [m[0], m[1], m[2] + 0.005];
+            [
+                vec![
+                    v(s, MAX_OPENING),
+                    v([b[0], b[1], b[2] + 0.06], MAX_OPENING),
+                    v(b, MAX_OPENING),
+                ],
+                vec![v(b, MAX_OPENING), v(b, CLOSED)],
+                vec![
+                    v(b, CLOSED),
+                    v([b[0], b[1], travel], CLOSED),
+                    v([m[0], m[1], travel], CLOSED),
+                    v(release, CLOSED),
+                ],
+                vec![v(release, CLOSED), v(release, MAX_OPENING)],
+                vec![
+                    v(release, MAX_OPENING),
+                    v([m[0], m[1], travel.max(s[2])], MAX_OPENING),
+                    v(s, MAX_OPENING),
+                ],
+            ]
+        }
+    };
     let mut world = PickWorld::new(scene);
     let mut states = vec![world.observe()];
     let mut switch_times = Vec::new();
@@ -59,8 +87,5 @@ pub fn expert(scene: &PickScene) -> Result<Rollout, EnvError> {
             t += 1;
         }
     }
-    Ok(Rollout {
-        states,
-        switch_times,
-    })
+    Ok(Rollout { states, switch_times })
 }
