@@ -45,6 +45,8 @@ use super::{EnvError, Outcome};
 pub const DT: f64 = 0.1;
 /// Physics substeps per step.
 pub const SUBSTEPS: usize = 3;
+/// Physics substeps run before step 0 to let the blocks come to rest (0.5 s).
+pub const SETTLE_SUBSTEPS: usize = 15;
 /// Block side (m).
 pub const BLOCK: f64 = 0.1;
 /// Gripper half width and height (m).
@@ -155,11 +157,7 @@ impl Block2dScene {
     /// Check the scene: finite coordinates, one block (pick, push) or two
     /// (stack).
     pub fn check(&self) -> Result<(), EnvError> {
-        let want = if self.kind == Block2dKind::Stack {
-            2
-        } else {
-            1
-        };
+        let want = if self.kind == Block2dKind::Stack { 2 } else { 1 };
         if self.blocks.len() != want {
             return Err(EnvError::InvalidArgument(format!(
                 "{:?} scene needs {want} blocks, has {}",
@@ -168,11 +166,11 @@ impl Block2dScene {
             )));
         }
         let mut all = self.gripper.iter().chain(self.blocks.iter().flatten());
-        let extra = self.goal.iter().flatten().chain(
-            self.overhang
-                .iter()
-                .flat_map(|(c, h)| c.iter().chain(h.iter())),
-        );
+        let extra = self
+            .goal
+            .iter()
+            .flatten()
+            .chain(self.overhang.iter().flat_map(|(c, h)| c.iter().chain(h.iter())));
         if all.all(|v| v.is_finite()) && extra.clone().all(|v| v.is_finite()) {
             Ok(())
         } else {
@@ -267,9 +265,7 @@ impl Block2dScene {
             obstacles: self.obstacles(),
             search: match self.kind {
                 Block2dKind::Stack => Search::Bfs { max_depth: 4 },
-                _ => Search::Sequence {
-                    sequence: vec![0, 1],
-                },
+                _ => Search::Sequence { sequence: vec![0, 1] },
             },
             cost: None,
         }
@@ -342,6 +338,9 @@ impl Block2dWorld {
         ip.length_unit = 0.2;
         ip.normalized_prediction_distance = 0.1 / 0.2;
         ip.num_solver_iterations = 2;
+        // Critically damped floor contacts: a resting block settles in a few
+        // substeps instead of creeping down for seconds.
+        ip.static_contact_softness = SpringCoefficients::new(240.0, 1.0);
         phys.insert(
             RigidBodyBuilder::fixed().translation(v2(0.6, -0.5)),
             ColliderBuilder::cuboid(5.0, 0.5).friction(0.6),
@@ -356,16 +355,13 @@ impl Block2dWorld {
                         .translation(v2(b[0], b[1] + 0.5 * BLOCK))
                         .lock_rotations()
                         .can_sleep(false),
-                    ColliderBuilder::cuboid(half, half)
-                        .density(100.0)
-                        .friction(0.6),
+                    ColliderBuilder::cuboid(half, half).density(100.0).friction(0.6),
                 )
                 .0
             })
             .collect();
         let (gripper, _) = phys.insert(
-            RigidBodyBuilder::kinematic_position_based()
-                .translation(v2(scene.gripper[0], scene.gripper[1])),
+            RigidBodyBuilder::kinematic_position_based().translation(v2(scene.gripper[0], scene.gripper[1])),
             ColliderBuilder::cuboid(GRIPPER[0] as f32, (0.5 * GRIPPER[1]) as f32)
                 .translation(v2(0.0, 0.5 * GRIPPER[1]))
                 .friction(0.6),
@@ -375,6 +371,9 @@ impl Block2dWorld {
                 RigidBodyBuilder::fixed().translation(v2(c[0], c[1])),
                 ColliderBuilder::cuboid(h[0] as f32, h[1] as f32),
             );
+        }
+        for _ in 0..SETTLE_SUBSTEPS {
+            phys.step();
         }
         let mut w = Block2dWorld {
             phys,
@@ -452,12 +451,11 @@ impl Block2dWorld {
                 .local_anchor1(anchor)
                 .local_anchor2(Vector::ZERO)
                 .contacts_enabled(false);
-            self.joint = Some(self.phys.impulse_joints.insert(
-                self.gripper,
-                self.blocks[i],
-                joint,
-                true,
-            ));
+            self.joint = Some(
+                self.phys
+                    .impulse_joints
+                    .insert(self.gripper, self.blocks[i], joint, true),
+            );
         }
     }
 }

@@ -2,14 +2,30 @@
 //! `block2d-stack` the combined push-then-pick expert (the paper's 4 modes:
 //! move, push, move, carry) plus the pick-only and push-only experts that
 //! show the stacking task needs both.
+//!
+//! The training experts move in **one straight line at constant velocity
+//! per mode** (the same gripper displacement at every step of a mode,
+//! first and last included), as the learned modes assume:
+//!
+//! - pick (2 modes): 8 steps from the start straight onto the top of the
+//!   block, the grasp switched on with the last of them (the weld is made
+//!   at the end of that step, so the first carrying row already has
+//!   `grasp = 1`); then 12 steps straight to the goal, carrying the block.
+//! - push (2 modes): 9 steps from the start straight to the block's left
+//!   side (touching it, 1 cm above the floor); then 11 steps straight
+//!   right, pushing the block to its goal (it moves with the gripper from
+//!   the first of them).
+//!
+//! The stacking experts (test task only) go through extra waypoints.
 use super::block2d::{Block2dKind, Block2dScene, Block2dWorld, BLOCK, GRIPPER, OVERHANG};
 use super::common::{waypoint_path, World};
 use super::{EnvError, Rollout};
 
 /// Height of the gripper's bottom when sliding along the floor (m).
 const FLOOR_GAP: f64 = 0.01;
-/// Gap between the gripper and the block before a push (m).
-const PUSH_GAP: f64 = 0.003;
+/// Gap between the gripper and the block before a push (m): none, so that
+/// the block moves with the gripper from the first pushing step.
+const PUSH_GAP: f64 = 0.0;
 
 struct Runner {
     world: Block2dWorld,
@@ -42,13 +58,23 @@ impl Runner {
         pts.extend(points.iter().map(|p| p.to_vec()));
         let path = waypoint_path(&pts, steps, true);
         for (s, w) in path.windows(2).enumerate() {
-            let g = if s + 1 == steps {
-                grasp_at_end
-            } else {
-                self.grasp
-            };
-            self.world
-                .step(&[w[1][0] - w[0][0], w[1][1] - w[0][1], g])?;
+            let g = if s + 1 == steps { grasp_at_end } else { self.grasp };
+            self.world.step(&[w[1][0] - w[0][0], w[1][1] - w[0][1], g])?;
+            self.obs.push(self.world.observe());
+        }
+        self.grasp = grasp_at_end;
+        Ok(())
+    }
+
+    /// Move in a straight line to `to` in `steps` equal steps; the grasp
+    /// signal is kept, and set to `grasp_at_end` with the last step.
+    fn line(&mut self, to: [f64; 2], steps: usize, grasp_at_end: f64) -> Result<(), EnvError> {
+        let from = self.grip();
+        let n = steps.max(1) as f64;
+        let d = [(to[0] - from[0]) / n, (to[1] - from[1]) / n];
+        for s in 0..steps {
+            let g = if s + 1 == steps { grasp_at_end } else { self.grasp };
+            self.world.step(&[d[0], d[1], g])?;
             self.obs.push(self.world.observe());
         }
         self.grasp = grasp_at_end;
@@ -86,9 +112,9 @@ fn pick(scene: &Block2dScene) -> Result<Rollout, EnvError> {
     let mut r = Runner::new(scene);
     let b = r.world.block(0);
     let g = scene.goal.unwrap_or(b);
-    r.go(&[[b[0], BLOCK + 0.05], [b[0], BLOCK]], 8, 1.0)?;
+    r.line([b[0], BLOCK], 8, 1.0)?;
     r.mark();
-    r.go(&[[b[0], 2.0 * BLOCK], [g[0], g[1] + BLOCK]], 12, 1.0)?;
+    r.line([g[0], g[1] + BLOCK], 12, 1.0)?;
     Ok(r.finish())
 }
 
@@ -96,14 +122,9 @@ fn push(scene: &Block2dScene) -> Result<Rollout, EnvError> {
     let mut r = Runner::new(scene);
     let b = r.world.block(0);
     let g = scene.goal.unwrap_or(b);
-    let s = r.grip();
-    r.go(&[[s[0], FLOOR_GAP], [push_x(b[0]), FLOOR_GAP]], 9, 0.0)?;
+    r.line([push_x(b[0]), FLOOR_GAP], 9, 0.0)?;
     r.mark();
-    r.go(
-        &[[g[0] - (b[0] - push_x(b[0])) + PUSH_GAP, FLOOR_GAP]],
-        11,
-        0.0,
-    )?;
+    r.line([g[0] - (b[0] - push_x(b[0])) + PUSH_GAP, FLOOR_GAP], 11, 0.0)?;
     Ok(r.finish())
 }
 
@@ -129,11 +150,7 @@ pub fn push_then_pick(scene: &Block2dScene) -> Result<Rollout, EnvError> {
     let p = r.world.block(1);
     let lift = p[1] + 2.0 * BLOCK + 0.05;
     r.go(
-        &[
-            [o[0], lift],
-            [p[0], lift],
-            [p[0], p[1] + 2.0 * BLOCK + 0.003],
-        ],
+        &[[o[0], lift], [p[0], lift], [p[0], p[1] + 2.0 * BLOCK + 0.003]],
         12,
         1.0,
     )?;
@@ -150,11 +167,7 @@ pub fn pick_only(scene: &Block2dScene) -> Result<Rollout, EnvError> {
     r.mark();
     let lift = p[1] + 2.0 * BLOCK + 0.05;
     r.go(
-        &[
-            [o[0], lift],
-            [p[0], lift],
-            [p[0], p[1] + 2.0 * BLOCK + 0.003],
-        ],
+        &[[o[0], lift], [p[0], lift], [p[0], p[1] + 2.0 * BLOCK + 0.003]],
         20,
         1.0,
     )?;
