@@ -1,10 +1,15 @@
 //! Choosing one number of segments for a whole set of demonstrations.
 
-/// Floor on the residual standard deviation, in normalised units, used by
-/// [`choose_count`]: an error below `n · NOISE_FLOOR²` counts as that
-/// much, so noiseless signals (error ≈ 0 up to rounding) neither take the
-/// logarithm of zero nor reward extra segments for fitting rounding noise.
-pub const NOISE_FLOOR: f64 = 1e-6;
+/// Floor on the residual standard deviation, in normalised units (0.1% of
+/// each feature's range), used by [`choose_count`]: an error below
+/// `n · NOISE_FLOOR²` counts as that much, so noiseless signals (error ≈ 0
+/// up to rounding) neither take the logarithm of zero nor reward extra
+/// segments for fitting what is below the resolution of the data. Simulated
+/// demonstrations are "noiseless" only up to contact jitter, a block
+/// settling or creeping by micrometres in ranges of tens of centimetres
+/// (1e-5 to 1e-4 of the range); a floor at rounding level would split
+/// their modes at every such wobble.
+pub const NOISE_FLOOR: f64 = 1e-3;
 
 /// Chooses the number of segments `K` shared by a set of demonstrations
 /// by minimising a BIC criterion summed over the demos.

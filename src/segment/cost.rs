@@ -13,16 +13,22 @@
 //! prefix sums; `Σ (t - t̄)² = n (n² - 1) / 12` is exact. To limit
 //! cancellation, time is centred on the middle of the signal, each feature
 //! on its mean over the signal, prefix sums are accumulated with Neumaier
-//! compensation, and the result is clamped at zero. The absolute error is
-//! then a few units of `ε · T · max_t |y_t - ȳ|²` per feature.
+//! compensation, and a result below the rounding level (`32 ε` times the
+//! prefix sum of squares it comes from) is set to zero. The absolute error
+//! is then a few units of `ε · T · max_t |y_t - ȳ|²` per feature.
 use super::{check_signal, SegmentError};
+
+/// Relative rounding level of a segment cost: an error below this times
+/// the prefix sum of squares it was computed from is cancellation noise and
+/// counts as exactly 0 (an exact line fits exactly, whatever the segment).
+const ROUNDING: f64 = 32.0 * f64::EPSILON;
 
 /// Prefix sums of one signal (T steps × k features) giving [`SegmentCost::cost`] in O(k).
 #[derive(Debug, Clone)]
 pub struct SegmentCost {
     len: usize,
     /// Rows `0..fitted` are fitted; later rows count as part of a segment
-    /// but add no error (see [`SegmentCost::with_fitted_rows`]).
+    /// but add no error (see [`SegmentCost::with_scales_fitting`]).
     fitted: usize,
     k: usize,
     centre: f64,
@@ -71,6 +77,20 @@ impl SegmentCost {
     /// (see [`super::Normalisation`]). Errors on an empty, ragged or
     /// non-finite signal, or scales that are not positive and finite.
     pub fn with_scales(signal: &[Vec<f64>], scales: &[f64]) -> Result<Self, SegmentError> {
+        Self::with_scales_fitting(signal, scales, signal.len())
+    }
+
+    /// As [`SegmentCost::with_scales`], fitting only rows `0..fitted` (at
+    /// most `T`, at least 1): a segment `[a, b)` then costs the error of its
+    /// rows below `fitted`, so later rows belong to the last segment without
+    /// constraining its line. Time and features are centred on the fitted
+    /// rows. Segmenting uses it to leave out a demonstration's last row,
+    /// whose forward velocities are placeholders (see the [module docs](super)).
+    pub fn with_scales_fitting(
+        signal: &[Vec<f64>],
+        scales: &[f64],
+        fitted: usize,
+    ) -> Result<Self, SegmentError> {
         let k = check_signal(signal, 0)?;
         if scales.len() != k {
             return Err(SegmentError::InvalidSettings {
@@ -85,17 +105,23 @@ impl SegmentCost {
             });
         }
         let len = signal.len();
+        let fitted = fitted.clamp(1, len);
         let w = len + 1;
-        let centre = (len as f64 - 1.0) / 2.0;
+        let centre = (fitted as f64 - 1.0) / 2.0;
         let mut sy = vec![0.0; k * w];
         let mut suy = vec![0.0; k * w];
         let mut sq = vec![Compensated::default(); w];
         for j in 0..k {
-            let mean = signal.iter().map(|r| r[j]).sum::<f64>() / len as f64;
+            let mean = signal[..fitted].iter().map(|r| r[j]).sum::<f64>() / fitted as f64;
             let inv_scale = 1.0 / scales[j];
             let (mut a, mut b) = (Compensated::default(), Compensated::default());
             for (t, row) in signal.iter().enumerate() {
-                let y = (row[j] - mean) * inv_scale;
+                // Rows from `fitted` on add nothing to any sum.
+                let y = if t < fitted {
+                    (row[j] - mean) * inv_scale
+                } else {
+                    0.0
+                };
                 a.add(y);
                 b.add((t as f64 - centre) * y);
                 sy[j * w + t + 1] = a.value();
@@ -125,7 +151,7 @@ impl SegmentCost {
         let half = (0..w).map(|a| a as f64 / 2.0).collect();
         Ok(SegmentCost {
             len,
-            fitted: len,
+            fitted,
             k,
             centre,
             sy,
@@ -137,17 +163,7 @@ impl SegmentCost {
         })
     }
 
-    /// Fit only rows `0..rows` (at most `T`): a segment `[a, b)` then costs
-    /// the error of its rows below `rows`, so rows from `rows` on belong to
-    /// the last segment without constraining its line. Segmenting uses it
-    /// to leave out a demonstration's last row, whose forward velocities
-    /// are placeholders (see the [module docs](super)).
-    pub fn with_fitted_rows(mut self, rows: usize) -> Self {
-        self.fitted = rows.min(self.len);
-        self
-    }
-
-    /// Number of rows fitted (`T` unless [`SegmentCost::with_fitted_rows`] said fewer).
+    /// Number of rows fitted (`T` unless [`SegmentCost::with_scales_fitting`] said fewer).
     pub fn fitted_rows(&self) -> usize {
         self.fitted
     }
@@ -190,7 +206,12 @@ impl SegmentCost {
             let suy = self.suy[j * w + b] - self.suy[j * w + a] - u_bar * sy;
             explained += sy * sy * inv_n + suy * suy * inv_sxx;
         }
-        (self.squares[b] - self.squares[a] - explained).max(0.0)
+        let e = self.squares[b] - self.squares[a] - explained;
+        if e <= ROUNDING * self.squares[b] {
+            0.0
+        } else {
+            e
+        }
     }
 
     /// The costs `E(a, b)` of every segment ending at `b` and starting in
@@ -236,8 +257,11 @@ impl SegmentCost {
                 *o -= sy * sy * i_n + suy * suy * i_sxx;
             }
         }
+        let tol = ROUNDING * sq_b;
         for (i, o) in out.iter_mut().enumerate() {
-            *o = if b - (lo + i) < 3 { 0.0 } else { o.max(0.0) };
+            if b - (lo + i) < 3 || *o <= tol {
+                *o = 0.0;
+            }
         }
     }
 

@@ -48,9 +48,9 @@
 //!
 //! ```
 //! use modeplan::segment::{segment_set, SegmentCount, SegmentSettings};
-//! // One feature going up for 6 steps, then down for 6.
+//! // One feature going up from 0 to 5 in rows 0..6, then down from 5 again.
 //! let demo: Vec<Vec<f64>> = (0..12)
-//!     .map(|t| vec![if t < 6 { t as f64 } else { 10.0 - t as f64 }])
+//!     .map(|t| vec![if t < 6 { t as f64 } else { 11.0 - t as f64 }])
 //!     .collect();
 //! let settings = SegmentSettings { count: SegmentCount::Fixed(2), ..Default::default() };
 //! let result = segment_set(&[demo], &settings).unwrap();

@@ -1,7 +1,7 @@
 //! Segmenting a set of demonstrations with one shared number of segments.
 use super::{
     bottom_up, check_signal, choose_count, feature_scales, optimal, refine, top_down, Method, SegmentCost,
-    SegmentCount, SegmentError, SegmentSettings,
+    SegmentCount, SegmentError, SegmentSettings, NOISE_FLOOR,
 };
 
 /// The segmentation found for each number of segments `1, 2, …` of one signal.
@@ -129,17 +129,26 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
         }
     }
     // Rows fitted per demo: all, or all but the last (it begins no step).
-    let fitted = |d: &[Vec<f64>]| if settings.fit_last_row { d.len() } else { d.len() - 1 };
+    let fitted = |d: &[Vec<f64>]| {
+        if settings.fit_last_row {
+            d.len()
+        } else {
+            d.len() - 1
+        }
+    };
     let fitted_rows: Vec<&[Vec<f64>]> = demos.iter().map(|d| &d.as_ref()[..fitted(d.as_ref())]).collect();
     let scales = feature_scales(&fitted_rows, k, settings.normalisation, settings.min_scale_ratio);
     let costs = demos
         .iter()
         .map(|d| {
             let d = d.as_ref();
-            SegmentCost::with_scales(d, &scales.scales).map(|c| c.with_fitted_rows(fitted(d)))
+            SegmentCost::with_scales_fitting(d, &scales.scales, fitted(d))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let observations: Vec<usize> = costs.iter().map(|c| c.fitted_rows().max(1) * scales.active).collect();
+    let observations: Vec<usize> = costs
+        .iter()
+        .map(|c| c.fitted_rows().max(1) * scales.active)
+        .collect();
     let rms = |d: usize, e: f64| (e.max(0.0) / observations[d] as f64).sqrt();
     let method = settings.method;
     let mut criterion = Vec::new();
@@ -211,7 +220,13 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
     let mut switch_times = Vec::with_capacity(paths.len());
     let mut residuals = Vec::with_capacity(paths.len());
     for (d, path) in paths.iter().enumerate() {
-        let times = path.switch_times[num_segments - 1].clone();
+        let mut times = path.switch_times[num_segments - 1].clone();
+        earliest_of_ties(
+            &costs[d],
+            &mut times,
+            m,
+            scales.active as f64 * NOISE_FLOOR * NOISE_FLOOR,
+        );
         residuals.push(rms(d, costs[d].cost_of(&times)));
         switch_times.push(times);
     }
@@ -222,6 +237,29 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
         criterion,
         scales: scales.scales,
     })
+}
+
+/// Moves each switch time one step earlier while that raises the error by
+/// at most `tolerance` (the noise floor of one row) and keeps segments of at
+/// least `min_len` steps. At a kink of position-like features the kink row
+/// lies on both lines, so the switch fits as well there as one step later,
+/// and contact jitter decides between them; the kink row is the first row
+/// of the new mode (its step follows the new line), so near-ties go to the
+/// earliest time. A jump (velocity-like features, a grasp flag) never ties.
+fn earliest_of_ties(cost: &SegmentCost, times: &mut [usize], min_len: usize, tolerance: f64) {
+    for i in 0..times.len() {
+        let prev = if i == 0 { 0 } else { times[i - 1] };
+        let next = times.get(i + 1).copied().unwrap_or(cost.len());
+        while times[i] > prev + min_len {
+            let s = times[i];
+            let here = cost.cost(prev, s) + cost.cost(s, next);
+            let earlier = cost.cost(prev, s - 1) + cost.cost(s - 1, next);
+            if earlier - here > tolerance {
+                break;
+            }
+            times[i] = s - 1;
+        }
+    }
 }
 
 /// Segments one signal: [`segment_set`] with a set of one; returns its switch times.
