@@ -28,18 +28,9 @@ fn successes(task: Task, trials: u64) -> (usize, Vec<u64>) {
 
 #[test]
 fn experts_succeed_on_their_training_tasks() {
-    for task in [
-        Task::Reach,
-        Task::Pick,
-        Task::Block2dPick,
-        Task::Block2dPush,
-    ] {
+    for task in [Task::Reach, Task::Pick, Task::Block2dPick, Task::Block2dPush] {
         let (ok, failed) = successes(task, 100);
-        assert!(
-            ok >= 99,
-            "{}: {ok}/100, failed seeds {failed:?}",
-            task.name()
-        );
+        assert!(ok >= 99, "{}: {ok}/100, failed seeds {failed:?}", task.name());
     }
 }
 
@@ -51,11 +42,7 @@ fn experts_solve_the_test_tasks() {
         Task::Block2dStack,
     ] {
         let (ok, failed) = successes(task, 30);
-        assert!(
-            ok >= 29,
-            "{}: {ok}/30, failed seeds {failed:?}",
-            task.name()
-        );
+        assert!(ok >= 29, "{}: {ok}/30, failed seeds {failed:?}", task.name());
     }
 }
 
@@ -115,11 +102,7 @@ fn block2d_grasp_carries_and_release_drops() {
     for _ in 0..3 {
         w.step(&[0.0, 0.1, 1.0]).unwrap();
     }
-    assert!(
-        (w.block(0)[1] - 0.3).abs() < 0.01,
-        "carried: {:?}",
-        w.block(0)
-    );
+    assert!((w.block(0)[1] - 0.3).abs() < 0.01, "carried: {:?}", w.block(0));
     w.step(&[0.0, 0.0, 0.0]).unwrap();
     assert!(!w.grasping());
     for _ in 0..10 {
@@ -157,28 +140,17 @@ fn pick_grasp_is_a_joint_and_release_lets_the_block_fall() {
         w.step(&c).unwrap();
     }
     assert!(w.grasping());
-    assert!(
-        (w.observe()[6] - 0.04).abs() < 1e-9,
-        "fingers stop on the block"
-    );
+    assert!((w.observe()[6] - 0.04).abs() < 1e-9, "fingers stop on the block");
     for _ in 0..3 {
         w.step(&[b[0], b[1], b[2] + 0.15, 0.04]).unwrap();
     }
-    assert!(
-        (w.block()[2] - (b[2] + 0.15)).abs() < 0.005,
-        "{:?}",
-        w.block()
-    );
+    assert!((w.block()[2] - (b[2] + 0.15)).abs() < 0.005, "{:?}", w.block());
     w.step(&[b[0], b[1], b[2] + 0.15, 0.08]).unwrap();
     assert!(!w.grasping());
     for _ in 0..10 {
         w.step(&[b[0], b[1], b[2] + 0.15, 0.08]).unwrap();
     }
-    assert!(
-        (w.block()[2] - BLOCK_HALF).abs() < 0.003,
-        "fell: {:?}",
-        w.block()
-    );
+    assert!((w.block()[2] - BLOCK_HALF).abs() < 0.003, "fell: {:?}", w.block());
 }
 
 #[test]
@@ -247,10 +219,7 @@ fn bad_controls_and_plans_are_rejected() {
             Err(EnvError::InvalidState { row: 3, .. })
         ));
         plan.pop();
-        assert!(matches!(
-            execute(&trial, &plan),
-            Err(EnvError::PlanLength { .. })
-        ));
+        assert!(matches!(execute(&trial, &plan), Err(EnvError::PlanLength { .. })));
     }
 }
 
@@ -292,10 +261,7 @@ fn demos_are_deterministic_and_complete() {
         make_demos("block2d-stack", 1, 0),
         Err(EnvError::Unsupported { .. })
     ));
-    assert!(matches!(
-        make_demos("fly", 1, 0),
-        Err(EnvError::UnknownTask(_))
-    ));
+    assert!(matches!(make_demos("fly", 1, 0), Err(EnvError::UnknownTask(_))));
 }
 
 #[test]
@@ -357,4 +323,42 @@ fn demos_serialise_in_the_file_format() {
     let pick = serde_json::to_value(make_demos("pick", 1, 5).unwrap()).unwrap();
     assert_eq!(pick["cost"]["differences"], serde_json::json!([0, 1, 2]));
     assert_eq!(pick["demos"][0]["goals"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn training_experts_move_in_one_straight_line_per_mode() {
+    // (task, features, tolerance per step in m): the commanded ones exactly,
+    // the blocks up to contact and joint compliance.
+    let cases: [(Task, &[usize], f64); 5] = [
+        (Task::Pick, &[0, 1, 2, 6], 1e-12),
+        (Task::Pick, &[3, 4, 5], 1e-4),
+        (Task::Block2dPick, &[0, 1], 1e-12),
+        (Task::Block2dPush, &[0, 1], 1e-12),
+        (Task::Block2dPush, &[4, 5], 1e-4),
+    ];
+    for (task, features, tol) in cases {
+        for seed in 0..20 {
+            let trial = sample_trial(task, seed).unwrap();
+            let roll = expert_rollout(&trial).unwrap();
+            let x = &roll.states;
+            let modes = if task == Task::Pick { 5 } else { 2 };
+            assert_eq!(roll.switch_times.len(), modes - 1);
+            let mut bounds = vec![0];
+            bounds.extend(&roll.switch_times);
+            bounds.push(x.len() - 1);
+            for w in bounds.windows(2) {
+                for &j in features {
+                    let first = x[w[0] + 1][j] - x[w[0]][j];
+                    for t in w[0]..w[1] {
+                        let d = x[t + 1][j] - x[t][j];
+                        assert!(
+                            (d - first).abs() <= tol,
+                            "{} seed {seed} feature {j} step {t}: {d} vs {first}",
+                            task.name()
+                        );
+                    }
+                }
+            }
+        }
+    }
 }
