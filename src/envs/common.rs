@@ -86,11 +86,7 @@ pub fn forward_rows(obs: &[Vec<f64>], pairs: &[(usize, usize)]) -> Vec<Vec<f64>>
     let n = rows.len();
     for t in 0..n {
         for &(p, v) in pairs {
-            rows[t][v] = if t + 1 < n {
-                obs[t + 1][p] - obs[t][p]
-            } else {
-                0.0
-            };
+            rows[t][v] = if t + 1 < n { obs[t + 1][p] - obs[t][p] } else { 0.0 };
         }
     }
     rows

@@ -99,9 +99,7 @@ fn scene(task: Task, seed: u64, stream: u64) -> Result<Scene, EnvError> {
         Task::PickObstacle => Scene::Pick(PickScene::sample(seed, stream, true)),
         Task::Block2dPick => Scene::Block2d(Block2dScene::sample(seed, stream, Block2dKind::Pick)),
         Task::Block2dPush => Scene::Block2d(Block2dScene::sample(seed, stream, Block2dKind::Push)),
-        Task::Block2dStack => {
-            Scene::Block2d(Block2dScene::sample(seed, stream, Block2dKind::Stack))
-        }
+        Task::Block2dStack => Scene::Block2d(Block2dScene::sample(seed, stream, Block2dKind::Stack)),
     })
 }
 

@@ -48,12 +48,10 @@ pub const STEPS_PER_GOAL: usize = 20;
 
 /// Feature names of the reach world.
 pub fn feature_names() -> Vec<String> {
-    [
-        "grip_x", "grip_y", "grip_z", "grip_vx", "grip_vy", "grip_vz",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+    ["grip_x", "grip_y", "grip_z", "grip_vx", "grip_vy", "grip_vz"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
 }
 
 const PAIRS: [(usize, usize); 3] = [(0, 3), (1, 4), (2, 5)];
@@ -172,11 +170,7 @@ impl ReachScene {
             .goals
             .iter()
             .zip(&self.goal_times)
-            .filter(|(g, &t)| {
-                states
-                    .get(t)
-                    .is_some_and(|s| dist(&s[..3], &g[..]) < TOLERANCE)
-            })
+            .filter(|(g, &t)| states.get(t).is_some_and(|s| dist(&s[..3], &g[..]) < TOLERANCE))
             .count();
         Ok(Outcome::new(
             reached as f64 / self.goals.len().max(1) as f64,
@@ -198,10 +192,7 @@ pub struct ReachWorld {
 impl ReachWorld {
     /// A world with the gripper at rest at `pos`.
     pub fn at(pos: [f64; 3]) -> ReachWorld {
-        ReachWorld {
-            pos,
-            disp: [0.0; 3],
-        }
+        ReachWorld { pos, disp: [0.0; 3] }
     }
 
     /// The command that makes the next displacement `(goal - pos) / steps`
@@ -211,8 +202,7 @@ impl ReachWorld {
         (0..3)
             .map(|i| {
                 let want = (goal[i] - self.pos[i]) / n;
-                ((want - MOMENTUM * self.disp[i]) / ((1.0 - MOMENTUM) * GAIN * MAX_STEP))
-                    .clamp(-1.0, 1.0)
+                ((want - MOMENTUM * self.disp[i]) / ((1.0 - MOMENTUM) * GAIN * MAX_STEP)).clamp(-1.0, 1.0)
             })
             .collect()
     }

@@ -106,12 +106,7 @@ fn col(states: &[Vec<f64>], a: usize, b: usize) -> Vec<(f64, f64)> {
 }
 
 fn square(c: (f64, f64), h: (f64, f64), color: RGBColor, filled: bool) -> Item {
-    Item::Rect(
-        (c.0 - h.0, c.1 - h.1),
-        (c.0 + h.0, c.1 + h.1),
-        color,
-        filled,
-    )
+    Item::Rect((c.0 - h.0, c.1 - h.1), (c.0 + h.0, c.1 + h.1), color, filled)
 }
 
 /// Draw a trial and a trajectory through it (e.g. an executed plan) to a PNG.
@@ -176,12 +171,7 @@ fn pick(
     for (area, (a, name)) in panels.iter().zip([(1, "top view"), (2, "side view")]) {
         let mut items = vec![];
         if a == 1 {
-            items.push(square(
-                (0.0, 0.0),
-                (0.6, 0.6),
-                RGBColor(235, 225, 205),
-                true,
-            ));
+            items.push(square((0.0, 0.0), (0.6, 0.6), RGBColor(235, 225, 205), true));
         } else {
             items.push(Item::Rect(
                 (-0.6, -0.05),
@@ -252,12 +242,7 @@ fn block2d(
         };
         items.push(square((b[0], b[1] + h), (h, h), c, false));
         if let Some(last) = states.last().filter(|l| l.len() > 5 + 4 * i) {
-            items.push(square(
-                (last[4 + 4 * i], last[5 + 4 * i] + h),
-                (h, h),
-                c,
-                true,
-            ));
+            items.push(square((last[4 + 4 * i], last[5 + 4 * i] + h), (h, h), c, true));
         }
         items.push(Item::Line(
             col(states, 4 + 4 * i, 5 + 4 * i)
