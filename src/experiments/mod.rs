@@ -255,52 +255,77 @@ impl Default for ReproduceSettings {
     }
 }
 
-/// The trained models of the three experiments.
+/// The trained models of the three experiments (or why training failed).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainedModels {
     /// Reach (1 mode).
-    pub reach: ModeModel,
+    pub reach: Result<ModeModel, String>,
     /// Pick (5 modes).
-    pub pick: ModeModel,
-    /// 2-D pick.
-    pub block2d_pick: ModeModel,
-    /// 2-D push.
-    pub block2d_push: ModeModel,
+    pub pick: Result<ModeModel, String>,
+    /// 2-D pick and 2-D push.
+    pub block2d: Result<(ModeModel, ModeModel), String>,
 }
 
 /// Trains the models of the three experiments from the built-in experts.
-pub fn train_all(seed: u64) -> Result<TrainedModels, ExperimentError> {
-    let reach = train(&demos("reach", 5, seed, Some(1))?, &TrainSettings::default())?.model;
-    let pick = train(&demos("pick", 5, seed, Some(5))?, &TrainSettings::default())?.model;
-    let pick2d_set = demos("block2d-pick", 4, seed, None)?;
-    let push2d_set = demos("block2d-push", 4, seed, None)?;
-    let fixed = vec![continuity(&pick2d_set.features)];
-    let s2d = TrainSettings {
-        fixed,
-        ..TrainSettings::default()
-    };
-    let block2d_pick = train(&pick2d_set, &s2d)?.model;
-    let block2d_push = train(&push2d_set, &s2d)?.model;
-    Ok(TrainedModels {
-        reach,
-        pick,
-        block2d_pick,
-        block2d_push,
-    })
+/// A model whose training fails is reported, not fatal: its conditions
+/// score 0 with the reason.
+pub fn train_all(seed: u64) -> TrainedModels {
+    let reach = demos("reach", 5, seed, Some(1))
+        .and_then(|set| train(&set, &TrainSettings::default()))
+        .map(|o| o.model)
+        .map_err(|e| e.to_string());
+    let pick = demos("pick", 5, seed, Some(5))
+        .and_then(|set| train(&set, &TrainSettings::default()))
+        .map(|o| o.model)
+        .map_err(|e| e.to_string());
+    let block2d = (|| -> Result<(ModeModel, ModeModel), ExperimentError> {
+        let pick2d_set = demos("block2d-pick", 4, seed, None)?;
+        let push2d_set = demos("block2d-push", 4, seed, None)?;
+        let s2d = TrainSettings {
+            fixed: vec![continuity(&pick2d_set.features)],
+            ..TrainSettings::default()
+        };
+        Ok((train(&pick2d_set, &s2d)?.model, train(&push2d_set, &s2d)?.model))
+    })()
+    .map_err(|e| e.to_string());
+    TrainedModels { reach, pick, block2d }
 }
 
-/// The conditions of the paper's figure 5, with the models each uses.
-pub fn conditions(models: &TrainedModels) -> Vec<(Task, Vec<ModeModel>)> {
-    let mut c: Vec<(Task, Vec<ModeModel>)> = [1, 2, 4, 8]
+/// The conditions of the paper's figure 5, with the models each uses (or
+/// why there are none).
+pub fn conditions(models: &TrainedModels) -> Vec<(Task, Result<Vec<ModeModel>, String>)> {
+    let mut c: Vec<(Task, Result<Vec<ModeModel>, String>)> = [1, 2, 4, 8]
         .into_iter()
-        .map(|g| (Task::Multireach { goals: g }, vec![models.reach.clone()]))
+        .map(|g| {
+            (
+                Task::Multireach { goals: g },
+                models.reach.clone().map(|m| vec![m]),
+            )
+        })
         .collect();
-    c.push((Task::PickObstacle, vec![models.pick.clone()]));
+    c.push((Task::PickObstacle, models.pick.clone().map(|m| vec![m])));
     c.push((
         Task::Block2dStack,
-        vec![models.block2d_pick.clone(), models.block2d_push.clone()],
+        models.block2d.clone().map(|(a, b)| vec![a, b]),
     ));
     c
+}
+
+/// The result of a condition that could not run (every trial scores 0).
+pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionResult {
+    ConditionResult {
+        task: task.name().to_string(),
+        goals: match task {
+            Task::Multireach { goals } => Some(goals),
+            _ => None,
+        },
+        trials,
+        success: 0.0,
+        ci95: [0.0, 0.0],
+        median_plan_ms: f64::NAN,
+        median_nodes: f64::NAN,
+        failures: vec![format!("not run: {reason}")],
+    }
 }
 
 /// Formats results as the table `reproduce` prints.

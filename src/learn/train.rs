@@ -149,12 +149,7 @@ struct Problem<'a> {
 
 impl Problem<'_> {
     /// Loss of one demo and, if asked, its gradient w.r.t. each mode's (unscaled) W.
-    fn demo_loss(
-        &self,
-        d: usize,
-        modes: &[Vec<Vec<f64>>],
-        grad: bool,
-    ) -> Result<LossGrad, LearnError> {
+    fn demo_loss(&self, d: usize, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<LossGrad, LearnError> {
         let demo = &self.demos[d];
         let k = self.scales.len();
         let layout = Layout::new(demo.states.len(), k);
@@ -228,10 +223,12 @@ fn check_demos(set: &DemoSet) -> Result<usize, LearnError> {
         })?;
         match m {
             None => m = Some(s.len() + 1),
-            Some(mm) if mm != s.len() + 1 => return Err(LearnError::Invalid(format!(
+            Some(mm) if mm != s.len() + 1 => {
+                return Err(LearnError::Invalid(format!(
                 "demos[{i}] has {} modes, demos[0] has {mm}: all demonstrations must share the mode sequence",
                 s.len() + 1
-            ))),
+            )))
+            }
             _ => {}
         }
     }

@@ -20,6 +20,13 @@ use crate::traj::{self, equal_segments, Layout};
 mod lift;
 pub use lift::lift;
 
+/// Largest constraint violation of a feasible node's trajectory (in the
+/// features' own units).
+pub const FEASIBILITY_TOL: f64 = 1e-5;
+
+/// Rounds of lazy obstacle constraints per node.
+pub const MAX_OBSTACLE_ROUNDS: usize = 8;
+
 /// Format tag of a plan file.
 pub const PLAN_FORMAT: &str = "modeplan.plan/1";
 
@@ -104,7 +111,11 @@ impl Default for PlanSettings {
             backend: None,
             obstacle_form: ObstacleForm::Nonconvex,
             regularization: 1e-4,
-            solver: Settings::default(),
+            solver: Settings {
+                eps_abs: 1e-6,
+                eps_rel: 1e-6,
+                ..Settings::default()
+            },
             parallel: true,
         }
     }
@@ -259,32 +270,68 @@ impl Context<'_> {
             };
             Ok(backends::solve_with(id, p, &self.settings.solver, warm)?)
         };
-        let mut warm = None;
-        if !self.problem.obstacles.is_empty() {
-            let obstacle_steps = 1..l.steps;
-            match self.settings.obstacle_form {
-                ObstacleForm::Nonconvex => {
-                    let free = solve(&p, None)?;
-                    if !free.is_solved() {
-                        return Ok(self.infeasible(start, free.status, free.backend));
-                    }
-                    warm = Some(WarmStart {
-                        x: free.x,
-                        duals: Default::default(),
-                    });
-                    for o in &self.problem.obstacles {
-                        traj::add_obstacle_nonconvex(&mut p, &l, o, obstacle_steps.clone())?;
-                    }
-                }
-                ObstacleForm::Disjunctive => {
-                    for o in &self.problem.obstacles {
-                        traj::add_obstacle_bigm(&mut p, &l, o, obstacle_steps.clone())?;
+        // Obstacles are added lazily: solve without them, then impose each
+        // obstacle at the steps (and their neighbours) whose point lies inside
+        // it, warm-starting from the last trajectory, until no step is inside
+        // any obstacle (at most `MAX_OBSTACLE_ROUNDS` rounds).
+        let base = p.clone();
+        let mut sol = solve(&p, None)?;
+        let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; self.problem.obstacles.len()];
+        for _round in 0..MAX_OBSTACLE_ROUNDS {
+            if self.problem.obstacles.is_empty() || sol.x.len() < l.len() {
+                break;
+            }
+            let mut added = false;
+            for (o, obs) in self.problem.obstacles.iter().enumerate() {
+                for t in 1..l.steps {
+                    let x_t = &sol.x[t * l.features..(t + 1) * l.features];
+                    if inside(obs, x_t) {
+                        for s in t.saturating_sub(1).max(1)..(t + 2).min(l.steps) {
+                            added |= !active[o][s];
+                            active[o][s] = true;
+                        }
                     }
                 }
             }
+            if !added {
+                break;
+            }
+            p = base.clone();
+            for (o, obs) in self.problem.obstacles.iter().enumerate() {
+                for t in (1..l.steps).filter(|&t| active[o][t]) {
+                    match self.settings.obstacle_form {
+                        ObstacleForm::Nonconvex => {
+                            traj::add_obstacle_nonconvex(&mut p, &l, obs, t..t + 1)?;
+                        }
+                        ObstacleForm::Disjunctive => {
+                            traj::add_obstacle_bigm(&mut p, &l, obs, t..t + 1)?;
+                        }
+                    }
+                }
+            }
+            let warm =
+                (self.settings.obstacle_form == ObstacleForm::Nonconvex && !sol.x.is_empty()).then(|| {
+                    WarmStart {
+                        x: sol.x[..l.len()].to_vec(),
+                        duals: Default::default(),
+                    }
+                });
+            sol = solve(&p, warm.as_ref())?;
         }
-        let sol = solve(&p, warm.as_ref())?;
-        let feasible = sol.is_solved() && p.max_violation(&sol.x) <= 1e-5;
+        let clear =
+            sol.x.len() >= l.len()
+                && self.problem.obstacles.iter().all(|obs| {
+                    (1..l.steps).all(|t| !inside(obs, &sol.x[t * l.features..(t + 1) * l.features]))
+                });
+        // A node is feasible when the solver returns a point that meets every
+        // constraint: an optimum, or the incumbent / last iterate of a solve
+        // stopped by a limit (the plan's status then says which).
+        let usable = sol.is_solved()
+            || matches!(
+                sol.status,
+                Status::IterationLimit | Status::TimeLimit | Status::NodeLimit
+            );
+        let feasible = usable && clear && p.max_violation(&sol.x) <= FEASIBILITY_TOL;
         let mut states = sol.x;
         states.truncate(l.len());
         Ok(NodeResult {
@@ -295,17 +342,6 @@ impl Context<'_> {
             status: sol.status,
             backend: sol.backend,
         })
-    }
-
-    fn infeasible(&self, start: Instant, status: Status, backend: &'static str) -> NodeResult {
-        NodeResult {
-            feasible: false,
-            ms: start.elapsed().as_secs_f64() * 1e3,
-            states: Vec::new(),
-            objective: f64::NAN,
-            status,
-            backend,
-        }
     }
 }
 

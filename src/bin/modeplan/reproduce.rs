@@ -31,8 +31,17 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .map_err(|e| CliError::msg(format!("cannot create {}: {e}", args.out.display())))?;
     let start = Instant::now();
     eprintln!("training the models from the built-in experts...");
-    let models = experiments::train_all(args.seed).map_err(CliError::msg)?;
+    let models = experiments::train_all(args.seed);
     eprintln!("trained in {:.1} s", start.elapsed().as_secs_f64());
+    for (name, r) in [
+        ("reach", models.reach.as_ref().err()),
+        ("pick", models.pick.as_ref().err()),
+        ("block2d pick / push", models.block2d.as_ref().err()),
+    ] {
+        if let Some(e) = r {
+            eprintln!("training {name} failed: {e}");
+        }
+    }
     let mut results = Results {
         format: RESULTS_FORMAT.into(),
         conditions: Vec::new(),
@@ -42,7 +51,19 @@ pub fn run(args: Args) -> Result<(), CliError> {
             Task::Multireach { goals } => format!("multireach x{goals}"),
             t => t.name().to_string(),
         };
-        let prepared = experiments::prepare_models(task, &task_models).map_err(CliError::msg)?;
+        let prepared = match task_models
+            .map_err(|e| format!("training failed: {e}"))
+            .and_then(|m| experiments::prepare_models(task, &m).map_err(|e| e.to_string()))
+        {
+            Ok(m) => m,
+            Err(reason) => {
+                eprintln!("{label:<18} not run: {reason}");
+                results
+                    .conditions
+                    .push(experiments::failed_condition(task, args.trials, &reason));
+                continue;
+            }
+        };
         let bar = progress(args.trials as u64, &format!("{label:<18}"));
         let r = experiments::evaluate(
             task,
@@ -64,20 +85,28 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let json = serde_json::to_string_pretty(&results).map_err(CliError::msg)? + "\n";
     write_output(&args.out.join("results.json"), &json)?;
     figures::success_png(&results, &args.out.join("fig5_success.png")).map_err(CliError::msg)?;
-    figures::constraints_png(
-        &models.reach,
-        &args.out.join("fig4_reach_constraints.png"),
-        "Learned mode constraints for Reach",
-    )
-    .map_err(CliError::msg)?;
-    // Figure 6: the first successful Pick+Push trial.
-    let stack = experiments::prepare_models(
-        Task::Block2dStack,
-        &[models.block2d_pick.clone(), models.block2d_push.clone()],
-    )
-    .map_err(CliError::msg)?;
+    if let Ok(reach) = &models.reach {
+        figures::constraints_png(
+            reach,
+            &args.out.join("fig4_reach_constraints.png"),
+            "Learned mode constraints for Reach",
+        )
+        .map_err(CliError::msg)?;
+    }
+    // Figure 6: the first successful Pick+Push trial among the first ten.
+    let stack = match &models.block2d {
+        Ok((a, b)) => {
+            experiments::prepare_models(Task::Block2dStack, &[a.clone(), b.clone()]).map_err(CliError::msg)?
+        }
+        Err(_) => Vec::new(),
+    };
     let settings = experiments::plan_settings(Task::Block2dStack);
-    for i in 0..args.trials as u64 {
+    let tries = if stack.is_empty() {
+        0
+    } else {
+        args.trials.min(10) as u64
+    };
+    for i in 0..tries {
         let trial = envs::sample_trial(Task::Block2dStack, args.seed + i).map_err(CliError::msg)?;
         if let Ok(p) = modeplan::plan::plan(&stack, &trial.problem, &settings) {
             let outcome = envs::execute(&trial, &p.states).map_err(CliError::msg)?;

@@ -21,9 +21,22 @@ pub struct Args {
 
 /// Reads, solves and prints `modeplan.solution/1`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    let text = std::fs::read_to_string(&args.file)
-        .map_err(|source| CliError::from(FormatError::Io { path: args.file.clone(), source }))?;
-    let backend = args.backend.as_deref().map(str::parse::<BackendId>).transpose().map_err(CliError::msg)?;
-    let v = solve_lp_text(&text, backend).map_err(|e| CliError::msg(format!("{}: {e}", args.file.display())))?;
-    write_output(&args.output, &(serde_json::to_string(&v).map_err(CliError::msg)? + "\n"))
+    let text = std::fs::read_to_string(&args.file).map_err(|source| {
+        CliError::from(FormatError::Io {
+            path: args.file.clone(),
+            source,
+        })
+    })?;
+    let backend = args
+        .backend
+        .as_deref()
+        .map(str::parse::<BackendId>)
+        .transpose()
+        .map_err(CliError::msg)?;
+    let v =
+        solve_lp_text(&text, backend).map_err(|e| CliError::msg(format!("{}: {e}", args.file.display())))?;
+    write_output(
+        &args.output,
+        &(serde_json::to_string(&v).map_err(CliError::msg)? + "\n"),
+    )
 }

@@ -1,0 +1,144 @@
+//! The planner on a hand-made two-mode model of a 1-D point mass
+//! (features: position p, velocity v).
+use modeplan::io::demos::{CostSpec, Goal};
+use modeplan::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
+use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
+use modeplan::plan::{plan, PlanError, PlanSettings};
+
+/// Mode 0 "stay": p_{t+1} = p_t, v_{t+1} = 0. Mode 1 "move": p_{t+1} = p_t + v_t.
+fn model() -> ModeModel {
+    let stay = ModeConstraints {
+        name: "stay".into(),
+        w: vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
+        spectrum: None,
+    };
+    let mv = ModeConstraints {
+        name: "move".into(),
+        w: vec![vec![1.0, 1.0, -1.0, 0.0]],
+        spectrum: None,
+    };
+    ModeModel {
+        format: MODEL_FORMAT.into(),
+        features: vec!["p".into(), "v".into()],
+        modes: vec![stay, mv],
+        fixed: vec![],
+        mode_sequence: vec![0, 1],
+        cost: Some(CostSpec {
+            squared: vec![1],
+            differences: vec![],
+        }),
+        scales: None,
+        training: None,
+    }
+}
+
+fn problem(goal: f64, search: Search) -> PlanningProblem {
+    PlanningProblem {
+        format: PROBLEM_FORMAT.into(),
+        horizon: 21,
+        initial: vec![0.0, 0.0],
+        goals: vec![Goal::Point {
+            t: -1,
+            features: vec![0],
+            value: vec![goal],
+        }],
+        obstacles: vec![],
+        search,
+        cost: None,
+    }
+}
+
+#[test]
+fn bfs_returns_the_shortest_feasible_sequence() {
+    let m = [model()];
+    // Reaching p = 1 needs the move mode: [0] alone cannot, [1] can.
+    let p = plan(
+        &m,
+        &problem(1.0, Search::Bfs { max_depth: 3 }),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(p.mode_sequence, vec![1]);
+    assert_eq!(p.stats.nodes_expanded, 2); // [0] tried first, then [1]
+    assert!((p.states[20][0] - 1.0).abs() < 1e-6);
+    // Staying at 0 is feasible with the first node already.
+    let p = plan(
+        &m,
+        &problem(0.0, Search::Bfs { max_depth: 3 }),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(p.mode_sequence, vec![0]);
+    assert_eq!(p.stats.nodes_expanded, 1);
+}
+
+#[test]
+fn fixed_sequence_agrees_with_bfs() {
+    let m = [model()];
+    let bfs = plan(
+        &m,
+        &problem(1.0, Search::Bfs { max_depth: 2 }),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    let fixed = plan(
+        &m,
+        &problem(1.0, Search::Sequence { sequence: vec![1] }),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(bfs.mode_sequence, fixed.mode_sequence);
+    for (a, b) in bfs.states.iter().zip(&fixed.states) {
+        assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+    }
+    // Parallel and sequential evaluation give the same plan.
+    let seq = plan(
+        &m,
+        &problem(1.0, Search::Bfs { max_depth: 2 }),
+        &PlanSettings {
+            parallel: false,
+            ..PlanSettings::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(seq.states, bfs.states);
+    assert_eq!(seq.stats.nodes_expanded, bfs.stats.nodes_expanded);
+}
+
+#[test]
+fn infeasible_problem_says_so() {
+    // With only the stay mode, p = 1 cannot be reached.
+    let mut m = model();
+    m.modes.truncate(1);
+    m.mode_sequence = vec![0];
+    let e = plan(
+        &[m],
+        &problem(1.0, Search::Bfs { max_depth: 3 }),
+        &PlanSettings::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, PlanError::NoFeasiblePlan { depth: 3, .. }), "{e}");
+    assert!(e.to_string().starts_with("no feasible plan up to depth 3"), "{e}");
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let m = [model()];
+    let mut p = problem(1.0, Search::Bfs { max_depth: 2 });
+    p.initial = vec![0.0];
+    assert!(matches!(
+        plan(&m, &p, &PlanSettings::default()),
+        Err(PlanError::Invalid(_))
+    ));
+    let p = problem(1.0, Search::Sequence { sequence: vec![5] });
+    let e = plan(&m, &p, &PlanSettings::default()).unwrap_err();
+    assert!(e.to_string().contains("mode 5"), "{e}");
+    assert!(matches!(
+        plan(
+            &[],
+            &problem(1.0, Search::Bfs { max_depth: 1 }),
+            &PlanSettings::default()
+        ),
+        Err(PlanError::Invalid(_))
+    ));
+}
