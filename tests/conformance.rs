@@ -287,13 +287,13 @@ fn reference() -> Option<BackendId> {
     BackendId::Clarabel.is_compiled().then_some(BackendId::Clarabel)
 }
 
-#[cfg(feature = "clarabel")]
 // The direct equality-QP backend: always compiled, equality-only.
 conformance_suite!(kkt, BackendId::Kkt, inequalities: false, certifies_infeasibility: true);
+#[cfg(feature = "clarabel")]
 conformance_suite!(clarabel, BackendId::Clarabel, inequalities: true, certifies_infeasibility: true);
-#[cfg(feature = "osqp")]
 // OSQP's ADMM does not certify the infeasibility of two contradictory rows
 // on one variable within its iteration limit (it stops at the limit).
+#[cfg(feature = "osqp")]
 conformance_suite!(osqp, BackendId::Osqp, inequalities: true, certifies_infeasibility: false);
 
 #[test]

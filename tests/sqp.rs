@@ -159,8 +159,8 @@ fn path_around_sphere() {
         })
         .collect();
     for k in 0..t - 1 {
-        for d in 0..3 {
-            p.add_squared_cost(&(pts[k + 1][d] - pts[k][d]), 1.0);
+        for (&a, &b) in pts[k + 1].iter().zip(&pts[k]) {
+            p.add_squared_cost(&(a - b), 1.0);
         }
     }
     add_sphere_avoidance(&mut p, &pts[1..t - 1], &center, r);

@@ -286,9 +286,10 @@ impl Context<'_> {
                 for t in 1..l.steps {
                     let x_t = &sol.x[t * l.features..(t + 1) * l.features];
                     if inside(obs, x_t) {
-                        for s in t.saturating_sub(1).max(1)..(t + 2).min(l.steps) {
-                            added |= !active[o][s];
-                            active[o][s] = true;
+                        let (lo, hi) = (t.saturating_sub(1).max(1), (t + 2).min(l.steps));
+                        for a in &mut active[o][lo..hi] {
+                            added |= !*a;
+                            *a = true;
                         }
                     }
                 }
