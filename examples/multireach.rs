@@ -32,18 +32,5 @@ fn main() {
             conditions,
         })
     };
-    match run() {
-        Ok(r) => {
-            print!("{}", experiments::table(&r));
-            let path = "multireach_results.json";
-            match serde_json::to_string_pretty(&r).map(|s| std::fs::write(path, s + "\n")) {
-                Ok(Ok(())) => println!("wrote {path}"),
-                _ => eprintln!("could not write {path}"),
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(2);
-        }
-    }
+    std::process::exit(experiments::report(run(), "multireach_results.json"));
 }

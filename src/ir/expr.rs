@@ -55,17 +55,7 @@ impl LinExpr {
 
     /// The terms with repeated variables summed, sorted by variable, zeros dropped.
     pub fn canonical_terms(&self) -> Vec<(usize, f64)> {
-        let mut t: Vec<(usize, f64)> = self.terms.iter().map(|&(v, c)| (v.0, c)).collect();
-        t.sort_by_key(|a| a.0);
-        let mut out: Vec<(usize, f64)> = Vec::with_capacity(t.len());
-        for (i, c) in t {
-            match out.last_mut() {
-                Some(last) if last.0 == i => last.1 += c,
-                _ => out.push((i, c)),
-            }
-        }
-        out.retain(|&(_, c)| c != 0.0);
-        out
+        canonical(self.terms.iter().map(|&(v, c)| (v.0, c)).collect())
     }
 
     /// The value of the expression at `x`.
@@ -97,6 +87,21 @@ impl LinExpr {
     pub fn between(self, lower: f64, upper: f64) -> LinearConstraint {
         LinearConstraint::new(self, lower, upper)
     }
+}
+
+/// `(index, coefficient)` pairs sorted by index, repeated indices summed,
+/// zeros dropped.
+pub(crate) fn canonical(mut t: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
+    t.sort_by_key(|a| a.0);
+    let mut out: Vec<(usize, f64)> = Vec::with_capacity(t.len());
+    for (i, c) in t {
+        match out.last_mut() {
+            Some(last) if last.0 == i => last.1 += c,
+            _ => out.push((i, c)),
+        }
+    }
+    out.retain(|&(_, c)| c != 0.0);
+    out
 }
 
 /// A linear range constraint `lower <= expr <= upper` before it is added

@@ -1,6 +1,6 @@
 //! The [`Problem`]: variables, objective and typed constraints, with a builder.
 use super::attributes::{Attribute, Attributes};
-use super::expr::{LinExpr, LinearConstraint, QuadExpr, VarId};
+use super::expr::{canonical, LinExpr, LinearConstraint, QuadExpr, VarId};
 use super::sparse::CscMatrix;
 
 /// Whether a variable is continuous or binary.
@@ -210,19 +210,6 @@ impl Default for Problem {
     fn default() -> Self {
         Self::new()
     }
-}
-
-fn canonical(mut t: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
-    t.sort_by_key(|a| a.0);
-    let mut out: Vec<(usize, f64)> = Vec::with_capacity(t.len());
-    for (i, c) in t {
-        match out.last_mut() {
-            Some(last) if last.0 == i => last.1 += c,
-            _ => out.push((i, c)),
-        }
-    }
-    out.retain(|&(_, c)| c != 0.0);
-    out
 }
 
 impl Problem {
