@@ -309,6 +309,21 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     };
     let unscaled =
         |w_s: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> { w_s.iter().map(|w| unscale(w, &scales)).collect() };
+    // With the counts read off the spectra, the model must at least
+    // reproduce its own demonstrations: while a training QP is infeasible,
+    // drop the least certain row (largest singular value) of the mode with
+    // the most rows.
+    if settings.constraints_per_mode.is_none() && settings.init == Init::DataDriven {
+        while let Err(LearnError::Infeasible { .. }) = prob.total(&unscaled(&w_s), false) {
+            let Some(j) = (0..m)
+                .filter(|&j| w_s[j].len() > 1)
+                .max_by_key(|&j| (w_s[j].len(), j))
+            else {
+                break;
+            };
+            w_s[j].pop();
+        }
+    }
 
     let bar = progress_bar(settings);
     let (b1, b2, eps) = (0.9, 0.999, 1e-8);
@@ -320,8 +335,28 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     let mut curve = Vec::new();
     let mut best = (f64::INFINITY, w_s.clone());
     let mut since_best = 0;
+    let mut lr = settings.learning_rate;
     for epoch in 0..=settings.epochs {
-        let (loss, g) = prob.total(&unscaled(&w_s), epoch < settings.epochs)?;
+        // A step that makes a training QP infeasible is undone and the step
+        // size cut tenfold (the moments restart); training stops when the
+        // step size falls below 1e-6 of the setting.
+        let (loss, g) = match prob.total(&unscaled(&w_s), epoch < settings.epochs) {
+            Ok(v) => v,
+            Err(LearnError::Infeasible { .. }) if epoch > 0 => {
+                w_s = best.1.clone();
+                lr *= 0.1;
+                mom.iter_mut()
+                    .chain(vel.iter_mut())
+                    .flatten()
+                    .flatten()
+                    .for_each(|v| *v = 0.0);
+                if lr < 1e-6 * settings.learning_rate {
+                    break;
+                }
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         curve.push(loss);
         if let Some(b) = &bar {
             b.set_message(format!("loss {loss:.5}"));
@@ -348,7 +383,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
                     vel[j][c][i] = b2 * vel[j][c][i] + (1.0 - b2) * gs * gs;
                     let mh = mom[j][c][i] / (1.0 - b1.powi(t));
                     let vh = vel[j][c][i] / (1.0 - b2.powi(t));
-                    w_s[j][c][i] -= settings.learning_rate * mh / (vh.sqrt() + eps);
+                    w_s[j][c][i] -= lr * mh / (vh.sqrt() + eps);
                 }
             }
             normalise(&mut w_s[j]);
