@@ -53,6 +53,7 @@ pub fn write_output(path: &Path, text: &str) -> Result<(), CliError> {
 }
 
 /// A progress bar on stderr when it is a terminal.
+#[cfg(feature = "sim")]
 pub fn progress(len: u64, what: &str) -> Option<indicatif::ProgressBar> {
     use std::io::IsTerminal;
     if !std::io::stderr().is_terminal() {
@@ -65,4 +66,17 @@ pub fn progress(len: u64, what: &str) -> Option<indicatif::ProgressBar> {
         b.set_style(style);
     }
     Some(b)
+}
+
+/// Reads and validates model files; a bad file's reason names the file.
+pub fn load_models(paths: &[std::path::PathBuf]) -> Result<Vec<modeplan::learn::ModeModel>, CliError> {
+    paths
+        .iter()
+        .map(|p| {
+            modeplan::learn::ModeModel::from_path(p).map_err(|e| match e {
+                FormatError::Io { .. } => CliError::from(e),
+                e => CliError::msg(format!("{}: {e}", p.display())),
+            })
+        })
+        .collect()
 }

@@ -5,7 +5,7 @@ use modeplan::envs::Task;
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::ModeModel;
 
-use crate::common::{progress, write_output, CliError};
+use crate::common::{load_models, progress, write_output, CliError};
 
 /// Arguments of `modeplan eval`.
 #[derive(clap::Args)]
@@ -50,25 +50,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if args.trials == 0 {
         return Err(CliError::msg("--trials must be at least 1"));
     }
-    let models: Vec<ModeModel> = args
-        .models
-        .iter()
-        .map(|p| ModeModel::from_path(p).map_err(|e| CliError::msg(format!("{}: {e}", p.display()))))
-        .collect::<Result<_, _>>()?;
+    let models = load_models(&args.models)?;
     let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
-    let bar = progress(args.trials as u64, "trials");
-    let r = experiments::evaluate(
-        task,
-        &models,
-        args.trials,
-        args.seed,
-        &experiments::plan_settings(task),
-        bar.as_ref(),
-    )
-    .map_err(CliError::msg)?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    let r = evaluate_with_progress(task, &models, args.trials, args.seed, "trials")?;
     let results = Results {
         format: RESULTS_FORMAT.into(),
         conditions: vec![r],
@@ -78,4 +62,28 @@ pub fn run(args: Args) -> Result<(), CliError> {
         &args.output,
         &(serde_json::to_string_pretty(&results).map_err(CliError::msg)? + "\n"),
     )
+}
+
+/// Evaluates one condition with a progress bar (shared with `reproduce`).
+pub fn evaluate_with_progress(
+    task: Task,
+    models: &[ModeModel],
+    trials: usize,
+    seed: u64,
+    label: &str,
+) -> Result<experiments::ConditionResult, CliError> {
+    let bar = progress(trials as u64, label);
+    let r = experiments::evaluate(
+        task,
+        models,
+        trials,
+        seed,
+        &experiments::plan_settings(task),
+        bar.as_ref(),
+    )
+    .map_err(CliError::msg)?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    Ok(r)
 }

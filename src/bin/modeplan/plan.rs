@@ -3,10 +3,9 @@ use std::path::PathBuf;
 
 use modeplan::backends::BackendId;
 use modeplan::io::problem::PlanningProblem;
-use modeplan::learn::ModeModel;
 use modeplan::plan::{self, ObstacleForm, PlanSettings};
 
-use crate::common::{write_output, CliError};
+use crate::common::{load_models, write_output, CliError};
 
 /// Arguments of `modeplan plan`.
 #[derive(clap::Args)]
@@ -33,11 +32,7 @@ pub struct Args {
 
 /// Plans and writes the plan.
 pub fn run(args: Args) -> Result<(), CliError> {
-    let models: Vec<ModeModel> = args
-        .models
-        .iter()
-        .map(|p| ModeModel::from_path(p).map_err(|e| CliError::msg(format!("{}: {e}", p.display()))))
-        .collect::<Result<_, _>>()?;
+    let models = load_models(&args.models)?;
     let problem = PlanningProblem::from_path(&args.problem)?;
     let backend = args
         .backend

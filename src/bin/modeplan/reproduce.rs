@@ -6,7 +6,7 @@ use std::time::Instant;
 use modeplan::envs::{self, Task};
 use modeplan::experiments::{self, figures, Results, RESULTS_FORMAT};
 
-use crate::common::{progress, write_output, CliError};
+use crate::common::{write_output, CliError};
 
 /// Arguments of `modeplan reproduce`.
 #[derive(clap::Args)]
@@ -64,19 +64,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 continue;
             }
         };
-        let bar = progress(args.trials as u64, &format!("{label:<18}"));
-        let r = experiments::evaluate(
+        let r = crate::eval::evaluate_with_progress(
             task,
             &prepared,
             args.trials,
             args.seed,
-            &experiments::plan_settings(task),
-            bar.as_ref(),
-        )
-        .map_err(CliError::msg)?;
-        if let Some(b) = bar {
-            b.finish_and_clear();
-        }
+            &format!("{label:<18}"),
+        )?;
         eprintln!("{label:<18} success {:.3}", r.success);
         results.conditions.push(r);
     }
