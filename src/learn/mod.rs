@@ -9,7 +9,7 @@ pub mod qp;
 mod train;
 
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
-pub use train::{reconstruct, train, Init, TrainOutcome, TrainSettings};
+pub use train::{reconstruct, reconstruct_with, train, Init, TrainOutcome, TrainSettings};
 
 /// Continuity `p_{t+1} - p_t - v_t = 0` for every feature pair named
 /// `{obj}_{axis}` / `{obj}_v{axis}` (forward velocities), as the fixed

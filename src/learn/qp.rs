@@ -17,6 +17,27 @@ use super::LearnError;
 /// still far below any physical tolerance (0.1 mm on metre-scale data).
 pub const FEASIBILITY_TOL: f64 = 1e-4;
 
+/// Default weight of the penalty form of the mode constraints
+/// ([`TrajectoryQp::weight`]), on rows of unit norm in scaled feature space.
+///
+/// Learned rows hold on the data only to its noise level, and the rows of
+/// consecutive step pairs overlap (pair `t` and pair `t + 1` share `x_{t+1}`),
+/// so a learned model's rows, stacked over a trajectory, contain directions
+/// that are dependent in exact arithmetic but disagree slightly. Imposed as
+/// hard equalities those directions have tiny singular values and force the
+/// trajectory arbitrarily far from the data (held-out Pick reconstructions
+/// metres off); as a stiff penalty they cost only their disagreement. The
+/// weight trades how tightly independent rows are met (about the cost's
+/// gradient over the weight) against the conditioning of the KKT system:
+/// on 5 Pick demonstrations the training loss is 0.0017 at `1e3`, 0.0011 at
+/// `1e4`, 0.43 at `1e5` and 3.3 at `1e6` (the factorisation loses accuracy),
+/// against 0.25 with hard rows. [`MODE_TOL`] is what counts as met.
+pub const CONSTRAINT_WEIGHT: f64 = 1e6;
+
+/// Largest mode-constraint residual (unit rows in scaled feature space, so
+/// relative to each feature's RMS) of a trajectory that satisfies its modes.
+pub const MODE_TOL: f64 = 1e-2;
+
 /// One segment of a trajectory: `mode` holds on the step pairs `pairs`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
@@ -46,6 +67,10 @@ pub struct TrajectoryQp<'a> {
     pub fixed: &'a [Vec<Vec<f64>>],
     /// Which mode holds where.
     pub segments: &'a [Segment],
+    /// `Some(weight)`: mode rows enter as the penalty
+    /// `weight * |W [x_t; x_{t+1}]|^2` ([`CONSTRAINT_WEIGHT`]); `None`: as
+    /// hard equality rows. Fixed constraints are always hard.
+    pub weight: Option<f64>,
 }
 
 /// Row bookkeeping: which rows of the problem belong to which mode and pair.
@@ -96,6 +121,10 @@ impl TrajectoryQp<'_> {
                 seg.mode,
                 self.modes.len()
             )))?;
+            if let Some(weight) = self.weight {
+                traj::add_mode_penalty(&mut p, &l, w, seg.pairs.clone(), weight)?;
+                continue;
+            }
             let ids = traj::add_mode(&mut p, &l, w, seg.pairs.clone())?;
             let c = w.len();
             for (n, id) in ids.into_iter().enumerate() {
@@ -104,6 +133,61 @@ impl TrajectoryQp<'_> {
         }
         Ok((p, ModeRows { rows }))
     }
+}
+
+impl TrajectoryQp<'_> {
+    /// Largest `|W [x_t; x_{t+1}]|` over the segments' rows and pairs.
+    pub fn mode_residual(&self, z: &[f64]) -> f64 {
+        self.row_residuals(z)
+            .iter()
+            .flatten()
+            .fold(0.0, |m: f64, &r| m.max(r))
+    }
+
+    /// Per mode and row, the largest `|w [x_t; x_{t+1}]|` over the pairs where
+    /// the mode holds (0 for a mode not used; infinite for NaN or a short `z`).
+    pub fn row_residuals(&self, z: &[f64]) -> Vec<Vec<f64>> {
+        let k = self.layout.features;
+        let mut out: Vec<Vec<f64>> = self.modes.iter().map(|w| vec![0.0; w.len()]).collect();
+        for seg in self.segments {
+            let (Some(w), Some(res)) = (self.modes.get(seg.mode), out.get_mut(seg.mode)) else {
+                continue;
+            };
+            for t in seg.pairs.clone() {
+                let u = z.get(t * k..(t + 2) * k);
+                for (row, r) in w.iter().zip(res.iter_mut()) {
+                    let v = match u {
+                        Some(u) => row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>().abs(),
+                        None => f64::INFINITY,
+                    };
+                    *r = r.max(if v.is_nan() { f64::INFINITY } else { v });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Rows rescaled to unit norm in scaled feature space (`|w ⊙ s| = 1`, the
+/// `s` repeated for `x_t` and `x_{t+1}`), as training keeps them; zero rows
+/// stay zero.
+pub fn unit_scaled_rows(w: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
+    let k = scales.len().max(1);
+    w.iter()
+        .map(|r| {
+            let n = r
+                .iter()
+                .enumerate()
+                .map(|(j, v)| (v * scales[j % k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if n > 0.0 && n.is_finite() {
+                r.iter().map(|v| v / n).collect()
+            } else {
+                r.clone()
+            }
+        })
+        .collect()
 }
 
 /// A solved equality trajectory QP, ready for adjoint solves.

@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use super::init::{choose_count, random_rows, spectrum};
 use super::model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
-use super::qp::{solve_equality, Segment, TrajectoryQp};
+use super::qp::{solve_equality, unit_scaled_rows, Segment, TrajectoryQp, CONSTRAINT_WEIGHT};
 use super::LearnError;
 use crate::io::demos::{Demo, DemoSet};
 use crate::traj::{segments_from_switches, Layout};
@@ -41,6 +41,14 @@ pub struct TrainSettings {
     pub fixed: Vec<ModeConstraints>,
     /// Show a progress bar on stderr (when it is a terminal).
     pub progress: bool,
+    /// How mode rows enter the training QPs: `Some(weight)` as a stiff
+    /// penalty (default [`CONSTRAINT_WEIGHT`]), `None` as hard equalities
+    /// (see [`TrajectoryQp::weight`]).
+    pub constraint_weight: Option<f64>,
+    /// With the counts read off the spectra, drop the rows that keep the
+    /// model from re-planning its own demonstrations on equal-length
+    /// segments, as the planner will (see [`train`]).
+    pub plan_compatible: bool,
 }
 
 impl Default for TrainSettings {
@@ -56,6 +64,8 @@ impl Default for TrainSettings {
             min_improvement: 1e-4,
             fixed: Vec::new(),
             progress: false,
+            constraint_weight: Some(CONSTRAINT_WEIGHT),
+            plan_compatible: true,
         }
     }
 }
@@ -75,6 +85,11 @@ impl TrainSettings {
         }
         if !(self.min_improvement.is_finite() && self.min_improvement >= 0.0) {
             return bad("min_improvement must be finite and >= 0");
+        }
+        if let Some(w) = self.constraint_weight {
+            if !(w.is_finite() && w > 0.0) {
+                return bad("constraint weight must be finite and > 0");
+            }
         }
         Ok(())
     }
@@ -145,6 +160,7 @@ struct Problem<'a> {
     scales: Vec<f64>,
     fixed: Vec<Vec<Vec<f64>>>,
     reg: f64,
+    weight: Option<f64>,
 }
 
 impl Problem<'_> {
@@ -163,6 +179,7 @@ impl Problem<'_> {
             modes,
             fixed: &self.fixed,
             segments: &self.segs[d],
+            weight: self.weight,
         };
         let (p, rows) = qp.build()?;
         let sol = solve_equality(&p)?;
@@ -173,6 +190,25 @@ impl Problem<'_> {
         if grad && loss > 0.0 {
             let dl: Vec<f64> = diff.iter().map(|v| v / loss).collect();
             let (dz, dnu) = sol.adjoint(&dl)?;
+            if let Some(rho) = self.weight {
+                // P gains 2 rho S_t' W'W S_t per pair (the objective is 1/2 z'Pz);
+                // dL/dP = (dz z' + z dz') / 2 gives
+                // dL/dw = 2 rho sum_t (du_t (u_t . w) + u_t (du_t . w)).
+                for seg in &self.segs[d] {
+                    let w = &modes[seg.mode];
+                    for t in seg.pairs.clone() {
+                        let u = &sol.z[t * k..(t + 2) * k];
+                        let du = &dz[t * k..(t + 2) * k];
+                        for (c, row) in w.iter().enumerate() {
+                            let uw: f64 = u.iter().zip(row).map(|(a, b)| a * b).sum();
+                            let duw: f64 = du.iter().zip(row).map(|(a, b)| a * b).sum();
+                            for (j, gj) in g[seg.mode][c].iter_mut().enumerate() {
+                                *gj += 2.0 * rho * (du[j] * uw + u[j] * duw);
+                            }
+                        }
+                    }
+                }
+            }
             // dL/dA[r, col] = dnu[r] z[col] + nu[r] dz[col]; row (mode m, row c, pair t)
             // has columns t*k .. t*k + 2k, i.e. W's columns in order.
             for &(m, c, t, r) in &rows.rows {
@@ -306,6 +342,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         scales: scales.clone(),
         fixed,
         reg: settings.regularization,
+        weight: settings.constraint_weight,
     };
     let unscaled =
         |w_s: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> { w_s.iter().map(|w| unscale(w, &scales)).collect() };
@@ -323,6 +360,13 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             };
             w_s[j].pop();
         }
+    }
+
+    if settings.plan_compatible
+        && settings.constraints_per_mode.is_none()
+        && settings.init == Init::DataDriven
+    {
+        drop_timing_rows(&prob, &mut w_s, &scales, settings)?;
     }
 
     let bar = progress_bar(settings);
@@ -432,6 +476,84 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     })
 }
 
+/// The planner puts a sequence's modes on equal-length segments, but the
+/// data-driven rows include every relation the demonstrations obey, also
+/// those that only hold at the demonstrated durations (a finger closing at
+/// the same rate over the same four steps in every demonstration is, with
+/// a feature that is constant in the mode, an exact linear relation).
+/// Such rows make every plan with other durations infeasible. So each
+/// demonstration's own problem (initial state, goals) is solved on equal
+/// segments of the training sequence, and while some row is violated by
+/// more than [`super::qp::MODE_TOL`] the most violated row (over all
+/// demonstrations) is dropped, never a mode's last one.
+fn drop_timing_rows(
+    prob: &Problem<'_>,
+    w_s: &mut [Vec<Vec<f64>>],
+    scales: &[f64],
+    settings: &TrainSettings,
+) -> Result<(), LearnError> {
+    let weight = Some(settings.constraint_weight.unwrap_or(CONSTRAINT_WEIGHT));
+    loop {
+        let modes: Vec<Vec<Vec<f64>>> = w_s.iter().map(|w| unscale(w, scales)).collect();
+        let per_demo: Vec<Result<Vec<Vec<f64>>, LearnError>> = prob
+            .demos
+            .par_iter()
+            .map(|demo| equal_segment_residuals(prob, demo, &modes, scales, weight))
+            .collect();
+        let mut worst: Option<(f64, usize, usize)> = None;
+        for res in per_demo {
+            for (j, rows) in res?.iter().enumerate() {
+                if w_s[j].len() < 2 {
+                    continue;
+                }
+                for (c, &r) in rows.iter().enumerate() {
+                    if worst.is_none_or(|(b, _, _)| r > b) {
+                        worst = Some((r, j, c));
+                    }
+                }
+            }
+        }
+        match worst {
+            Some((r, j, c)) if r > super::qp::MODE_TOL => {
+                w_s[j].remove(c);
+            }
+            _ => return Ok(()),
+        }
+    }
+}
+
+/// Per mode and row, the largest residual of a demonstration's problem
+/// solved on equal segments of the training sequence.
+fn equal_segment_residuals(
+    prob: &Problem<'_>,
+    demo: &Demo,
+    modes: &[Vec<Vec<f64>>],
+    scales: &[f64],
+    weight: Option<f64>,
+) -> Result<Vec<Vec<f64>>, LearnError> {
+    let t_len = demo.states.len();
+    let segments: Vec<Segment> = crate::traj::equal_segments(t_len, modes.len())
+        .into_iter()
+        .enumerate()
+        .map(|(mode, pairs)| Segment { mode, pairs })
+        .collect();
+    let qp = TrajectoryQp {
+        layout: Layout::new(t_len, scales.len()),
+        x0: &demo.states[0],
+        goals: &demo.goals,
+        cost: &prob.set.cost,
+        reg: prob.reg,
+        scales,
+        modes,
+        fixed: &prob.fixed,
+        segments: &segments,
+        weight,
+    };
+    let (p, _) = qp.build()?;
+    let sol = solve_equality(&p)?;
+    Ok(qp.row_residuals(&sol.z))
+}
+
 fn progress_bar(settings: &TrainSettings) -> Option<indicatif::ProgressBar> {
     use std::io::IsTerminal;
     if !settings.progress || !std::io::stderr().is_terminal() {
@@ -453,6 +575,18 @@ pub fn reconstruct(
     cost: &crate::io::demos::CostSpec,
     reg: f64,
 ) -> Result<Vec<Vec<f64>>, LearnError> {
+    reconstruct_with(model, demo, cost, reg, Some(CONSTRAINT_WEIGHT))
+}
+
+/// [`reconstruct`] with the mode rows entering as `weight` says
+/// ([`TrajectoryQp::weight`]).
+pub fn reconstruct_with(
+    model: &ModeModel,
+    demo: &Demo,
+    cost: &crate::io::demos::CostSpec,
+    reg: f64,
+    weight: Option<f64>,
+) -> Result<Vec<Vec<f64>>, LearnError> {
     let k = model.k();
     let t_len = demo.states.len();
     let scales = match &model.scales {
@@ -468,7 +602,11 @@ pub fn reconstruct(
         .zip(&model.mode_sequence)
         .map(|(pairs, &mode)| Segment { mode, pairs })
         .collect();
-    let modes: Vec<Vec<Vec<f64>>> = model.modes.iter().map(|m| m.w.clone()).collect();
+    let modes: Vec<Vec<Vec<f64>>> = model
+        .modes
+        .iter()
+        .map(|m| unit_scaled_rows(&m.w, &scales))
+        .collect();
     let fixed: Vec<Vec<Vec<f64>>> = model.fixed.iter().map(|m| m.w.clone()).collect();
     let qp = TrajectoryQp {
         layout: Layout::new(t_len, k),
@@ -480,8 +618,87 @@ pub fn reconstruct(
         modes: &modes,
         fixed: &fixed,
         segments: &segments,
+        weight,
     };
     let (p, _) = qp.build()?;
     let sol = solve_equality(&p)?;
     Ok(Layout::new(t_len, k).to_rows(&sol.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two demos of 12 steps, 3 features, two modes switching at step 6.
+    fn set() -> DemoSet {
+        let demo = |a: f64| {
+            let states: Vec<Vec<f64>> = (0..12)
+                .map(|t| {
+                    let t = t as f64;
+                    vec![a * t + 0.1 * t * t, 0.3 - 0.02 * t * a, (0.4 * t).sin() + a]
+                })
+                .collect();
+            let last = states[11].clone();
+            serde_json::json!({"states": states, "switch_times": [6],
+                "goals": [{"features": [0, 2], "t": -1, "value": [last[0], last[2]]}]})
+        };
+        let j = serde_json::json!({"format": "modeplan.demos/1", "task": "t", "features": ["a", "b", "c"],
+            "dt": 0.1, "cost": {"differences": [0, 1, 2]}, "demos": [demo(0.5), demo(-0.3)]});
+        DemoSet::from_json(&j.to_string()).unwrap()
+    }
+
+    fn check_gradient(weight: Option<f64>) {
+        let set = set();
+        let k = 3;
+        let segs: Vec<Vec<Segment>> = set
+            .demos
+            .iter()
+            .map(|d| {
+                segments_from_switches(d.states.len(), d.switch_times.as_deref().unwrap())
+                    .into_iter()
+                    .enumerate()
+                    .map(|(j, pairs)| Segment { mode: j, pairs })
+                    .collect()
+            })
+            .collect();
+        let prob = Problem {
+            demos: &set.demos,
+            segs,
+            set: &set,
+            scales: feature_scales(&set.demos, k),
+            fixed: Vec::new(),
+            reg: 1e-3,
+            weight,
+        };
+        let mut modes = vec![random_rows(2, 2 * k, 3), random_rows(1, 2 * k, 4)];
+        let (_, g) = prob.total(&modes, true).unwrap();
+        let h = 1e-6;
+        let mut worst = 0.0f64;
+        for m in 0..modes.len() {
+            for c in 0..modes[m].len() {
+                for j in 0..2 * k {
+                    let v = modes[m][c][j];
+                    modes[m][c][j] = v + h;
+                    let lp = prob.total(&modes, false).unwrap().0;
+                    modes[m][c][j] = v - h;
+                    let lm = prob.total(&modes, false).unwrap().0;
+                    modes[m][c][j] = v;
+                    let fd = (lp - lm) / (2.0 * h);
+                    let err = (fd - g[m][c][j]).abs() / (1.0 + fd.abs());
+                    worst = worst.max(err);
+                }
+            }
+        }
+        assert!(worst < 1e-6, "{weight:?}: worst relative error {worst:e}");
+    }
+
+    #[test]
+    fn hard_training_gradient_matches_finite_differences() {
+        check_gradient(None);
+    }
+
+    #[test]
+    fn penalty_training_gradient_matches_finite_differences() {
+        check_gradient(Some(10.0));
+    }
 }

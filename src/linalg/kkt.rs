@@ -37,7 +37,10 @@ use super::LinalgError;
 /// Regularisation and refinement parameters of a [`KktSystem`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct KktSettings {
-    /// Primal regularisation relative to `max_i P_ii`.
+    /// Primal regularisation relative to `max_i P_ii`. Small (`1e-14`):
+    /// trajectory problems with penalised mode rows have curvatures from
+    /// ~1e6 down to ~1e-4, and a regularisation above the smallest one is
+    /// more than refinement can undo.
     pub rho_rel: f64,
     /// Dual regularisation of row `r` relative to `‖a_r‖² / max_i P_ii`.
     pub mu_rel: f64,
@@ -50,7 +53,7 @@ pub struct KktSettings {
 impl Default for KktSettings {
     fn default() -> Self {
         KktSettings {
-            rho_rel: 1e-10,
+            rho_rel: 1e-14,
             mu_rel: 1e-10,
             rank_factor: 1e3,
             max_refine: 20,

@@ -41,12 +41,14 @@ pub enum PlanError {
     #[error("lifting: {0}")]
     Lift(String),
     /// Every node up to the depth limit is infeasible.
-    #[error("no feasible plan up to depth {depth} ({nodes} nodes tried)")]
+    #[error("no feasible plan up to depth {depth} ({nodes} nodes tried; the last: {last})")]
     NoFeasiblePlan {
         /// The depth limit.
         depth: usize,
         /// Nodes tried.
         nodes: usize,
+        /// Why the last node tried was infeasible.
+        last: String,
     },
     /// The time budget ran out before a feasible node was found.
     #[error("time budget of {budget_ms} ms exhausted after {nodes} nodes (depth {depth} reached)")]
@@ -101,6 +103,11 @@ pub struct PlanSettings {
     pub solver: Settings,
     /// Evaluate the nodes of one depth in parallel (same result as sequential).
     pub parallel: bool,
+    /// How mode rows enter a node's problem: `Some(weight)` as a stiff
+    /// penalty (default, as in training), `None` as hard equalities; a node
+    /// is feasible only if every mode row is met to
+    /// [`crate::learn::qp::MODE_TOL`] either way.
+    pub constraint_weight: Option<f64>,
 }
 
 impl Default for PlanSettings {
@@ -117,6 +124,7 @@ impl Default for PlanSettings {
                 ..Settings::default()
             },
             parallel: true,
+            constraint_weight: Some(crate::learn::qp::CONSTRAINT_WEIGHT),
         }
     }
 }
@@ -166,6 +174,8 @@ struct Context<'a> {
 
 struct NodeResult {
     feasible: bool,
+    /// Why the node is infeasible (empty when feasible).
+    reason: String,
     ms: f64,
     states: Vec<f64>,
     objective: f64,
@@ -259,6 +269,7 @@ impl Context<'_> {
             modes: &self.modes,
             fixed: &self.fixed,
             segments: &segments,
+            weight: self.settings.constraint_weight,
         };
         let (mut p, _) = qp.build()?;
         let solve = |p: &crate::ir::Problem,
@@ -332,11 +343,28 @@ impl Context<'_> {
                 sol.status,
                 Status::IterationLimit | Status::TimeLimit | Status::NodeLimit
             );
-        let feasible = usable && clear && p.max_violation(&sol.x) <= FEASIBILITY_TOL;
+        let mode_residual = qp.mode_residual(&sol.x);
+        let violation = p.max_violation(&sol.x);
+        let reason = if !usable {
+            format!("solver status {}", sol.status.as_str())
+        } else if !clear {
+            "trajectory inside an obstacle".to_string()
+        } else if violation.is_nan() || violation > FEASIBILITY_TOL {
+            format!("constraint violation {violation:.1e}")
+        } else if mode_residual.is_nan() || mode_residual > crate::learn::qp::MODE_TOL {
+            format!(
+                "mode residual {mode_residual:.1e} above {:.0e}",
+                crate::learn::qp::MODE_TOL
+            )
+        } else {
+            String::new()
+        };
+        let feasible = reason.is_empty();
         let mut states = sol.x;
         states.truncate(l.len());
         Ok(NodeResult {
             feasible,
+            reason,
             ms: start.elapsed().as_secs_f64() * 1e3,
             states,
             objective: sol.objective,
@@ -374,9 +402,17 @@ pub fn plan(
 ) -> Result<Plan, PlanError> {
     let k = check_inputs(models, problem)?;
     settings.solver.validate()?;
+    let scales = models
+        .iter()
+        .find_map(|m| m.scales.clone())
+        .unwrap_or_else(|| vec![1.0; k]);
     let modes: Vec<Vec<Vec<f64>>> = models
         .iter()
-        .flat_map(|m| m.modes.iter().map(|c| c.w.clone()))
+        .flat_map(|m| {
+            m.modes
+                .iter()
+                .map(|c| crate::learn::qp::unit_scaled_rows(&c.w, &scales))
+        })
         .collect();
     let mut fixed: Vec<Vec<Vec<f64>>> = Vec::new();
     for f in models.iter().flat_map(|m| m.fixed.iter()) {
@@ -389,10 +425,6 @@ pub fn plan(
         .clone()
         .or_else(|| models[0].cost.clone())
         .ok_or_else(|| PlanError::Invalid("neither the problem nor the model gives a cost".into()))?;
-    let scales = models
-        .iter()
-        .find_map(|m| m.scales.clone())
-        .unwrap_or_else(|| vec![1.0; k]);
     let ctx = Context {
         problem,
         modes,
@@ -426,6 +458,7 @@ pub fn plan(
     };
     let max_depth = *depths.last().unwrap_or(&1);
     let mut node_ms = Vec::new();
+    let mut last = String::from("none (horizon too short)");
     for d in depths {
         if d + 1 > problem.horizon {
             break; // a segment needs at least one step pair
@@ -451,6 +484,7 @@ pub fn plan(
         for (s, r) in seqs.iter().zip(results) {
             let r = r?;
             node_ms.push(r.ms);
+            last = format!("{s:?}: {}", r.reason);
             if r.feasible {
                 let switch_times = equal_segments(problem.horizon, s.len())
                     .iter()
@@ -486,6 +520,7 @@ pub fn plan(
     Err(PlanError::NoFeasiblePlan {
         depth: max_depth,
         nodes: node_ms.len(),
+        last,
     })
 }
 

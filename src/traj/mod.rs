@@ -247,6 +247,61 @@ pub fn add_mode(
     Ok(ids)
 }
 
+/// Adds `weight * sum_t |W [x_t; x_{t+1}]|^2` to the objective for every
+/// `t` in `pairs`: the penalty form of [`add_mode`]. It equals the hard
+/// constraint up to `O(1 / weight)`, and rows that are dependent in exact
+/// arithmetic but, being learned from data, disagree at the data's noise
+/// level cost only that disagreement instead of forcing the trajectory away
+/// (see `learn::qp`).
+pub fn add_mode_penalty(
+    p: &mut Problem,
+    layout: &Layout,
+    w: &[Vec<f64>],
+    pairs: Range<usize>,
+    weight: f64,
+) -> Result<(), TrajError> {
+    let k = layout.features;
+    for row in w {
+        if row.len() != 2 * k {
+            return Err(TrajError::Length {
+                what: "mode constraint row",
+                expected: 2 * k,
+                got: row.len(),
+            });
+        }
+        finite("mode constraint", row)?;
+    }
+    finite("mode constraint weight", &[weight])?;
+    if pairs.end + 1 > layout.steps && !pairs.is_empty() {
+        return Err(TrajError::StepOutOfRange {
+            what: "mode pairs",
+            t: pairs.end as i64,
+            steps: layout.steps,
+        });
+    }
+    // 2 * weight * W'W (the objective is 1/2 x'Px), upper triangle.
+    let n = 2 * k;
+    let mut h = vec![0.0; n * n];
+    for row in w {
+        for i in 0..n {
+            for j in i..n {
+                h[i * n + j] += 2.0 * weight * row[i] * row[j];
+            }
+        }
+    }
+    for t in pairs {
+        for i in 0..n {
+            for j in i..n {
+                let v = h[i * n + j];
+                if v != 0.0 {
+                    p.add_objective_p(t * k + i, t * k + j, v);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Adds the trajectory cost: `sum_t x_t[i]^2` for `squared` features,
 /// `sum_t (x_{t+1}[i] - x_t[i])^2` for `differences`, plus `reg * |x|^2`
 /// (a small `reg > 0` makes every training QP strictly convex).
