@@ -26,16 +26,23 @@ pub const FEASIBILITY_TOL: f64 = 1e-4;
 /// that are dependent in exact arithmetic but disagree slightly. Imposed as
 /// hard equalities those directions have tiny singular values and force the
 /// trajectory arbitrarily far from the data (held-out Pick reconstructions
-/// metres off); as a stiff penalty they cost only their disagreement. The
-/// weight trades how tightly independent rows are met (about the cost's
-/// gradient over the weight) against the conditioning of the KKT system:
-/// on 5 Pick demonstrations the training loss is 0.0017 at `1e3`, 0.0011 at
-/// `1e4`, 0.43 at `1e5` and 3.3 at `1e6` (the factorisation loses accuracy),
-/// against 0.25 with hard rows. [`MODE_TOL`] is what counts as met.
+/// metres off); as a stiff penalty they cost only their disagreement. An
+/// independent row is met to about the cost's gradient over the weight. On
+/// 5 Pick demonstrations the initial training loss is 0.0026 at `1e6`
+/// (0.0011 at `1e4`) against 0.25 with hard rows; the KKT factorisation
+/// needs its primal regularisation far below the smallest curvature for
+/// such weights (`linalg::KktSettings::rho_rel`).
 pub const CONSTRAINT_WEIGHT: f64 = 1e6;
 
 /// Largest mode-constraint residual (unit rows in scaled feature space, so
 /// relative to each feature's RMS) of a trajectory that satisfies its modes.
+///
+/// Learned rows hold on new scenes only approximately: on Pick problems the
+/// best plan on equal segments leaves residuals of `2.5e-3` (0.5 mm on
+/// 0.2 m features) whatever the weight, because the rows combine into
+/// slightly inconsistent relations; a sequence whose modes cannot be
+/// chained leaves residuals orders of magnitude larger. The simulator, not
+/// this tolerance, decides whether a plan works.
 pub const MODE_TOL: f64 = 1e-2;
 
 /// One segment of a trajectory: `mode` holds on the step pairs `pairs`.
