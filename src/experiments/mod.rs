@@ -206,6 +206,9 @@ pub fn plan_settings(task: Task) -> PlanSettings {
     let mut s = PlanSettings::default();
     if task == Task::Block2dStack {
         s.obstacle_form = ObstacleForm::Disjunctive;
+        // Bounds a trial's breadth-first search (the paper's target is a
+        // median under one second).
+        s.time_budget = Some(std::time::Duration::from_secs(2));
     }
     s
 }

@@ -170,6 +170,8 @@ struct Context<'a> {
     scales: Vec<f64>,
     settings: &'a PlanSettings,
     layout: Layout,
+    /// End of the time budget.
+    deadline: Option<Instant>,
 }
 
 struct NodeResult {
@@ -253,6 +255,24 @@ fn inside(o: &Obstacle, x: &[f64]) -> bool {
 impl Context<'_> {
     fn eval(&self, seq: &[usize]) -> Result<NodeResult, PlanError> {
         let start = Instant::now();
+        // Past the budget a node is not solved; within it, its solves get
+        // at most the time left.
+        let mut solver = self.settings.solver.clone();
+        if let Some(d) = self.deadline {
+            let left = d.saturating_duration_since(start);
+            if left.is_zero() {
+                return Ok(NodeResult {
+                    feasible: false,
+                    reason: "not solved: time budget exhausted".into(),
+                    ms: 0.0,
+                    states: Vec::new(),
+                    objective: f64::NAN,
+                    status: Status::TimeLimit,
+                    backend: "none",
+                });
+            }
+            solver.time_limit = Some(solver.time_limit.map_or(left, |t| t.min(left)));
+        }
         let l = self.layout;
         let segments: Vec<Segment> = equal_segments(l.steps, seq.len())
             .into_iter()
@@ -279,7 +299,7 @@ impl Context<'_> {
                 Some(id) => id,
                 None => backends::choose(p)?,
             };
-            Ok(backends::solve_with(id, p, &self.settings.solver, warm)?)
+            Ok(backends::solve_with(id, p, &solver, warm)?)
         };
         // Obstacles are added lazily: solve without them, then impose each
         // obstacle at the steps (and their neighbours) whose point lies inside
@@ -433,6 +453,7 @@ pub fn plan(
         scales,
         settings,
         layout: Layout::new(problem.horizon, k),
+        deadline: settings.time_budget.map(|b| Instant::now() + b),
     };
     let start = Instant::now();
     let (depths, fixed_seq): (Vec<usize>, Option<Vec<usize>>) = match &problem.search {
