@@ -1,6 +1,6 @@
 //! Derivatives of QP solutions against central finite differences, the
 //! forward mode against the backward pass, degenerate cases and batches.
-use modeplan::diff::{self, DiffError, DiffQp, DiffSettings, Perturbation};
+use modeplan::diff::{self, DenseMode, DiffError, DiffQp, DiffSettings, Perturbation};
 use modeplan::ir::Problem;
 use proptest::prelude::*;
 
@@ -13,6 +13,8 @@ struct Qp {
     b: Vec<f64>,
     g: Vec<Vec<f64>>,
     h: Vec<f64>,
+    /// Forward path ([`DenseMode::Always`]: the dense active-set path).
+    dense: DenseMode,
 }
 
 impl Qp {
@@ -39,8 +41,15 @@ impl Qp {
         pr
     }
 
+    fn settings(&self) -> DiffSettings {
+        DiffSettings {
+            dense: self.dense,
+            ..DiffSettings::default()
+        }
+    }
+
     fn solve(&self) -> DiffQp {
-        DiffQp::solve(&self.build(), &DiffSettings::default()).unwrap()
+        DiffQp::solve(&self.build(), &self.settings()).unwrap()
     }
 }
 
@@ -97,7 +106,15 @@ fn random_qp(seed: u64, n: usize, m_eq: usize, m_act: usize, m_inact: usize) -> 
             -(pz + an + gl)
         })
         .collect();
-    Qp { p, q, a, b, g, h }
+    Qp {
+        p,
+        q,
+        a,
+        b,
+        g,
+        h,
+        dense: DenseMode::Auto,
+    }
 }
 
 /// Every scalar parameter of the QP, as (getter of the analytic gradient, perturbation).
@@ -225,6 +242,77 @@ proptest! {
         let c: Vec<f64> = { let mut r = Rng(seed ^ 5); (0..n).map(|_| r.next()).collect() };
         check_fd(&qp, &c);
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    #[test]
+    fn dense_path_matches_finite_differences(
+        seed in any::<u64>(), n in 3usize..8, m_eq in 0usize..3, m_act in 0usize..3, m_inact in 0usize..3,
+    ) {
+        let m_eq = m_eq.min(n - 1);
+        let m_act = m_act.min(n - m_eq);
+        let mut qp = random_qp(seed, n, m_eq, m_act, m_inact);
+        qp.dense = DenseMode::Always;
+        let sol = qp.solve();
+        prop_assert_eq!(sol.solution().backend, "dense-active-set");
+        prop_assert_eq!(sol.linear_sides().iter().filter(|s| s.is_some()).count(), m_eq + m_act);
+        let c: Vec<f64> = { let mut r = Rng(seed ^ 3); (0..n).map(|_| r.next()).collect() };
+        check_fd(&qp, &c);
+    }
+
+    #[test]
+    fn dense_forward_mode_matches_backward(seed in any::<u64>(), n in 3usize..8, m_act in 0usize..3) {
+        let mut qp = random_qp(seed, n, n / 2, m_act, 1);
+        qp.dense = DenseMode::Always;
+        let sol = qp.solve();
+        prop_assert_eq!(sol.solution().backend, "dense-active-set");
+        let mut r = Rng(seed ^ 13);
+        let rows = qp.a.len() + qp.g.len();
+        let d = Perturbation {
+            p_upper: vec![(0, 1, r.next()), (2, 2, r.next())],
+            q: (0..n).map(|i| (i, r.next())).collect(),
+            coeffs: (0..rows).flat_map(|row| (0..n).map(move |j| (row, j))).map(|(row, j)| (row, j, r.next())).collect(),
+            rhs: (0..rows).map(|row| (row, r.next())).collect(),
+            bounds: Vec::new(),
+        };
+        let dz = sol.forward(&d).unwrap();
+        let c: Vec<f64> = (0..n).map(|_| r.next()).collect();
+        let lhs: f64 = c.iter().zip(&dz).map(|(a, b)| a * b).sum();
+        let rhs = sol.backward(&c).unwrap().dot(&d);
+        prop_assert!((lhs - rhs).abs() <= 1e-9 * (1.0 + lhs.abs()), "{lhs} vs {rhs}");
+    }
+}
+
+#[test]
+fn dense_path_falls_back_on_degenerate_problems() {
+    // Redundant equalities: the dense factorisation refuses them, the
+    // regularised sparse path reports the rank.
+    let mut qp = random_qp(3, 6, 2, 0, 0);
+    qp.dense = DenseMode::Always;
+    let r0 = qp.a[0].clone();
+    qp.a.push(r0.iter().map(|v| -2.0 * v).collect());
+    qp.b.push(-2.0 * qp.b[0]);
+    let sol = qp.solve();
+    assert_eq!(sol.solution().backend, "kkt");
+    assert_eq!(sol.rank(), 2);
+    // Inconsistent equalities: an error, whichever path sees it.
+    qp.b[2] += 1.0;
+    let e = DiffQp::solve(&qp.build(), &qp.settings()).unwrap_err();
+    assert!(matches!(e, DiffError::NotOptimal(_)), "{e:?}");
+    // A singular P: not for the dense path, still solved.
+    let mut p = Problem::new();
+    let v = p.add_free_vars(2);
+    p.add_squared_cost(&(v[0] - 1.0), 1.0);
+    p.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 3.0, 3.0);
+    let s = DiffSettings {
+        dense: DenseMode::Always,
+        ..DiffSettings::default()
+    };
+    let sol = DiffQp::solve(&p, &s).unwrap();
+    assert_eq!(sol.solution().backend, "kkt");
+    assert!((sol.x()[0] - 1.0).abs() < 1e-9 && (sol.x()[1] - 2.0).abs() < 1e-9);
 }
 
 #[test]

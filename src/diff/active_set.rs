@@ -30,7 +30,7 @@ pub(crate) fn solve(problem: &Problem, settings: &DiffSettings) -> Result<Option
             }
             return Ok(None);
         }
-        let w = worst(problem, &active, &e, settings);
+        let w = worst(problem, &active, &e.x, &e.y, settings);
         match (w.wrong_sign, w.violated) {
             (None, None) => return Ok(Some(DiffQp::finish(problem, active, e, "kkt-active-set"))),
             (Some((r, _)), _) if r >= num_eq => {

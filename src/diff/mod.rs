@@ -17,7 +17,19 @@
 //!
 //! # Where the factorisation comes from
 //!
-//! [`DiffQp::solve`] does the forward solve itself. An equality-only problem
+//! [`DiffQp::solve`] does the forward solve itself. A small dense problem
+//! ([`DenseMode::Auto`]: `DENSE_MIN_N..=DENSE_MAX_N` variables and at least
+//! [`DENSE_FILL`] of the dense entries stored; the qpth-style problems) with
+//! a positive definite `P` is first solved by the *dense active-set path*:
+//! one dense Cholesky of `P` and of `A P⁻¹ A'` ([`crate::linalg::DenseKkt`]),
+//! then the same add-most-violated / drop-most-wrongly-signed loop as below,
+//! where a side entering or leaving the working set costs `O(n²)` (a
+//! Schur-complement update) instead of a refactorisation; its verified
+//! optimum keeps that factorisation for the derivatives. When `P` is not
+//! positive definite, rows are dependent (the dense factorisation refuses
+//! them rather than regularising) or no verified optimum is found, the
+//! problem goes on to the sparse paths, which report the rank and classify
+//! infeasible problems. An equality-only problem
 //! is solved by one factorisation of its KKT matrix (the same code as the
 //! `kkt` backend) and the backward and forward-mode passes reuse it. A
 //! problem with inequalities is first tried with a short active-set loop
@@ -33,8 +45,8 @@
 //! on the active set with one factorisation, checks that the polished point
 //! is primal and dual feasible, and keeps that factorisation for the
 //! derivatives. The solution's `backend` says which path produced it:
-//! `kkt` (equality-only), `kkt-active-set`, or `polished` (a backend's
-//! solution polished on its active set).
+//! `dense-active-set`, `kkt` (equality-only), `kkt-active-set`, or
+//! `polished` (a backend's solution polished on its active set).
 //!
 //! # Active set rule
 //!
@@ -91,12 +103,14 @@
 //! ```
 mod active_set;
 mod batch;
+mod dense;
 mod grad;
 mod qp;
 
 pub use batch::{backward_batch, solve_and_differentiate, solve_batch, sum_shared, BatchItem};
+pub use dense::{DENSE_FILL, DENSE_MAX_N, DENSE_MIN_N};
 pub use grad::{BoundGradient, Gradients, Perturbation, RowGradient};
-pub use qp::{DiffQp, DiffSettings, Side};
+pub use qp::{DenseMode, DiffQp, DiffSettings, Side};
 
 use thiserror::Error;
 

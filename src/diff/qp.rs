@@ -3,7 +3,7 @@
 use crate::backends::{self, BackendId};
 use crate::ir::{Attribute, Attributes, CscMatrix, Problem};
 use crate::linalg::eqp::{inf_norm, solve_eqp, Eqp};
-use crate::linalg::{KktSettings, KktSystem};
+use crate::linalg::{DenseKkt, KktSettings, KktSolve, KktSystem, LinalgError};
 use crate::solver::{Duals, Settings, Solution, Status};
 
 use super::DiffError;
@@ -36,6 +36,22 @@ pub struct DiffSettings {
     /// factorisation before handing a problem with inequalities to the
     /// backend (0: go to the backend directly).
     pub active_set_iter: usize,
+    /// When the dense active-set path is tried first (module docs).
+    pub dense: DenseMode,
+}
+
+/// When [`DiffQp::solve`] tries the dense path (module docs of [`crate::diff`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DenseMode {
+    /// For problems that are dense enough ([`crate::diff::DENSE_FILL`]) and
+    /// of moderate size ([`crate::diff::DENSE_MIN_N`] to
+    /// [`crate::diff::DENSE_MAX_N`] variables).
+    #[default]
+    Auto,
+    /// For every problem with at most [`crate::diff::DENSE_MAX_N`] variables.
+    Always,
+    /// Never: the sparse paths only.
+    Never,
 }
 
 impl Default for DiffSettings {
@@ -47,6 +63,7 @@ impl Default for DiffSettings {
             active_tol: 1e-9,
             polish_tol: 1e-7,
             active_set_iter: 30,
+            dense: DenseMode::Auto,
         }
     }
 }
@@ -60,12 +77,37 @@ pub(crate) enum Active {
     Bound(usize, Side),
 }
 
+/// The factorised reduced KKT system kept for the derivatives.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Factor {
+    /// Sparse regularised `LDL'` ([`KktSystem`]).
+    Sparse(KktSystem),
+    /// Dense block elimination ([`DenseKkt`]).
+    Dense(DenseKkt),
+}
+
+impl Factor {
+    pub(crate) fn solve(&self, rx: &[f64], ry: &[f64]) -> Result<KktSolve, LinalgError> {
+        match self {
+            Factor::Sparse(k) => k.solve(rx, ry),
+            Factor::Dense(k) => k.solve(rx, ry),
+        }
+    }
+
+    pub(crate) fn rank(&self) -> usize {
+        match self {
+            Factor::Sparse(k) => k.rank(),
+            Factor::Dense(k) => k.rank(),
+        }
+    }
+}
+
 /// A solved QP ready for derivatives: the (polished) solution, the active
 /// set and the factorised reduced KKT system.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiffQp {
     pub(crate) solution: Solution,
-    pub(crate) system: KktSystem,
+    pub(crate) system: Factor,
     pub(crate) active: Vec<Active>,
     /// Multiplier of each reduced row.
     pub(crate) y: Vec<f64>,
@@ -80,10 +122,26 @@ const DIFFERENTIABLE: [Attribute; 4] = [
     Attribute::VariableBounds,
 ];
 
-fn p_pattern(p: &CscMatrix) -> Vec<(usize, usize)> {
-    (0..p.ncols)
-        .flat_map(|c| p.col(c).map(move |(r, _)| (r, c)))
-        .collect()
+/// The pattern of `Problem::p_upper_csc` (column by column, rows sorted,
+/// repeated entries once, explicit zeros kept), without building the matrix.
+fn p_pattern(problem: &Problem) -> Vec<(usize, usize)> {
+    let n = problem.num_vars();
+    let t = &problem.objective().p_upper;
+    if n.saturating_mul(n) <= 16 * t.len() + 4096 {
+        let mut seen = vec![false; n * n];
+        for &(i, j, _) in t {
+            seen[j * n + i] = true;
+        }
+        (0..n)
+            .flat_map(|c| (0..=c).map(move |r| (r, c)))
+            .filter(|&(r, c)| seen[c * n + r])
+            .collect()
+    } else {
+        let mut cr: Vec<(usize, usize)> = t.iter().map(|&(i, j, _)| (j, i)).collect();
+        cr.sort_unstable();
+        cr.dedup();
+        cr.into_iter().map(|(c, r)| (r, c)).collect()
+    }
 }
 
 impl DiffQp {
@@ -91,7 +149,15 @@ impl DiffQp {
     /// equality-only problems are factorised once, others are solved by a
     /// convex backend and polished on their active set).
     pub fn solve(problem: &Problem, settings: &DiffSettings) -> Result<DiffQp, DiffError> {
-        check(problem)?;
+        check_structure(problem)?;
+        if super::dense::applies(problem, settings.dense) {
+            settings.solver.validate()?;
+            // A dense Cholesky of P that succeeds also proves the cost convex.
+            if let Some(qp) = super::dense::solve(problem, settings)? {
+                return Ok(qp);
+            }
+        }
+        check_convex(problem)?;
         let eq_only = Attributes::of(&[Attribute::QuadraticCost, Attribute::LinearEqualities]);
         if problem.attributes().is_subset(&eq_only) {
             settings.solver.validate()?;
@@ -186,7 +252,7 @@ impl DiffQp {
                 },
             );
         }
-        let w = worst(problem, &active, &e, settings);
+        let w = worst(problem, &active, &e.x, &e.y, settings);
         if let Some((r, _)) = w.wrong_sign {
             return Err(DiffError::ActiveSet(format!(
                 "multiplier of active row {r} has the wrong sign"
@@ -201,6 +267,23 @@ impl DiffQp {
     /// Wraps a verified equality QP on `active` as a [`DiffQp`] whose
     /// solution names `backend`.
     pub(crate) fn finish(problem: &Problem, active: Vec<Active>, e: Eqp, backend: &'static str) -> DiffQp {
+        let parts = Parts {
+            status: e.status,
+            x: e.x,
+            y: e.y,
+            steps: e.steps,
+        };
+        Self::finish_with(problem, active, Factor::Sparse(e.system), parts, backend)
+    }
+
+    /// [`DiffQp::finish`] for any factorisation.
+    pub(crate) fn finish_with(
+        problem: &Problem,
+        active: Vec<Active>,
+        system: Factor,
+        e: Parts,
+        backend: &'static str,
+    ) -> DiffQp {
         let n = problem.num_vars();
         let mut duals = Duals {
             linear: vec![0.0; problem.linear().len()],
@@ -216,16 +299,16 @@ impl DiffQp {
         let mut solution = Solution::empty(e.status, backend);
         solution.objective = problem.objective_value(&e.x);
         solution.iterations = 1 + e.steps;
-        solution.equality_rank = Some(e.system.rank());
+        solution.equality_rank = Some(system.rank());
         solution.x = e.x;
         solution.duals = duals;
         DiffQp {
             solution,
-            system: e.system,
+            system,
             active,
             y: e.y,
             num_linear: problem.linear().len(),
-            p_pattern: p_pattern(&problem.p_upper_csc()),
+            p_pattern: p_pattern(problem),
         }
     }
 
@@ -267,17 +350,24 @@ impl DiffQp {
 }
 
 fn check(problem: &Problem) -> Result<(), DiffError> {
+    check_structure(problem)?;
+    check_convex(problem)
+}
+
+fn check_structure(problem: &Problem) -> Result<(), DiffError> {
     if let Some(a) = problem
         .attributes()
         .first_missing(&Attributes::of(&DIFFERENTIABLE))
     {
         return Err(DiffError::Unsupported(a));
     }
-    problem.validate().map_err(|e| DiffError::Solve(e.into()))?;
+    problem.validate().map_err(|e| DiffError::Solve(e.into()))
+}
+
+fn check_convex(problem: &Problem) -> Result<(), DiffError> {
     problem
         .validate_convex_cost()
-        .map_err(|e| DiffError::Solve(e.into()))?;
-    Ok(())
+        .map_err(|e| DiffError::Solve(e.into()))
 }
 
 /// Factorises and solves the equality QP on `active` (`p`: the problem's
@@ -316,6 +406,15 @@ pub(crate) fn eqp_on(
     )?)
 }
 
+/// A solved equality QP on an active set, without its factorisation.
+pub(crate) struct Parts {
+    pub status: Status,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Refinement steps taken.
+    pub steps: usize,
+}
+
 /// The worst optimality defects of an equality QP solved on an active set.
 pub(crate) struct Worst {
     /// Reduced row whose multiplier has the wrong sign, by how much
@@ -326,14 +425,20 @@ pub(crate) struct Worst {
     pub violated: Option<(Active, f64)>,
 }
 
-pub(crate) fn worst(problem: &Problem, active: &[Active], e: &Eqp, settings: &DiffSettings) -> Worst {
+pub(crate) fn worst(
+    problem: &Problem,
+    active: &[Active],
+    x: &[f64],
+    y: &[f64],
+    settings: &DiffSettings,
+) -> Worst {
     let ptol = settings.polish_tol;
-    let lam_scale = 1.0 + inf_norm(&e.y);
+    let lam_scale = 1.0 + inf_norm(y);
     let mut wrong_sign: Option<(usize, f64)> = None;
     for (r, act) in active.iter().enumerate() {
         let wrong = match *act {
-            Active::Row(_, Side::Upper) | Active::Bound(_, Side::Upper) => -e.y[r],
-            Active::Row(_, Side::Lower) | Active::Bound(_, Side::Lower) => e.y[r],
+            Active::Row(_, Side::Upper) | Active::Bound(_, Side::Upper) => -y[r],
+            Active::Row(_, Side::Lower) | Active::Bound(_, Side::Lower) => y[r],
             _ => 0.0,
         } / lam_scale;
         if wrong > ptol && wrong_sign.is_none_or(|(_, w)| wrong > w) {
@@ -350,7 +455,7 @@ pub(crate) fn worst(problem: &Problem, active: &[Active], e: &Eqp, settings: &Di
         if row.is_equality() {
             continue;
         }
-        let v = row.eval(&e.x);
+        let v = row.eval(x);
         if row.upper.is_finite() {
             consider(
                 Active::Row(i, Side::Upper),
@@ -365,7 +470,7 @@ pub(crate) fn worst(problem: &Problem, active: &[Active], e: &Eqp, settings: &Di
         }
     }
     for (v, var) in problem.vars().iter().enumerate() {
-        let xv = e.x[v];
+        let xv = x[v];
         if var.upper.is_finite() {
             consider(
                 Active::Bound(v, Side::Upper),

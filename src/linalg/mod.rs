@@ -1,13 +1,16 @@
-//! Sparse linear algebra shared by the direct backends and the
-//! differentiation layer: a sparse `LDL'` and the regularised, refined KKT
-//! system of an equality-constrained QP.
+//! Linear algebra shared by the direct backends and the differentiation
+//! layer: a sparse `LDL'`, the regularised, refined KKT system of an
+//! equality-constrained QP, and a dense block-elimination KKT system with
+//! cheap row updates for small dense QPs ([`DenseKkt`]).
 //!
 //! Layering: above [`crate::ir`] and [`crate::solver`], below the backends
 //! and [`crate::diff`].
+mod dense;
 pub mod eqp;
 mod kkt;
 mod ldl;
 
+pub use dense::{Base, DenseKkt, DEPENDENT_TOL, REFINE_TOL};
 pub use kkt::{KktSettings, KktSolve, KktSystem};
 pub use ldl::{Ldl, Symbolic};
 
