@@ -1,7 +1,8 @@
 //! Forward + backward through QP solutions (`modeplan::diff`):
 //! (a) the qpth comparison size, n = 120, 80 equalities, 12 inequalities,
 //!     batch of 5 (sequential, one thread, and the rayon batch; the default
-//!     active-set path, and clarabel + polish);
+//!     path, which is the dense active-set path for these problems, its
+//!     forward solve alone, the sparse active-set path, and clarabel + polish);
 //! (b) the Reach training QP (T = 20, k = 6, equality-only);
 //! (c) a trajectory QP with T = 50, k = 7 (equality-only).
 //!
@@ -11,7 +12,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use modeplan::diff::{self, DiffQp, DiffSettings};
+use modeplan::diff::{self, DenseMode, DiffQp, DiffSettings};
 use modeplan::ir::Problem;
 use serde_json::json;
 
@@ -93,8 +94,12 @@ impl Dense {
         p
     }
 
+    /// The problem and modeplan's solution `z`, for `qpth_bench.py`.
     fn export(&self) -> serde_json::Value {
-        json!({"Q": self.q_mat, "q": self.q, "A": self.a, "b": self.b, "G": self.g, "h": self.h, "dl_dz": self.dl_dz})
+        let z = DiffQp::solve(&self.problem(), &DiffSettings::default())
+            .map(|qp| qp.x().to_vec())
+            .unwrap_or_default();
+        json!({"Q": self.q_mat, "q": self.q, "A": self.a, "b": self.b, "G": self.g, "h": self.h, "dl_dz": self.dl_dz, "z": z})
     }
 }
 
@@ -177,6 +182,14 @@ fn bench(c: &mut Criterion) {
     let t50 = trajectory(50, 7, 2);
     export(&batch, &reach, &t50);
     let problems: Vec<Problem> = batch.iter().map(Dense::problem).collect();
+    for p in &problems {
+        let qp = DiffQp::solve(p, &s).expect("bench problem failed");
+        eprintln!(
+            "case (a): path {}, {} active rows",
+            qp.solution().backend,
+            qp.num_active()
+        );
+    }
     let mut g = c.benchmark_group("diff");
     g.sample_size(20)
         .measurement_time(Duration::from_secs(4))
@@ -197,8 +210,33 @@ fn bench(c: &mut Criterion) {
             out.map(|v| v.len()).unwrap_or(0)
         })
     });
+    g.bench_function("qpth_batch5_sequential_forward_only", |bch| {
+        bch.iter(|| {
+            let mut acc = 0.0;
+            for p in &problems {
+                acc += DiffQp::solve(black_box(p), &s)
+                    .map(|qp| qp.x()[0])
+                    .unwrap_or(f64::NAN);
+            }
+            acc
+        })
+    });
+    let sparse = DiffSettings {
+        dense: DenseMode::Never,
+        ..DiffSettings::default()
+    };
+    g.bench_function("qpth_batch5_sequential_sparse_active_set", |bch| {
+        bch.iter(|| {
+            let mut acc = 0.0;
+            for (p, d) in problems.iter().zip(&batch) {
+                acc += forward_backward(black_box(p), &d.dl_dz, &sparse);
+            }
+            acc
+        })
+    });
     let via_backend = DiffSettings {
         active_set_iter: 0,
+        dense: DenseMode::Never,
         ..DiffSettings::default()
     };
     g.bench_function("qpth_batch5_sequential_clarabel_polish", |bch| {
