@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 pub mod demos;
 pub mod json;
+pub mod plan;
 pub mod problem;
 
 pub mod lp;
