@@ -6,6 +6,11 @@ use super::demos::{CostSpec, Goal};
 /// Format tag of a planning problem file.
 pub const PROBLEM_FORMAT: &str = "modeplan.problem/1";
 
+/// Largest `horizon × k` (numbers in a plan's trajectory) a problem may
+/// ask for: a node's trajectory QP has this many variables, so the limit
+/// bounds the memory of one solve (a few hundred MB at the limit).
+pub const MAX_PLAN_VALUES: usize = 1_000_000;
+
 /// A planning problem: initial state, goals, obstacles, and how to search.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanningProblem {
@@ -107,6 +112,16 @@ impl PlanningProblem {
         let k = self.initial.len();
         if k == 0 {
             return Err(FormatError::invalid("initial", "must not be empty"));
+        }
+        if self.horizon.checked_mul(k).is_none_or(|n| n > MAX_PLAN_VALUES) {
+            return Err(FormatError::invalid(
+                "horizon",
+                format!(
+                    "problem too large: horizon {} × {k} features = {} values (limit {MAX_PLAN_VALUES})",
+                    self.horizon,
+                    (self.horizon as u128) * (k as u128)
+                ),
+            ));
         }
         if let Some(i) = self.initial.iter().position(|v| !v.is_finite()) {
             return Err(FormatError::invalid(

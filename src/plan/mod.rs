@@ -27,6 +27,11 @@ pub const FEASIBILITY_TOL: f64 = 1e-5;
 /// Rounds of lazy obstacle constraints per node.
 pub const MAX_OBSTACLE_ROUNDS: usize = 8;
 
+/// Largest number of mode sequences the breadth-first search builds for
+/// one depth (`m (m - 1)^(d - 1)` for `m` modes at depth `d`); a deeper or
+/// wider search is refused with [`PlanError::SearchTooLarge`].
+pub const MAX_SEQUENCES_PER_DEPTH: usize = 100_000;
+
 /// Format tag of a plan file.
 pub const PLAN_FORMAT: &str = "modeplan.plan/1";
 
@@ -57,6 +62,17 @@ pub enum PlanError {
         nodes: usize,
         /// Deepest depth searched.
         depth: usize,
+    },
+    /// The breadth-first search would build more than
+    /// [`MAX_SEQUENCES_PER_DEPTH`] mode sequences at one depth.
+    #[error("search too large: {sequences} mode sequences at depth {depth} (limit {limit})")]
+    SearchTooLarge {
+        /// The depth.
+        depth: usize,
+        /// Sequences at that depth (saturated at `usize::MAX`).
+        sequences: usize,
+        /// The limit.
+        limit: usize,
     },
     /// A node's problem could not be set up.
     #[error(transparent)]
@@ -89,7 +105,10 @@ pub enum ObstacleForm {
 pub struct PlanSettings {
     /// Overrides the problem's `max_depth` when set.
     pub max_depth: Option<usize>,
-    /// Total time budget for the search.
+    /// Total time budget for the search: no node starts once it is spent
+    /// (the search then fails with [`PlanError::TimeBudget`]), and no single
+    /// solve gets a longer time limit, so only the nodes already started
+    /// can overrun it.
     pub time_budget: Option<Duration>,
     /// Backend for every node; `None`: chosen from each node's attributes.
     pub backend: Option<BackendId>,
@@ -205,6 +224,9 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
             "problem initial state has a non-finite number".into(),
         ));
     }
+    problem
+        .validate()
+        .map_err(|e| PlanError::Invalid(format!("problem: {e}")))?;
     for (i, o) in problem.obstacles.iter().enumerate() {
         if inside(o, &problem.initial) {
             return Err(PlanError::Invalid(format!(
@@ -393,13 +415,18 @@ pub fn plan(
         .iter()
         .find_map(|m| m.scales.clone())
         .unwrap_or_else(|| vec![1.0; k]);
+    // No single solve may outlast the whole budget.
+    let mut node_settings = settings.clone();
+    if let Some(b) = settings.time_budget {
+        node_settings.solver.time_limit = Some(settings.solver.time_limit.map_or(b, |t| t.min(b)));
+    }
     let ctx = Context {
         problem,
         modes,
         fixed,
         cost,
         scales,
-        settings,
+        settings: &node_settings,
         layout: Layout::new(problem.horizon, k),
     };
     let start = Instant::now();
@@ -414,12 +441,35 @@ pub fn plan(
                     ctx.modes.len()
                 )));
             }
+            if sequence.len() >= problem.horizon {
+                return Err(PlanError::Invalid(format!(
+                    "search.sequence has {} modes, a horizon of {} steps allows at most {}",
+                    sequence.len(),
+                    problem.horizon,
+                    problem.horizon - 1
+                )));
+            }
             (vec![sequence.len()], Some(sequence.clone()))
         }
         Search::Bfs { max_depth } => {
             let d = settings.max_depth.unwrap_or(*max_depth);
             if d == 0 {
                 return Err(PlanError::Invalid("max_depth must be at least 1".into()));
+            }
+            // A segment needs at least one step pair: deeper is never searched.
+            let d = d.min(problem.horizon - 1);
+            let (m, mut count) = (ctx.modes.len(), ctx.modes.len());
+            for depth in 1..=d {
+                if depth > 1 {
+                    count = count.saturating_mul(m - 1);
+                }
+                if count > MAX_SEQUENCES_PER_DEPTH {
+                    return Err(PlanError::SearchTooLarge {
+                        depth,
+                        sequences: count,
+                        limit: MAX_SEQUENCES_PER_DEPTH,
+                    });
+                }
             }
             ((1..=d).collect(), None)
         }
@@ -434,11 +484,19 @@ pub fn plan(
             Some(s) => vec![s.clone()],
             None => sequences(ctx.modes.len(), d),
         };
+        // Nodes are not started once the budget is spent; only the nodes
+        // before the first unstarted one count (breadth-first order).
+        let over = || settings.time_budget.is_some_and(|b| start.elapsed() > b);
         let results: Vec<Result<NodeResult, PlanError>> = if settings.parallel {
-            seqs.par_iter().map(|s| ctx.eval(s)).collect()
+            let all: Vec<Option<Result<NodeResult, PlanError>>> =
+                seqs.par_iter().map(|s| (!over()).then(|| ctx.eval(s))).collect();
+            all.into_iter().map_while(|r| r).collect()
         } else {
             let mut v = Vec::new();
             for s in &seqs {
+                if over() {
+                    break;
+                }
                 let r = ctx.eval(s);
                 let stop = matches!(&r, Ok(n) if n.feasible);
                 v.push(r);
@@ -474,7 +532,7 @@ pub fn plan(
             }
         }
         if let Some(b) = settings.time_budget {
-            if start.elapsed() > b {
+            if over() {
                 return Err(PlanError::TimeBudget {
                     budget_ms: b.as_millis(),
                     nodes: node_ms.len(),
