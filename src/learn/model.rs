@@ -1,5 +1,7 @@
 //! The learned model: modes with their constraint matrices, fixed
 //! constraints, the training mode sequence; saved as `modeplan.model/1`.
+use std::collections::HashMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::io::demos::CostSpec;
@@ -94,6 +96,7 @@ impl ModeModel {
         }
         for (list, name) in [(&self.modes, "modes"), (&self.fixed, "fixed")] {
             for (i, m) in list.iter().enumerate() {
+                let mut seen: HashMap<Vec<u64>, usize> = HashMap::new();
                 for (r, row) in m.w.iter().enumerate() {
                     let f = format!("{name}[{i}].W[{r}]");
                     if row.len() != 2 * k {
@@ -107,6 +110,11 @@ impl ModeModel {
                     }
                     if row.iter().all(|&v| v == 0.0) {
                         return Err(err(f, "an all-zero row constrains nothing"));
+                    }
+                    // Bit patterns (with -0 as +0) find exact duplicates in O(rows).
+                    let bits = row.iter().map(|&v| (v + 0.0).to_bits()).collect();
+                    if let Some(j) = seen.insert(bits, r) {
+                        return Err(err(f, format!("duplicates row {j}")));
                     }
                 }
             }
