@@ -8,6 +8,12 @@
 //! of cost and constraints along which `q` pulls); a free direction without
 //! load gives the minimum-norm optimum. `Solution::equality_rank` holds the
 //! rank found.
+//!
+//! Limits: `Settings::max_iter` caps the solves with the factor (one plus
+//! the refinement steps); a solve that has not converged when the cap
+//! stops its refinement is `IterationLimit` (with its last point), never a
+//! verdict of infeasibility. `Settings::time_limit` is checked before the
+//! factorisation: when validation alone used it up, the status is `TimeLimit`.
 use std::time::Instant;
 
 use crate::ir::{Attribute, Attributes, Problem};
@@ -44,8 +50,21 @@ impl Solver for KktSolver {
         settings: &Settings,
         warm: Option<&WarmStart>,
     ) -> Result<Solution, SolveError> {
-        check_problem(self, problem, settings, warm)?;
         let start = Instant::now();
+        check_problem(self, problem, settings, warm)?;
+        // A direct method: the time limit is checked once, before the
+        // factorisation (the only long step); `max_iter` counts the solves
+        // with the factor (1 + refinement steps).
+        if settings.time_limit.is_some_and(|t| start.elapsed() >= t) {
+            let mut out = Solution::empty(Status::TimeLimit, NAME);
+            out.solve_time = start.elapsed();
+            return Ok(out);
+        }
+        let mut kkt = self.kkt.clone();
+        if let Some(n) = settings.max_iter {
+            kkt.max_refine = kkt.max_refine.min(n.saturating_sub(1));
+        }
+        let capped = kkt.max_refine < self.kkt.max_refine;
         let p = problem.p_upper_csc();
         let a = problem.linear_csc();
         let setup = |e: LinalgError| SolveError::Setup {
@@ -54,7 +73,7 @@ impl Solver for KktSolver {
         };
         let q = &problem.objective().q;
         let b: Vec<f64> = problem.linear().iter().map(|r| r.upper).collect();
-        let e = match solve_eqp(&p, q, &a, &b, &self.kkt, settings) {
+        let e = match solve_eqp(&p, q, &a, &b, &kkt, settings) {
             Ok(e) => e,
             Err(LinalgError::BadPivot { .. }) => {
                 let mut out = Solution::empty(Status::NumericalError, NAME);
@@ -63,10 +82,16 @@ impl Solver for KktSolver {
             }
             Err(e) => return Err(setup(e)),
         };
-        let mut out = Solution::empty(e.status, NAME);
+        // Unconverged after the capped refinement: not a verdict on the problem.
+        let status = if capped && !e.status.is_solved() && e.steps >= kkt.max_refine {
+            Status::IterationLimit
+        } else {
+            e.status
+        };
+        let mut out = Solution::empty(status, NAME);
         out.iterations = 1 + e.steps;
         out.equality_rank = Some(e.system.rank());
-        if e.status.is_solved() {
+        if status.is_solved() || status == Status::IterationLimit {
             out.objective = problem.objective_value(&e.x);
             out.x = e.x;
             out.duals = Duals {

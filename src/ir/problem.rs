@@ -388,9 +388,11 @@ impl Problem {
     }
 
     fn record_row(&mut self, row: &LinearRow) {
+        // A row free on both sides is still a range row (a vacuous one):
+        // it must not reach backends that read every row as an equality.
         if row.is_equality() {
             self.attributes.insert(Attribute::LinearEqualities);
-        } else if row.lower.is_finite() || row.upper.is_finite() || row.lower.is_nan() || row.upper.is_nan() {
+        } else {
             self.attributes.insert(Attribute::LinearInequalities);
         }
     }
