@@ -1,0 +1,143 @@
+//! Determinism of the command line: the same commands with the same seeds
+//! write byte-identical files (demonstrations, models, plans, results,
+//! figures), whatever the number of rayon threads. Wall-clock fields
+//! (`solve_ms`, `node_ms`, `median_plan_ms`) are measurements, not outputs
+//! of the seed: they are blanked before plans and results are compared,
+//! and everything else must match byte for byte.
+#![cfg(feature = "sim")]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+const TIMING_FIELDS: [&str; 3] = ["solve_ms", "node_ms", "median_plan_ms"];
+
+const PROBLEM: &str = r#"{"format": "modeplan.problem/1", "horizon": 20,
+ "initial": [1.3, 0.75, 0.53, 0.0, 0.0, 0.0],
+ "goals": [{"t": 9, "features": [0, 1, 2], "value": [1.35, 0.8, 0.55]},
+           {"t": -1, "features": [0, 1, 2], "value": [1.4, 0.7, 0.6]}],
+ "search": {"max_depth": 2}}"#;
+
+fn modeplan(threads: usize, dir: &Path, args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_modeplan"))
+        .args(args)
+        .current_dir(dir)
+        .env("RAYON_NUM_THREADS", threads.to_string())
+        .output()
+        .expect("the binary runs");
+    assert!(
+        out.status.success(),
+        "modeplan {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Runs the pipeline of the README in a fresh directory; `reproduce` too when asked.
+fn pipeline(name: &str, threads: usize, reproduce: bool) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("determinism-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    std::fs::write(dir.join("problem.json"), PROBLEM).expect("the problem is written");
+    let run = |args: &[&str]| modeplan(threads, &dir, args);
+    run(&[
+        "demos",
+        "--task",
+        "reach",
+        "--n",
+        "5",
+        "--seed",
+        "7",
+        "-o",
+        "demos.json",
+    ]);
+    run(&["segment", "demos.json", "-o", "segmented.json"]);
+    run(&["train", "segmented.json", "--seed", "7", "-o", "model.json"]);
+    run(&[
+        "plan",
+        "--model",
+        "model.json",
+        "--problem",
+        "problem.json",
+        "-o",
+        "plan.json",
+    ]);
+    run(&[
+        "eval",
+        "--task",
+        "multireach",
+        "--goals",
+        "2",
+        "--model",
+        "model.json",
+        "--trials",
+        "3",
+        "--seed",
+        "1",
+        "-o",
+        "results.json",
+    ]);
+    if reproduce {
+        run(&["reproduce", "--trials", "1", "--out", "repro"]);
+    }
+    dir
+}
+
+fn blank_timings(v: &mut Value) {
+    match v {
+        Value::Object(map) => {
+            for (key, x) in map.iter_mut() {
+                if TIMING_FIELDS.contains(&key.as_str()) {
+                    *x = Value::Null;
+                } else {
+                    blank_timings(x);
+                }
+            }
+        }
+        Value::Array(items) => items.iter_mut().for_each(blank_timings),
+        _ => {}
+    }
+}
+
+/// The file's bytes; JSON files with timing fields with those blanked.
+fn comparable(path: &Path) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    if name.starts_with("plan") || name.starts_with("results") {
+        let mut v: Value = serde_json::from_slice(&bytes).expect("valid JSON");
+        blank_timings(&mut v);
+        return v.to_string().into_bytes();
+    }
+    bytes
+}
+
+fn assert_same(a: &Path, b: &Path, files: &[&str]) {
+    for f in files {
+        assert!(
+            comparable(&a.join(f)) == comparable(&b.join(f)),
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+#[test]
+fn same_seed_same_files_with_one_or_two_threads() {
+    let files = [
+        "demos.json",
+        "segmented.json",
+        "model.json",
+        "plan.json",
+        "results.json",
+        "repro/results.json",
+        "repro/fig4_reach_constraints.png",
+        "repro/fig5_success.png",
+    ];
+    let one = pipeline("1-thread", 1, true);
+    let two = pipeline("2-threads", 2, true);
+    assert_same(&one, &two, &files);
+    // The same command again, with the same thread count.
+    let again = pipeline("2-threads-again", 2, false);
+    assert_same(&two, &again, &files[..5]);
+}
