@@ -1,0 +1,100 @@
+//! Regression tests for what fuzzing found (`fuzz/`, see the README's
+//! Robustness section): each input reproduces a finding, now answered
+//! correctly.
+use modeplan::backends::{self, BackendId};
+use modeplan::io::demos::{CostSpec, Goal};
+use modeplan::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
+use modeplan::io::read_lp;
+use modeplan::ir::{Attribute, Problem};
+use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
+use modeplan::plan::{plan, PlanError, PlanSettings};
+use modeplan::solver::{Settings, SolveError, Status};
+
+/// Fuzz target `planner`: an obstacle naming feature 2 of a 2-feature model
+/// was silently ignored (its points read as "outside") and a plan returned.
+#[test]
+fn planner_rejects_an_obstacle_on_a_missing_feature() {
+    let model = ModeModel {
+        format: MODEL_FORMAT.into(),
+        features: vec!["p".into(), "v".into()],
+        modes: vec![ModeConstraints {
+            name: "move".into(),
+            w: vec![vec![1.0, 1.0, -1.0, 0.0]],
+            spectrum: None,
+        }],
+        fixed: vec![],
+        mode_sequence: vec![0],
+        cost: Some(CostSpec {
+            squared: vec![1],
+            differences: vec![],
+        }),
+        scales: None,
+        training: None,
+    };
+    let problem = PlanningProblem {
+        format: PROBLEM_FORMAT.into(),
+        horizon: 5,
+        initial: vec![0.0, 0.0],
+        goals: vec![Goal::Point {
+            t: -1,
+            features: vec![0],
+            value: vec![1.0],
+        }],
+        obstacles: vec![Obstacle::Box {
+            features: vec![0, 2],
+            center: vec![0.5, 0.0],
+            half_extents: vec![1.0, 1.0],
+        }],
+        search: Search::Bfs { max_depth: 1 },
+        cost: None,
+    };
+    let e = plan(&[model], &problem, &PlanSettings::default()).unwrap_err();
+    assert_eq!(
+        e,
+        PlanError::Invalid("problem: obstacles[0].features: feature index 2 out of range (k = 2)".into())
+    );
+}
+
+/// Fuzz target `ir_solve`: a linear row free on both sides (`-inf <= 3.75 x <= inf`)
+/// left the problem "equality-only", the chooser picked `kkt`, which read the
+/// row as `3.75 x = inf` and returned `optimal` with `x = inf`.
+#[test]
+fn a_free_row_is_not_an_equality() {
+    let mut p = Problem::new();
+    let x = p.add_free_var();
+    p.add_objective_p(0, 0, -2.5);
+    p.add_objective_p(0, 0, 15.84375);
+    p.add_linear_raw(vec![(x.index(), 3.75)], f64::NEG_INFINITY, f64::INFINITY);
+    assert!(p.attributes().contains(Attribute::LinearInequalities));
+    assert!(matches!(
+        backends::solve_with(BackendId::Kkt, &p, &Settings::default(), None),
+        Err(SolveError::Unsupported { backend: "kkt", .. })
+    ));
+    if BackendId::Clarabel.is_compiled() {
+        let sol = backends::solve(&p).unwrap();
+        assert_eq!((sol.backend, sol.status), ("clarabel", Status::Optimal));
+        assert!(sol.x[0].abs() < 1e-6, "{:?}", sol.x);
+    }
+}
+
+/// Fuzz target `lp`: a quadratic row whose quadratic part has coefficient 0
+/// (`x + 0 [ x^2 + y^2 ] <= 4`) is written back as a linear row; the written
+/// file is the same problem (the fuzz check compared row kinds, not rows).
+#[test]
+fn a_quadratic_row_without_quadratic_terms_round_trips_as_linear() {
+    let text = "Minimize\n obj: - x - y\nSubject To\n q1: x + 0 [ x^2 + y^2 ] <= 4\n c: y <= 1\nEnd\n";
+    let m = read_lp(text).unwrap();
+    assert_eq!((m.problem.linear().len(), m.problem.quadratic().len()), (1, 1));
+    let back = read_lp(&m.problem.write_lp()).unwrap();
+    assert_eq!(
+        (back.problem.linear().len(), back.problem.quadratic().len()),
+        (2, 0)
+    );
+    for point in [[4.0, 1.0], [4.5, 0.0], [0.0, 1.5]] {
+        assert_eq!(
+            m.problem.max_violation(&point) == 0.0,
+            back.problem.max_violation(&point) == 0.0,
+            "{point:?}"
+        );
+    }
+}
