@@ -20,6 +20,9 @@
 //! assert!(sol.is_solved());
 //! assert!((sol.x[0] - 0.0).abs() < 1e-6 && (sol.x[1] - 1.0).abs() < 1e-6);
 //! ```
+// Library code answers bad input with typed errors: no `unwrap`, `expect`
+// or `panic!` outside tests (the README's Robustness section).
+#![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 #[path = "../backends/mod.rs"]
 pub mod backends;
 pub mod dense;
