@@ -415,10 +415,16 @@ fn cases() -> Vec<Case> {
                     p.add_linear_raw(vec![(0, 1.0)], 1.0, f64::INFINITY);
                     p.add_linear_raw(vec![(0, 1.0)], f64::NEG_INFINITY, 0.0);
                 });
-                let id = backends::choose(&p).unwrap();
-                format!("{id}: {}", solve(id, &p))
+                match backends::choose(&p) {
+                    Ok(id) => format!("{id}: {}", solve(id, &p)),
+                    Err(e) => e.to_string(),
+                }
             }),
-            "clarabel: primal_infeasible",
+            if cfg!(feature = "clarabel") {
+                "clarabel: primal_infeasible"
+            } else {
+                "backend `clarabel` is not compiled in (enable cargo feature `clarabel`)"
+            },
         ),
         // Models.
         (
