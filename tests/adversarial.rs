@@ -365,12 +365,12 @@ fn cases() -> Vec<Case> {
                     p.goals.push(point(-1, vec![0], vec![2.0]));
                 })
             }),
-            "no feasible plan up to depth 3 (6 nodes tried)",
+            "no feasible plan up to depth 3 (6 nodes tried; the last: [1, 0, 1]: solver status numerical_error)",
         ),
         (
             "planner: goal at t = 0 other than the initial state",
             Box::new(|| plan_with(|p| p.goals.push(point(0, vec![0], vec![0.5])))),
-            "no feasible plan up to depth 3 (6 nodes tried)",
+            "no feasible plan up to depth 3 (6 nodes tried; the last: [1, 0, 1]: solver status primal_infeasible)",
         ),
         (
             "planner: start inside the goal (goal = initial state)",
@@ -499,7 +499,7 @@ fn cases() -> Vec<Case> {
                     };
                 })
             }),
-            "no feasible plan up to depth 10 (20 nodes tried)",
+            "no feasible plan up to depth 10 (20 nodes tried; the last: [1, 0, 1, 0, 1, 0, 1, 0, 1, 0]: solver status primal_infeasible)",
         ),
         (
             "planner: 40 modes to depth 5 (too many sequences)",

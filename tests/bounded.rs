@@ -222,14 +222,27 @@ fn infeasible(max_depth: usize) -> PlanningProblem {
 fn planner_honours_its_depth_and_says_so() {
     let e = plan(&[model(3)], &infeasible(2), &PlanSettings::default()).unwrap_err();
     // 3 sequences of depth 1, 6 of depth 2.
-    assert_eq!(e, PlanError::NoFeasiblePlan { depth: 2, nodes: 9 });
+    assert!(
+        matches!(&e, PlanError::NoFeasiblePlan { depth: 2, nodes: 9, last } if !last.is_empty()),
+        "{e}"
+    );
     // The settings' depth overrides the problem's.
     let s = PlanSettings {
         max_depth: Some(1),
         ..PlanSettings::default()
     };
     let e = plan(&[model(3)], &infeasible(2), &s).unwrap_err();
-    assert_eq!(e, PlanError::NoFeasiblePlan { depth: 1, nodes: 3 });
+    assert!(
+        matches!(
+            &e,
+            PlanError::NoFeasiblePlan {
+                depth: 1,
+                nodes: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]

@@ -206,9 +206,10 @@ pub fn plan_settings(task: Task) -> PlanSettings {
     let mut s = PlanSettings::default();
     if task == Task::Block2dStack {
         s.obstacle_form = ObstacleForm::Disjunctive;
-        // Bounds a trial's breadth-first search (the paper's target is a
-        // median under one second).
-        s.time_budget = Some(std::time::Duration::from_secs(2));
+        // Bounds a trial's breadth-first search, the same on every machine:
+        // all 456 sequences up to depth 3 of the 8 lifted modes, and the
+        // first 344 of depth 4.
+        s.node_budget = Some(800);
     }
     s
 }

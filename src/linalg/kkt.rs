@@ -13,8 +13,9 @@
 //!
 //! # Regularisation and rank
 //!
-//! With `h = max_i P_ii` (1 when `P` has no positive diagonal), the primal
-//! regularisation is `ρ = rho_rel · h` and the dual one of row `r` is
+//! With `h = max_i P_ii` (1 when `P` has no positive diagonal) and `h₀` the
+//! smallest positive `P_ii`, the primal regularisation is `ρ = rho_rel · h₀`
+//! and the dual one of row `r` is
 //! `μ_r = mu_rel · ‖a_r‖² / h` (`mu_rel / h` for an empty row). Because a row
 //! comes after all of its variables, its pivot is `−(μ_r + a_r' S a_r)`
 //! where `S ⪰ 0` is the inverse Hessian projected on the null space of the
@@ -37,10 +38,10 @@ use super::LinalgError;
 /// Regularisation and refinement parameters of a [`KktSystem`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct KktSettings {
-    /// Primal regularisation relative to `max_i P_ii`. Small (`1e-14`):
-    /// trajectory problems with penalised mode rows have curvatures from
+    /// Primal regularisation relative to the smallest positive `P_ii`
+    /// (trajectory problems with penalised mode rows have curvatures from
     /// ~1e6 down to ~1e-4, and a regularisation above the smallest one is
-    /// more than refinement can undo.
+    /// more than refinement can undo).
     pub rho_rel: f64,
     /// Dual regularisation of row `r` relative to `‖a_r‖² / max_i P_ii`.
     pub mu_rel: f64,
@@ -53,7 +54,7 @@ pub struct KktSettings {
 impl Default for KktSettings {
     fn default() -> Self {
         KktSettings {
-            rho_rel: 1e-14,
+            rho_rel: 1e-10,
             mu_rel: 1e-10,
             rank_factor: 1e3,
             max_refine: 20,
@@ -196,18 +197,24 @@ impl KktSystem {
             )));
         }
         let m = a.nrows;
-        let mut h: f64 = 0.0;
+        let (mut h, mut h_min): (f64, f64) = (0.0, f64::INFINITY);
         for c in 0..n {
             for (r, v) in p_upper.col(c) {
                 if r == c && v.is_finite() {
                     h = h.max(v);
+                    if v > 0.0 {
+                        h_min = h_min.min(v);
+                    }
                 }
             }
         }
         if h <= 0.0 {
             h = 1.0;
         }
-        let rho = settings.rho_rel * h;
+        if !h_min.is_finite() {
+            h_min = h;
+        }
+        let rho = settings.rho_rel * h_min;
         let mut norms = vec![0.0; m];
         for c in 0..n {
             for (r, v) in a.col(c) {

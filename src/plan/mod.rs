@@ -55,6 +55,14 @@ pub enum PlanError {
         /// Why the last node tried was infeasible.
         last: String,
     },
+    /// The node budget ran out before a feasible node was found.
+    #[error("node budget of {budget} nodes exhausted (depth {depth} reached)")]
+    NodeBudget {
+        /// The budget.
+        budget: usize,
+        /// Deepest depth searched.
+        depth: usize,
+    },
     /// The time budget ran out before a feasible node was found.
     #[error("time budget of {budget_ms} ms exhausted after {nodes} nodes (depth {depth} reached)")]
     TimeBudget {
@@ -112,6 +120,10 @@ pub struct PlanSettings {
     /// solve gets a longer time limit, so only the nodes already started
     /// can overrun it.
     pub time_budget: Option<Duration>,
+    /// Largest number of nodes the search solves, in breadth-first order
+    /// (unlike the time budget, the same on every machine; the search then
+    /// fails with [`PlanError::NodeBudget`]).
+    pub node_budget: Option<usize>,
     /// Backend for every node; `None`: chosen from each node's attributes.
     pub backend: Option<BackendId>,
     /// Obstacle formulation.
@@ -134,6 +146,7 @@ impl Default for PlanSettings {
         PlanSettings {
             max_depth: None,
             time_budget: None,
+            node_budget: None,
             backend: None,
             obstacle_form: ObstacleForm::Nonconvex,
             regularization: 1e-4,
@@ -534,10 +547,16 @@ pub fn plan(
         if d + 1 > problem.horizon {
             break; // a segment needs at least one step pair
         }
-        let seqs = match &fixed_seq {
+        let mut seqs = match &fixed_seq {
             Some(s) => vec![s.clone()],
             None => sequences(ctx.modes.len(), d),
         };
+        let capped = settings.node_budget.is_some_and(|b| {
+            let left = b.saturating_sub(node_ms.len());
+            let cut = seqs.len() > left;
+            seqs.truncate(left);
+            cut
+        });
         // Nodes are not started once the budget is spent; only the nodes
         // before the first unstarted one count (breadth-first order).
         let over = || settings.time_budget.is_some_and(|b| start.elapsed() > b);
@@ -585,6 +604,12 @@ pub fn plan(
                     },
                 });
             }
+        }
+        if capped {
+            return Err(PlanError::NodeBudget {
+                budget: settings.node_budget.unwrap_or(0),
+                depth: d,
+            });
         }
         if let Some(b) = settings.time_budget {
             if over() {
