@@ -98,3 +98,44 @@ fn a_quadratic_row_without_quadratic_terms_round_trips_as_linear() {
         );
     }
 }
+
+/// Fuzz target `ir_solve` (kkt against clarabel): two consistent rows of full
+/// rank whose multipliers are huge (~1e11); the rounding of the dual
+/// residual stalled the refinement before the primal residual was removed,
+/// and `kkt` reported `primal_infeasible` for a feasible problem. Full-rank
+/// rows are always consistent: the failure is now `numerical_error`.
+#[test]
+fn kkt_never_calls_full_rank_rows_infeasible() {
+    let mut p = Problem::new();
+    p.add_free_vars(3);
+    p.add_objective_p(1, 1, 429.375);
+    p.add_linear_raw(vec![(0, 127.0), (1, 0.25)], 127.0, 127.0);
+    p.add_linear_raw(vec![(0, 0.25)], 127.0, 127.0);
+    let sol = backends::solve_with(BackendId::Kkt, &p, &Settings::default(), None).unwrap();
+    assert_eq!(sol.equality_rank, Some(2));
+    assert!(
+        matches!(
+            sol.status,
+            Status::Optimal | Status::AlmostOptimal | Status::NumericalError
+        ),
+        "{}",
+        sol.status
+    );
+    if sol.is_solved() {
+        assert!((sol.x[0] - 508.0).abs() < 1e-6 && (sol.x[1] + 257_556.0).abs() < 1e-3);
+    }
+    if BackendId::Clarabel.is_compiled() {
+        let c = backends::solve_with(BackendId::Clarabel, &p, &Settings::default(), None).unwrap();
+        assert_eq!(c.status, Status::Optimal);
+        assert!((c.x[0] - 508.0).abs() < 1e-6, "{:?}", c.x);
+    }
+    // Inconsistent rows (rank 1 of 2) are still primal infeasible.
+    let mut q = Problem::new();
+    q.add_free_vars(2);
+    q.add_objective_p(0, 0, 1.0);
+    q.add_objective_p(1, 1, 1.0);
+    q.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 1.0, 1.0);
+    q.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 2.0, 2.0);
+    let sol = backends::solve_with(BackendId::Kkt, &q, &Settings::default(), None).unwrap();
+    assert_eq!(sol.status, Status::PrimalInfeasible);
+}

@@ -10,7 +10,9 @@
 //!   (inconsistent rows: refinement cannot reduce the residual);
 //! - `DualInfeasible` when `r_d > INFEASIBILITY_TOL · (1 + ‖q‖∞)`: a direction
 //!   free of cost and constraints along which `q` pulls (unbounded below);
-//! - `AlmostOptimal` in between.
+//! - `AlmostOptimal` in between;
+//! - `NumericalError` in place of `PrimalInfeasible` when the rows have full
+//!   rank (they are then consistent: refinement failed, not the problem).
 //!
 //! A direction free of cost and constraints with no component of `q` on it
 //! leaves the optimum non-unique: the result is `Optimal` with the solution
@@ -80,7 +82,13 @@ pub fn solve_eqp(
     let system = KktSystem::new(p_upper, a, kkt)?;
     let rx: Vec<f64> = q.iter().map(|v| -v).collect();
     let s = system.solve(&rx, b)?;
-    let status = classify(settings, s.res_y, s.res_x, inf_norm(b), inf_norm(q));
+    let mut status = classify(settings, s.res_y, s.res_x, inf_norm(b), inf_norm(q));
+    // Rows of full rank always have a solution: a primal residual that
+    // refinement could not remove is then a numerical failure (e.g. huge
+    // multipliers whose rounding stalls the refinement), not infeasibility.
+    if status == Status::PrimalInfeasible && system.rank() == b.len() {
+        status = Status::NumericalError;
+    }
     Ok(Eqp {
         system,
         status,
