@@ -47,11 +47,13 @@ fn model() -> ModeModel {
                 name: "stay".into(),
                 w: vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
                 spectrum: None,
+                boundary: None,
             },
             ModeConstraints {
                 name: "move".into(),
                 w: vec![vec![1.0, 1.0, -1.0, 0.0]],
                 spectrum: None,
+                boundary: None,
             },
         ],
         fixed: vec![],
@@ -365,7 +367,7 @@ fn cases() -> Vec<Case> {
                     p.goals.push(point(-1, vec![0], vec![2.0]));
                 })
             }),
-            "no feasible plan up to depth 3 (6 nodes tried; the last: [1, 0, 1]: solver status numerical_error)",
+            "no feasible plan up to depth 3 (6 nodes tried; the last: [1, 0, 1]: solver status primal_infeasible)",
         ),
         (
             "planner: goal at t = 0 other than the initial state",

@@ -177,12 +177,14 @@ fn model(m: usize) -> ModeModel {
         name: "move".into(),
         w: vec![vec![1.0, 1.0, -1.0, 0.0]],
         spectrum: None,
+        boundary: None,
     }];
     for i in 1..m {
         modes.push(ModeConstraints {
             name: format!("stay{i}"),
             w: vec![vec![1.0 + 0.1 * i as f64, 0.0, -1.0, 0.0]],
             spectrum: None,
+            boundary: None,
         });
     }
     ModeModel {

@@ -21,6 +21,7 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
             name: "move".into(),
             w: vec![vec![1.0, 1.0, -1.0, 0.0]],
             spectrum: None,
+            boundary: None,
         }],
         fixed: vec![],
         mode_sequence: vec![0],

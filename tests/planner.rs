@@ -11,11 +11,13 @@ fn model() -> ModeModel {
         name: "stay".into(),
         w: vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
         spectrum: None,
+        boundary: None,
     };
     let mv = ModeConstraints {
         name: "move".into(),
         w: vec![vec![1.0, 1.0, -1.0, 0.0]],
         spectrum: None,
+        boundary: None,
     };
     ModeModel {
         format: MODEL_FORMAT.into(),

@@ -39,6 +39,7 @@ pub fn continuity(features: &[String]) -> ModeConstraints {
         name: "continuity".into(),
         w,
         spectrum: None,
+        boundary: None,
     }
 }
 

@@ -22,6 +22,13 @@ pub struct ModeConstraints {
     /// Singular values of the mode's stacked scaled pairs (ascending), when learned from data.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spectrum: Option<Vec<f64>>,
+    /// Rows that hold on the mode's last step pair when another mode
+    /// follows (the pair into the switch step), in place of `W`; `None`:
+    /// `W` holds there too. A state that carries its controls (velocities,
+    /// a grasp flag) already shows the next mode's at the switch step, so
+    /// that pair obeys only part of the mode's relations.
+    #[serde(default, rename = "W_boundary", skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<Vec<Vec<f64>>>,
 }
 
 /// How a model was trained.
@@ -96,25 +103,28 @@ impl ModeModel {
         }
         for (list, name) in [(&self.modes, "modes"), (&self.fixed, "fixed")] {
             for (i, m) in list.iter().enumerate() {
-                let mut seen: HashMap<Vec<u64>, usize> = HashMap::new();
-                for (r, row) in m.w.iter().enumerate() {
-                    let f = format!("{name}[{i}].W[{r}]");
-                    if row.len() != 2 * k {
-                        return Err(err(
-                            f,
-                            format!("expected {} numbers (2k), got {}", 2 * k, row.len()),
-                        ));
-                    }
-                    if row.iter().any(|v| !v.is_finite()) {
-                        return Err(err(f, "non-finite number"));
-                    }
-                    if row.iter().all(|&v| v == 0.0) {
-                        return Err(err(f, "an all-zero row constrains nothing"));
-                    }
-                    // Bit patterns (with -0 as +0) find exact duplicates in O(rows).
-                    let bits = row.iter().map(|&v| (v + 0.0).to_bits()).collect();
-                    if let Some(j) = seen.insert(bits, r) {
-                        return Err(err(f, format!("duplicates row {j}")));
+                for (rows, field) in [(Some(&m.w), "W"), (m.boundary.as_ref(), "W_boundary")] {
+                    let Some(rows) = rows else { continue };
+                    let mut seen: HashMap<Vec<u64>, usize> = HashMap::new();
+                    for (r, row) in rows.iter().enumerate() {
+                        let f = format!("{name}[{i}].{field}[{r}]");
+                        if row.len() != 2 * k {
+                            return Err(err(
+                                f,
+                                format!("expected {} numbers (2k), got {}", 2 * k, row.len()),
+                            ));
+                        }
+                        if row.iter().any(|v| !v.is_finite()) {
+                            return Err(err(f, "non-finite number"));
+                        }
+                        if row.iter().all(|&v| v == 0.0) {
+                            return Err(err(f, "an all-zero row constrains nothing"));
+                        }
+                        // Bit patterns (with -0 as +0) find exact duplicates in O(rows).
+                        let bits = row.iter().map(|&v| (v + 0.0).to_bits()).collect();
+                        if let Some(j) = seen.insert(bits, r) {
+                            return Err(err(f, format!("duplicates row {j}")));
+                        }
                     }
                 }
             }

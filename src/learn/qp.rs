@@ -78,6 +78,10 @@ pub struct TrajectoryQp<'a> {
     /// `weight * |W [x_t; x_{t+1}]|^2` ([`CONSTRAINT_WEIGHT`]); `None`: as
     /// hard equality rows. Fixed constraints are always hard.
     pub weight: Option<f64>,
+    /// Boundary rows by mode (see `ModeConstraints::boundary`): they replace
+    /// `W` on a segment's last pair when another segment follows. Missing
+    /// entries (or a shorter slice) mean `W` holds there too.
+    pub boundary: &'a [Option<Vec<Vec<f64>>>],
 }
 
 /// Row bookkeeping: which rows of the problem belong to which mode and pair.
@@ -122,25 +126,37 @@ impl TrajectoryQp<'_> {
             traj::add_mode(&mut p, &l, w, pairs.clone())?;
         }
         let mut rows = Vec::new();
-        for seg in self.segments {
+        for (si, seg) in self.segments.iter().enumerate() {
             let w = self.modes.get(seg.mode).ok_or(LearnError::Invalid(format!(
                 "segment uses mode {} of {}",
                 seg.mode,
                 self.modes.len()
             )))?;
+            let (inner, last) = self.split(si);
+            if let Some((b, t)) = last {
+                match self.weight {
+                    Some(weight) => traj::add_mode_penalty(&mut p, &l, b, t..t + 1, weight)?,
+                    None => {
+                        traj::add_mode(&mut p, &l, b, t..t + 1)?;
+                    }
+                }
+            }
             if let Some(weight) = self.weight {
-                traj::add_mode_penalty(&mut p, &l, w, seg.pairs.clone(), weight)?;
+                traj::add_mode_penalty(&mut p, &l, w, inner, weight)?;
                 continue;
             }
-            let ids = traj::add_mode(&mut p, &l, w, seg.pairs.clone())?;
+            let ids = traj::add_mode(&mut p, &l, w, inner.clone())?;
             let c = w.len();
             for (n, id) in ids.into_iter().enumerate() {
-                rows.push((seg.mode, n % c.max(1), seg.pairs.start + n / c.max(1), id.index()));
+                rows.push((seg.mode, n % c.max(1), inner.start + n / c.max(1), id.index()));
             }
         }
         Ok((p, ModeRows { rows }))
     }
 }
+
+/// A segment's boundary rows and the pair they hold on.
+pub type BoundaryPair<'a> = (&'a [Vec<f64>], usize);
 
 impl TrajectoryQp<'_> {
     /// Largest `|W [x_t; x_{t+1}]|` over the segments' rows and pairs.
@@ -148,30 +164,62 @@ impl TrajectoryQp<'_> {
         self.row_residuals(z)
             .iter()
             .flatten()
-            .fold(0.0, |m: f64, &r| m.max(r))
+            .fold(self.boundary_residual(z), |m: f64, &r| m.max(r))
     }
 
-    /// Per mode and row, the largest `|w [x_t; x_{t+1}]|` over the pairs where
-    /// the mode holds (0 for a mode not used; infinite for NaN or a short `z`).
+    /// Where segment `si`'s `W` holds, and its boundary rows with their pair
+    /// when it has them (a segment followed by another, a mode with boundary
+    /// rows, at least one pair).
+    pub fn split(&self, si: usize) -> (Range<usize>, Option<BoundaryPair<'_>>) {
+        let seg = &self.segments[si];
+        let b = self.boundary.get(seg.mode).and_then(|b| b.as_deref());
+        match b {
+            Some(b) if si + 1 < self.segments.len() && !seg.pairs.is_empty() => {
+                (seg.pairs.start..seg.pairs.end - 1, Some((b, seg.pairs.end - 1)))
+            }
+            _ => (seg.pairs.clone(), None),
+        }
+    }
+
+    /// Per mode and row of `W`, the largest `|w [x_t; x_{t+1}]|` over the
+    /// pairs where it holds (0 for a mode not used; infinite for NaN or a
+    /// short `z`).
     pub fn row_residuals(&self, z: &[f64]) -> Vec<Vec<f64>> {
-        let k = self.layout.features;
         let mut out: Vec<Vec<f64>> = self.modes.iter().map(|w| vec![0.0; w.len()]).collect();
-        for seg in self.segments {
+        for (si, seg) in self.segments.iter().enumerate() {
             let (Some(w), Some(res)) = (self.modes.get(seg.mode), out.get_mut(seg.mode)) else {
                 continue;
             };
-            for t in seg.pairs.clone() {
-                let u = z.get(t * k..(t + 2) * k);
-                for (row, r) in w.iter().zip(res.iter_mut()) {
-                    let v = match u {
-                        Some(u) => row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>().abs(),
-                        None => f64::INFINITY,
-                    };
-                    *r = r.max(if v.is_nan() { f64::INFINITY } else { v });
-                }
-            }
+            let (inner, _) = self.split(si);
+            residuals_into(w, inner, self.layout.features, z, res);
         }
         out
+    }
+
+    /// The largest boundary-row residual.
+    fn boundary_residual(&self, z: &[f64]) -> f64 {
+        let mut worst = 0.0f64;
+        for si in 0..self.segments.len() {
+            if let (_, Some((b, t))) = self.split(si) {
+                let mut res = vec![0.0; b.len()];
+                residuals_into(b, t..t + 1, self.layout.features, z, &mut res);
+                worst = res.iter().fold(worst, |m, &r| m.max(r));
+            }
+        }
+        worst
+    }
+}
+
+fn residuals_into(w: &[Vec<f64>], pairs: Range<usize>, k: usize, z: &[f64], res: &mut [f64]) {
+    for t in pairs {
+        let u = z.get(t * k..(t + 2) * k);
+        for (row, r) in w.iter().zip(res.iter_mut()) {
+            let v = match u {
+                Some(u) => row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>().abs(),
+                None => f64::INFINITY,
+            };
+            *r = r.max(if v.is_nan() { f64::INFINITY } else { v });
+        }
     }
 }
 
@@ -194,6 +242,17 @@ pub fn unit_scaled_rows(w: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
                 r.clone()
             }
         })
+        .collect()
+}
+
+/// The modes' boundary rows, rescaled as [`unit_scaled_rows`].
+pub fn unit_scaled_boundaries(
+    modes: &[super::ModeConstraints],
+    scales: &[f64],
+) -> Vec<Option<Vec<Vec<f64>>>> {
+    modes
+        .iter()
+        .map(|m| m.boundary.as_ref().map(|b| unit_scaled_rows(b, scales)))
         .collect()
 }
 

@@ -49,6 +49,11 @@ pub struct TrainSettings {
     /// model from re-planning its own demonstrations on equal-length
     /// segments, as the planner will (see [`train`]).
     pub plan_compatible: bool,
+    /// Learn each mode's `W` from its interior pairs and, for a mode another
+    /// follows, separate boundary rows for its last pair (the rows every
+    /// pair of the mode obeys, that one included); see
+    /// `ModeConstraints::boundary`. Off: one `W` from all pairs.
+    pub boundary_rows: bool,
 }
 
 impl Default for TrainSettings {
@@ -66,6 +71,7 @@ impl Default for TrainSettings {
             progress: false,
             constraint_weight: Some(CONSTRAINT_WEIGHT),
             plan_compatible: true,
+            boundary_rows: true,
         }
     }
 }
@@ -161,6 +167,8 @@ struct Problem<'a> {
     fixed: Vec<Vec<Vec<f64>>>,
     reg: f64,
     weight: Option<f64>,
+    /// Boundary rows by mode (unscaled, unit in scaled space), fixed during training.
+    boundary: Vec<Option<Vec<Vec<f64>>>>,
 }
 
 impl Problem<'_> {
@@ -180,6 +188,7 @@ impl Problem<'_> {
             fixed: &self.fixed,
             segments: &self.segs[d],
             weight: self.weight,
+            boundary: &self.boundary,
         };
         let (p, rows) = qp.build()?;
         let sol = solve_equality(&p)?;
@@ -194,9 +203,9 @@ impl Problem<'_> {
                 // P gains 2 rho S_t' W'W S_t per pair (the objective is 1/2 z'Pz);
                 // dL/dP = (dz z' + z dz') / 2 gives
                 // dL/dw = 2 rho sum_t (du_t (u_t . w) + u_t (du_t . w)).
-                for seg in &self.segs[d] {
+                for (si, seg) in self.segs[d].iter().enumerate() {
                     let w = &modes[seg.mode];
-                    for t in seg.pairs.clone() {
+                    for t in qp.split(si).0 {
                         let u = &sol.z[t * k..(t + 2) * k];
                         let du = &dz[t * k..(t + 2) * k];
                         for (c, row) in w.iter().enumerate() {
@@ -304,17 +313,34 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     let fixed_scaled: Vec<Vec<f64>> = fixed.iter().flat_map(|w| scale_rows(w, &scales)).collect();
     // Initial constraints per mode, in scaled space.
     let mut w_s: Vec<Vec<Vec<f64>>> = Vec::with_capacity(m);
+    let mut boundary: Vec<Option<Vec<Vec<f64>>>> = Vec::with_capacity(m);
     let mut spectra = Vec::with_capacity(m);
     #[allow(clippy::needless_range_loop)]
     for j in 0..m {
+        let with_boundary = settings.boundary_rows && j + 1 < m;
         let mut pairs = Vec::new();
+        let mut last_pairs = Vec::new();
         for (d, demo) in set.demos.iter().enumerate() {
-            for t in segs[d][j].pairs.clone() {
+            let range = segs[d][j].pairs.clone();
+            for t in range.clone() {
                 let mut row: Vec<f64> = demo.states[t].iter().zip(&scales).map(|(v, s)| v / s).collect();
                 row.extend(demo.states[t + 1].iter().zip(&scales).map(|(v, s)| v / s));
-                pairs.push(row);
+                if with_boundary && t + 1 == range.end {
+                    last_pairs.push(row);
+                } else {
+                    pairs.push(row);
+                }
             }
         }
+        // Boundary rows: what every pair of the mode obeys, its last one included.
+        boundary.push(if with_boundary {
+            let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();
+            let (s, v) = spectrum(&all, &fixed_scaled, 2 * k);
+            let c = choose_count(&s, fixed_scaled.len()).min(2 * k);
+            Some(unscale(&v[..c], &scales))
+        } else {
+            None
+        });
         if pairs.len() < 2 * k {
             return Err(LearnError::Invalid(format!(
                 "mode {j} has {} step pairs over all demonstrations, fewer than 2k = {}: its constraints \
@@ -343,6 +369,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         fixed,
         reg: settings.regularization,
         weight: settings.constraint_weight,
+        boundary: boundary.clone(),
     };
     let unscaled =
         |w_s: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> { w_s.iter().map(|w| unscale(w, &scales)).collect() };
@@ -451,6 +478,10 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
                     name: format!("m{j}"),
                     w,
                     spectrum: Some(s),
+                    boundary: boundary[j].clone().map(|mut b| {
+                        normalise(&mut b);
+                        b
+                    }),
                 }
             })
             .collect(),
@@ -548,6 +579,7 @@ fn equal_segment_residuals(
         fixed: &prob.fixed,
         segments: &segments,
         weight,
+        boundary: &prob.boundary,
     };
     let (p, _) = qp.build()?;
     let sol = solve_equality(&p)?;
@@ -608,6 +640,7 @@ pub fn reconstruct_with(
         .map(|m| unit_scaled_rows(&m.w, &scales))
         .collect();
     let fixed: Vec<Vec<Vec<f64>>> = model.fixed.iter().map(|m| m.w.clone()).collect();
+    let boundary = super::qp::unit_scaled_boundaries(&model.modes, &scales);
     let qp = TrajectoryQp {
         layout: Layout::new(t_len, k),
         x0: &demo.states[0],
@@ -619,6 +652,7 @@ pub fn reconstruct_with(
         fixed: &fixed,
         segments: &segments,
         weight,
+        boundary: &boundary,
     };
     let (p, _) = qp.build()?;
     let sol = solve_equality(&p)?;
@@ -669,6 +703,7 @@ mod tests {
             fixed: Vec::new(),
             reg: 1e-3,
             weight,
+            boundary: Vec::new(),
         };
         let mut modes = vec![random_rows(2, 2 * k, 3), random_rows(1, 2 * k, 4)];
         let (_, g) = prob.total(&modes, true).unwrap();

@@ -73,10 +73,22 @@ pub fn lift(
                     .map(|r| map_row(r, from, target, &rename))
                     .collect::<Result<_, _>>()?;
             w.extend(stationary.iter().cloned());
+            let boundary = match &m.boundary {
+                Some(b) => {
+                    let mut rows: Vec<Vec<f64>> = b
+                        .iter()
+                        .map(|r| map_row(r, from, target, &rename))
+                        .collect::<Result<_, _>>()?;
+                    rows.extend(stationary.iter().cloned());
+                    Some(rows)
+                }
+                None => None,
+            };
             modes.push(ModeConstraints {
                 name: format!("{}@{obj}", m.name),
                 w,
                 spectrum: None,
+                boundary,
             });
         }
         for f in &model.fixed {
@@ -88,6 +100,7 @@ pub fn lift(
                 name: format!("{}@{obj}", f.name),
                 w,
                 spectrum: None,
+                boundary: None,
             });
         }
     }

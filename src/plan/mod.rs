@@ -197,6 +197,7 @@ pub struct Plan {
 struct Context<'a> {
     problem: &'a PlanningProblem,
     modes: Vec<Vec<Vec<f64>>>,
+    boundary: Vec<Option<Vec<Vec<f64>>>>,
     fixed: Vec<Vec<Vec<f64>>>,
     cost: CostSpec,
     scales: Vec<f64>,
@@ -325,6 +326,7 @@ impl Context<'_> {
             fixed: &self.fixed,
             segments: &segments,
             weight: self.settings.constraint_weight,
+            boundary: &self.boundary,
         };
         let (mut p, _) = qp.build()?;
         let solve = |p: &crate::ir::Problem,
@@ -334,7 +336,17 @@ impl Context<'_> {
                 Some(id) => id,
                 None => backends::choose(p)?,
             };
-            Ok(backends::solve_with(id, p, &solver, warm)?)
+            let sol = backends::solve_with(id, p, &solver, warm)?;
+            // The direct KKT solve is the fast path of equality-only nodes;
+            // when its factorisation cannot settle a node (numerical error)
+            // and no backend was named, the convex backend decides.
+            if self.settings.backend.is_none() && id == BackendId::Kkt && sol.status == Status::NumericalError
+            {
+                if let Some(convex) = backends::convex_backend_id() {
+                    return Ok(backends::solve_with(convex, p, &solver, warm)?);
+                }
+            }
+            Ok(sol)
         };
         // Obstacles are added lazily: solve without them, then impose each
         // obstacle at the steps (and their neighbours) whose point lies inside
@@ -469,12 +481,27 @@ pub fn plan(
                 .map(|c| crate::learn::qp::unit_scaled_rows(&c.w, &scales))
         })
         .collect();
-    let mut fixed: Vec<Vec<Vec<f64>>> = Vec::new();
-    for f in models.iter().flat_map(|m| m.fixed.iter()) {
-        if !fixed.contains(&f.w) {
-            fixed.push(f.w.clone());
+    let boundary: Vec<Option<Vec<Vec<f64>>>> = models
+        .iter()
+        .flat_map(|m| crate::learn::qp::unit_scaled_boundaries(&m.modes, &scales))
+        .collect();
+    // Fixed rows, each once (lifted models repeat the gripper's rows for
+    // every object; duplicated hard rows only make the KKT system singular).
+    let mut fixed_rows: Vec<Vec<f64>> = Vec::new();
+    for row in models
+        .iter()
+        .flat_map(|m| m.fixed.iter())
+        .flat_map(|f| f.w.iter())
+    {
+        if !fixed_rows.contains(row) {
+            fixed_rows.push(row.clone());
         }
     }
+    let fixed: Vec<Vec<Vec<f64>>> = if fixed_rows.is_empty() {
+        Vec::new()
+    } else {
+        vec![fixed_rows]
+    };
     let cost = problem
         .cost
         .clone()
@@ -488,6 +515,7 @@ pub fn plan(
     let ctx = Context {
         problem,
         modes,
+        boundary,
         fixed,
         cost,
         scales,
