@@ -105,7 +105,7 @@ fn a_quadratic_row_without_quadratic_terms_round_trips_as_linear() {
 /// and `kkt` reported `primal_infeasible` for a feasible problem. Full-rank
 /// rows are always consistent: the failure is now `numerical_error`.
 #[test]
-fn kkt_never_calls_full_rank_rows_infeasible() {
+fn kkt_verdicts_need_significant_residuals() {
     let mut p = Problem::new();
     p.add_free_vars(3);
     p.add_objective_p(1, 1, 429.375);
@@ -129,7 +129,32 @@ fn kkt_never_calls_full_rank_rows_infeasible() {
         assert_eq!(c.status, Status::Optimal);
         assert!((c.x[0] - 508.0).abs() < 1e-6, "{:?}", c.x);
     }
-    // Inconsistent rows (rank 1 of 2) are still primal infeasible.
+    // The same with -88 in place of 127: the dual residual stayed at its
+    // rounding level (~1e-2 next to terms of ~1e8) and `kkt` said
+    // `dual_infeasible`, impossible with q = 0.
+    let mut d = Problem::new();
+    d.add_free_vars(3);
+    d.add_objective_p(1, 1, 429.375);
+    d.add_linear_raw(vec![(0, -88.0), (1, 0.25)], 127.0, 127.0);
+    d.add_linear_raw(vec![(0, 0.25)], 127.0, 127.0);
+    let sol = backends::solve_with(BackendId::Kkt, &d, &Settings::default(), None).unwrap();
+    assert!(
+        matches!(
+            sol.status,
+            Status::Optimal | Status::AlmostOptimal | Status::NumericalError
+        ),
+        "{}",
+        sol.status
+    );
+    if sol.is_solved() {
+        assert!(
+            d.max_violation(&sol.x) < 1e-6 * (1.0 + sol.x[1].abs()),
+            "{:?}",
+            sol.x
+        );
+    }
+    // Inconsistent rows (rank 1 of 2) are still primal infeasible, and a
+    // cost pulling along a free direction is still unbounded.
     let mut q = Problem::new();
     q.add_free_vars(2);
     q.add_objective_p(0, 0, 1.0);
@@ -138,4 +163,10 @@ fn kkt_never_calls_full_rank_rows_infeasible() {
     q.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 2.0, 2.0);
     let sol = backends::solve_with(BackendId::Kkt, &q, &Settings::default(), None).unwrap();
     assert_eq!(sol.status, Status::PrimalInfeasible);
+    let mut u = Problem::new();
+    u.add_free_vars(2);
+    u.add_objective_p(0, 0, 1.0);
+    u.add_objective_q(1, -1.0);
+    let sol = backends::solve_with(BackendId::Kkt, &u, &Settings::default(), None).unwrap();
+    assert_eq!(sol.status, Status::DualInfeasible);
 }

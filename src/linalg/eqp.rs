@@ -10,9 +10,14 @@
 //!   (inconsistent rows: refinement cannot reduce the residual);
 //! - `DualInfeasible` when `r_d > INFEASIBILITY_TOL · (1 + ‖q‖∞)`: a direction
 //!   free of cost and constraints along which `q` pulls (unbounded below);
-//! - `AlmostOptimal` in between;
-//! - `NumericalError` in place of `PrimalInfeasible` when the rows have full
-//!   rank (they are then consistent: refinement failed, not the problem).
+//! - `AlmostOptimal` in between.
+//!
+//! The two verdicts also need the residual to be large next to the terms
+//! it is computed from (`‖Ax‖∞`, and `‖Px‖∞`, `‖A'y‖∞` for the dual: huge
+//! multipliers leave residuals at their own rounding level), else the
+//! result is `AlmostOptimal`; and a verdict that cannot hold is a
+//! `NumericalError`: `PrimalInfeasible` with rows of full rank (they are
+//! consistent), `DualInfeasible` with `q = 0` (bounded below by 0).
 //!
 //! A direction free of cost and constraints with no component of `q` on it
 //! leaves the optimum non-unique: the result is `Optimal` with the solution
@@ -82,12 +87,33 @@ pub fn solve_eqp(
     let system = KktSystem::new(p_upper, a, kkt)?;
     let rx: Vec<f64> = q.iter().map(|v| -v).collect();
     let s = system.solve(&rx, b)?;
-    let mut status = classify(settings, s.res_y, s.res_x, inf_norm(b), inf_norm(q));
-    // Rows of full rank always have a solution: a primal residual that
-    // refinement could not remove is then a numerical failure (e.g. huge
-    // multipliers whose rounding stalls the refinement), not infeasibility.
-    if status == Status::PrimalInfeasible && system.rank() == b.len() {
-        status = Status::NumericalError;
+    let (b_norm, q_norm) = (inf_norm(b), inf_norm(q));
+    let mut status = classify(settings, s.res_y, s.res_x, b_norm, q_norm);
+    if matches!(status, Status::PrimalInfeasible | Status::DualInfeasible) {
+        // A verdict needs residuals that are large next to the terms they
+        // are made of (`Ax`, `Px`, `A'y`), not only next to `b` and `q`:
+        // huge multipliers leave rounding-level residuals of their own size.
+        let ax = inf_norm(&a.mul_vec(&s.x));
+        let terms = inf_norm(&p_upper.sym_upper_mul_vec(&s.x)).max(inf_norm(&a.tmul_vec(&s.y)));
+        let primal = s.res_y > INFEASIBILITY_TOL * (1.0 + b_norm + ax);
+        let dual = s.res_x > INFEASIBILITY_TOL * (1.0 + q_norm + terms);
+        status = if primal {
+            // Rows of full rank always have a solution: refinement failed.
+            if system.rank() == b.len() {
+                Status::NumericalError
+            } else {
+                Status::PrimalInfeasible
+            }
+        } else if dual {
+            // With q = 0 the objective is bounded below by 0.
+            if q_norm == 0.0 {
+                Status::NumericalError
+            } else {
+                Status::DualInfeasible
+            }
+        } else {
+            Status::AlmostOptimal
+        };
     }
     Ok(Eqp {
         system,
