@@ -1,0 +1,79 @@
+//! End-to-end training time of each experiment's models, on the
+//! demonstrations `modeplan reproduce` trains on (seed 0), generated and
+//! segmented once outside the timed loop: Reach (5 demos, one mode), Pick
+//! (5 demos, 5 segments) and the 2-D pick and push models of Pick+Push
+//! (4 demos each, continuity as a fixed constraint; both models per
+//! iteration). Each iteration is one `experiments::train` per model.
+//!
+//! Before timing, each case prints (outside the measurement) the
+//! segments per demo, the epochs run and the final loss.
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use modeplan::experiments::{self, continuity};
+use modeplan::io::demos::DemoSet;
+use modeplan::learn::TrainSettings;
+
+fn segments(set: &DemoSet) -> Vec<usize> {
+    set.demos
+        .iter()
+        .map(|d| d.switch_times.as_ref().map_or(0, |s| s.len() + 1))
+        .collect()
+}
+
+fn report(name: &str, set: &DemoSet, settings: &TrainSettings) {
+    match experiments::train(set, settings) {
+        Ok(o) => println!(
+            "{name}: {} demos, segments per demo {:?}, {} modes, {} epochs, loss {:.3e} -> {:.3e}",
+            set.demos.len(),
+            segments(set),
+            o.model.modes.len(),
+            o.loss_curve.len().saturating_sub(1),
+            o.loss_curve.first().copied().unwrap_or(f64::NAN),
+            o.loss_curve.iter().copied().fold(f64::INFINITY, f64::min),
+        ),
+        Err(e) => println!("{name}: training failed: {e}"),
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let reach = experiments::demos("reach", 5, 0, Some(1)).expect("reach demos");
+    let pick = experiments::demos("pick", 5, 0, Some(5)).expect("pick demos");
+    // As `experiments::train_all` (what `reproduce` runs): the number of
+    // segments of the 2-D demos is chosen automatically.
+    let pick2d = experiments::demos("block2d-pick", 4, 0, None).expect("block2d-pick demos");
+    let push2d = experiments::demos("block2d-push", 4, 0, None).expect("block2d-push demos");
+    let default = TrainSettings::default();
+    let s2d = TrainSettings {
+        fixed: vec![continuity(&pick2d.features)],
+        ..TrainSettings::default()
+    };
+    report("reach", &reach, &default);
+    report("pick", &pick, &default);
+    report("block2d-pick", &pick2d, &s2d);
+    report("block2d-push", &push2d, &s2d);
+
+    let mut g = c.benchmark_group("learn");
+    g.sample_size(10);
+    g.warm_up_time(Duration::from_millis(500));
+    g.measurement_time(Duration::from_secs(5));
+    g.bench_function("reach (5 demos, 1 mode)", |b| {
+        b.iter(|| experiments::train(black_box(&reach), &default).map(|o| o.model))
+    });
+    g.measurement_time(Duration::from_secs(20));
+    g.bench_function("pick (5 demos, 5 modes)", |b| {
+        b.iter(|| experiments::train(black_box(&pick), &default).map(|o| o.model))
+    });
+    g.bench_function("pick+push (4 + 4 demos, 2-D pick and push)", |b| {
+        b.iter(|| {
+            let a = experiments::train(black_box(&pick2d), &s2d).map(|o| o.model);
+            let p = experiments::train(black_box(&push2d), &s2d).map(|o| o.model);
+            (a, p)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
