@@ -6,7 +6,7 @@
 //! iteration). Each iteration is one `experiments::train` per model.
 //!
 //! Before timing, each case prints (outside the measurement) the
-//! segments per demo, the epochs run and the final loss.
+//! segments per demo, the epochs run, and the initial and best loss.
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -24,15 +24,23 @@ fn segments(set: &DemoSet) -> Vec<usize> {
 
 fn report(name: &str, set: &DemoSet, settings: &TrainSettings) {
     match experiments::train(set, settings) {
-        Ok(o) => println!(
-            "{name}: {} demos, segments per demo {:?}, {} modes, {} epochs, loss {:.3e} -> {:.3e}",
-            set.demos.len(),
-            segments(set),
-            o.model.modes.len(),
-            o.loss_curve.len().saturating_sub(1),
-            o.loss_curve.first().copied().unwrap_or(f64::NAN),
-            o.loss_curve.iter().copied().fold(f64::INFINITY, f64::min),
-        ),
+        Ok(o) => {
+            let first = o.loss_curve.first().copied().unwrap_or(f64::NAN);
+            let (best_epoch, best) = o
+                .loss_curve
+                .iter()
+                .copied()
+                .enumerate()
+                .fold((0, f64::INFINITY), |a, (i, l)| if l < a.1 { (i, l) } else { a });
+            println!(
+                "{name}: {} demos, segments per demo {:?}, {} modes, {} epochs, \
+                 loss {first:.6e} initially, best {best:.6e} at epoch {best_epoch}",
+                set.demos.len(),
+                segments(set),
+                o.model.modes.len(),
+                o.loss_curve.len().saturating_sub(1),
+            )
+        }
         Err(e) => println!("{name}: training failed: {e}"),
     }
 }
