@@ -207,9 +207,12 @@ pub fn plan_settings(task: Task) -> PlanSettings {
     if task == Task::Block2dStack {
         s.obstacle_form = ObstacleForm::Disjunctive;
         // Bounds a trial's breadth-first search, the same on every machine:
-        // all 456 sequences up to depth 3 of the 8 lifted modes, and the
-        // first 344 of depth 4.
-        s.node_budget = Some(800);
+        // the 64 sequences of depth 1 and 2 over the 8 lifted modes, each
+        // branch and bound stopped after 20 nodes. (The expert's 4-mode
+        // sequence is near node 1500 in breadth-first order; reaching it
+        // takes minutes per trial with the big-M form, see the README.)
+        s.node_budget = Some(64);
+        s.solver.node_limit = 20;
     }
     s
 }

@@ -355,8 +355,14 @@ impl Context<'_> {
         let base = p.clone();
         let mut sol = solve(&p, None)?;
         let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; self.problem.obstacles.len()];
+        // Obstacles only add constraints: a node whose obstacle-free
+        // solution already fails its modes (or has no usable point) is
+        // not worth the non-convex rounds.
+        let base_ok = sol.x.len() >= l.len()
+            && (sol.is_solved() || matches!(sol.status, Status::IterationLimit | Status::TimeLimit))
+            && qp.mode_residual(&sol.x) <= crate::learn::qp::MODE_TOL;
         for _round in 0..MAX_OBSTACLE_ROUNDS {
-            if self.problem.obstacles.is_empty() || sol.x.len() < l.len() {
+            if self.problem.obstacles.is_empty() || !base_ok || sol.x.len() < l.len() {
                 break;
             }
             let mut added = false;
