@@ -367,7 +367,13 @@ fn cases() -> Vec<Case> {
                     p.goals.push(point(-1, vec![0], vec![2.0]));
                 })
             }),
-            "no feasible plan up to depth 3 (6 nodes tried; the last: [1, 0, 1]: solver status primal_infeasible)",
+            // The direct KKT solve cannot certify these goals contradictory; the
+            // planner then asks the convex backend, when one is compiled in.
+            if cfg!(any(feature = "clarabel", feature = "osqp")) {
+                "no feasible plan up to depth 3 (6 nodes tried; the last: [1, 0, 1]: solver status primal_infeasible)"
+            } else {
+                "no feasible plan up to depth 3 (6 nodes tried; the last: [1, 0, 1]: solver status numerical_error)"
+            },
         ),
         (
             "planner: goal at t = 0 other than the initial state",
