@@ -205,15 +205,8 @@ pub fn add_goal(p: &mut Problem, layout: &Layout, goal: &Goal) -> Result<Vec<Lin
     }
 }
 
-/// Adds `W [x_t; x_{t+1}] = 0` for every `t` in `pairs` (the pair `(t, t+1)`
-/// must lie in the horizon). Rows are added step by step, `W`'s rows in
-/// order, so row `c` at step `t` is the `(t - pairs.start) * C + c`-th id.
-pub fn add_mode(
-    p: &mut Problem,
-    layout: &Layout,
-    w: &[Vec<f64>],
-    pairs: Range<usize>,
-) -> Result<Vec<LinId>, TrajError> {
+/// Rows of `2k` finite numbers, pairs inside the horizon.
+fn check_mode(layout: &Layout, w: &[Vec<f64>], pairs: &Range<usize>) -> Result<(), TrajError> {
     let k = layout.features;
     for row in w {
         if row.len() != 2 * k {
@@ -232,6 +225,20 @@ pub fn add_mode(
             steps: layout.steps,
         });
     }
+    Ok(())
+}
+
+/// Adds `W [x_t; x_{t+1}] = 0` for every `t` in `pairs` (the pair `(t, t+1)`
+/// must lie in the horizon). Rows are added step by step, `W`'s rows in
+/// order, so row `c` at step `t` is the `(t - pairs.start) * C + c`-th id.
+pub fn add_mode(
+    p: &mut Problem,
+    layout: &Layout,
+    w: &[Vec<f64>],
+    pairs: Range<usize>,
+) -> Result<Vec<LinId>, TrajError> {
+    let k = layout.features;
+    check_mode(layout, w, &pairs)?;
     let mut ids = Vec::with_capacity(pairs.len() * w.len());
     for t in pairs {
         for row in w {
@@ -261,24 +268,8 @@ pub fn add_mode_penalty(
     weight: f64,
 ) -> Result<(), TrajError> {
     let k = layout.features;
-    for row in w {
-        if row.len() != 2 * k {
-            return Err(TrajError::Length {
-                what: "mode constraint row",
-                expected: 2 * k,
-                got: row.len(),
-            });
-        }
-        finite("mode constraint", row)?;
-    }
+    check_mode(layout, w, &pairs)?;
     finite("mode constraint weight", &[weight])?;
-    if pairs.end + 1 > layout.steps && !pairs.is_empty() {
-        return Err(TrajError::StepOutOfRange {
-            what: "mode pairs",
-            t: pairs.end as i64,
-            steps: layout.steps,
-        });
-    }
     // 2 * weight * W'W (the objective is 1/2 x'Px), upper triangle.
     let n = 2 * k;
     let mut h = vec![0.0; n * n];
