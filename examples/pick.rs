@@ -6,7 +6,6 @@
 //! `cargo run --release --example pick [-- TRIALS]`
 use modeplan::envs::Task;
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
-use modeplan::learn::TrainSettings;
 
 fn main() {
     let trials: usize = std::env::args()
@@ -15,7 +14,7 @@ fn main() {
         .unwrap_or(100);
     let run = || -> Result<Results, experiments::ExperimentError> {
         let set = experiments::demos("pick", 5, 0, Some(5))?;
-        let model = experiments::train(&set, &TrainSettings::default())?.model;
+        let model = experiments::train(&set, &experiments::pick_train_settings())?.model;
         let task = Task::PickObstacle;
         let c = experiments::evaluate(task, &[model], trials, 0, &experiments::plan_settings(task), None)?;
         Ok(Results {

@@ -48,12 +48,14 @@ fn model() -> ModeModel {
                 w: vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
                 spectrum: None,
                 boundary: None,
+                duration: None,
             },
             ModeConstraints {
                 name: "move".into(),
                 w: vec![vec![1.0, 1.0, -1.0, 0.0]],
                 spectrum: None,
                 boundary: None,
+                duration: None,
             },
         ],
         fixed: vec![],
@@ -444,6 +446,16 @@ fn cases() -> Vec<Case> {
             "model: a duplicated W row",
             Box::new(|| model_with(|m| m.modes[0].w.push(vec![1.0, 0.0, -1.0, 0.0]))),
             "modes[0].W[2]: duplicates row 0",
+        ),
+        (
+            "model: a duration outside (0, 1]",
+            Box::new(|| model_with(|m| m.modes[1].duration = Some(1.5))),
+            "modes[1].duration: must be in (0, 1], got 1.5",
+        ),
+        (
+            "model: a zero duration",
+            Box::new(|| model_with(|m| m.modes[0].duration = Some(0.0))),
+            "modes[0].duration: must be in (0, 1], got 0",
         ),
         (
             "model: no modes",

@@ -178,6 +178,7 @@ fn model(m: usize) -> ModeModel {
         w: vec![vec![1.0, 1.0, -1.0, 0.0]],
         spectrum: None,
         boundary: None,
+        duration: None,
     }];
     for i in 1..m {
         modes.push(ModeConstraints {
@@ -185,6 +186,7 @@ fn model(m: usize) -> ModeModel {
             w: vec![vec![1.0 + 0.1 * i as f64, 0.0, -1.0, 0.0]],
             spectrum: None,
             boundary: None,
+            duration: None,
         });
     }
     ModeModel {

@@ -130,3 +130,45 @@ fn demos_train_eval_round_trip_through_files() {
     assert_eq!(v["conditions"][0]["trials"], 3);
     assert!(v["conditions"][0]["success"].as_f64().unwrap() >= 0.99);
 }
+
+#[test]
+fn pick_obstacle_pipeline_plans_and_succeeds_in_simulation() {
+    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
+    let model = experiments::train(&set, &experiments::pick_train_settings())
+        .unwrap()
+        .model;
+    // Each mode remembers its share of the demonstrations (14, 4, 16, 4
+    // and 11 of the 49 step pairs in every demonstration).
+    let shares: Vec<f64> = model.modes.iter().map(|m| m.duration.unwrap()).collect();
+    for (s, n) in shares.iter().zip([14.0, 4.0, 16.0, 4.0, 11.0]) {
+        assert!((s - n / 49.0).abs() < 1e-12, "{shares:?}");
+    }
+    let task = Task::PickObstacle;
+    let r = experiments::evaluate(task, &[model], 8, 0, &experiments::plan_settings(task), None).unwrap();
+    assert_eq!(r.trials, 8);
+    // 0.63 over 100 trials (README): a handful of trials must see some succeed.
+    assert!(r.success >= 0.25, "{r:?}");
+    assert!(
+        r.failures.iter().all(|f| f.contains("no feasible plan")),
+        "{:?}",
+        r.failures
+    );
+}
+
+#[test]
+fn block2d_stack_pipeline_runs_in_simulation() {
+    let models = experiments::train_all(0);
+    let (pick, push) = models.block2d.unwrap();
+    let task = Task::Block2dStack;
+    let lifted = experiments::prepare_models(task, &[pick, push]).unwrap();
+    assert_eq!(lifted.len(), 2);
+    assert!(lifted
+        .iter()
+        .all(|m| m.features == modeplan::envs::feature_names(task)));
+    let r = experiments::evaluate(task, &lifted, 2, 0, &experiments::plan_settings(task), None).unwrap();
+    assert_eq!(r.trials, 2);
+    // No stacking plan succeeds yet (README); every trial is scored, and a
+    // trial without a plan says why.
+    assert!((0.0..=1.0).contains(&r.success));
+    assert!(r.failures.iter().all(|f| f.contains(": ")), "{:?}", r.failures);
+}

@@ -22,6 +22,7 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
             w: vec![vec![1.0, 1.0, -1.0, 0.0]],
             spectrum: None,
             boundary: None,
+            duration: None,
         }],
         fixed: vec![],
         mode_sequence: vec![0],

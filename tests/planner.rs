@@ -3,7 +3,7 @@
 use modeplan::io::demos::{CostSpec, Goal};
 use modeplan::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
-use modeplan::plan::{plan, PlanError, PlanSettings};
+use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths};
 
 /// Mode 0 "stay": p_{t+1} = p_t, v_{t+1} = 0. Mode 1 "move": p_{t+1} = p_t + v_t.
 fn model() -> ModeModel {
@@ -12,12 +12,14 @@ fn model() -> ModeModel {
         w: vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
         spectrum: None,
         boundary: None,
+        duration: None,
     };
     let mv = ModeConstraints {
         name: "move".into(),
         w: vec![vec![1.0, 1.0, -1.0, 0.0]],
         spectrum: None,
         boundary: None,
+        duration: None,
     };
     ModeModel {
         format: MODEL_FORMAT.into(),
@@ -143,4 +145,35 @@ fn bad_inputs_are_errors() {
         ),
         Err(PlanError::Invalid(_))
     ));
+}
+
+#[test]
+fn demonstrated_segment_lengths_follow_the_modes_durations() {
+    let seq = Search::Sequence { sequence: vec![0, 1] };
+    let demonstrated = PlanSettings {
+        segment_lengths: SegmentLengths::Demonstrated,
+        ..PlanSettings::default()
+    };
+    // Without durations the request is refused, naming the mode.
+    match plan(&[model()], &problem(1.0, seq.clone()), &demonstrated) {
+        Err(PlanError::Invalid(m)) => assert!(m.contains("mode 0 has none"), "{m}"),
+        other => panic!("expected Invalid, got {other:?}"),
+    }
+    // Stay for a quarter of the demonstrations, move for three quarters:
+    // 20 step pairs split 5 / 15, and the moving starts at step 5.
+    let mut m = model();
+    m.modes[0].duration = Some(0.25);
+    m.modes[1].duration = Some(0.75);
+    let p = plan(
+        std::slice::from_ref(&m),
+        &problem(1.0, seq.clone()),
+        &demonstrated,
+    )
+    .unwrap();
+    assert_eq!(p.switch_times, vec![5]);
+    assert!(p.states[..=5].iter().all(|s| s[0].abs() < 1e-6), "{:?}", p.states);
+    assert!((p.states[20][0] - 1.0).abs() < 1e-6);
+    // Equal segments (the default) ignore the durations.
+    let p = plan(&[m], &problem(1.0, seq), &PlanSettings::default()).unwrap();
+    assert_eq!(p.switch_times, vec![10]);
 }

@@ -18,6 +18,8 @@ fn model() -> ModeModel {
         name: name.into(),
         w,
         spectrum: None,
+        boundary: None,
+        duration: None,
     };
     ModeModel {
         format: MODEL_FORMAT.into(),

@@ -12,7 +12,7 @@ use thiserror::Error;
 use crate::envs::{self, Task};
 use crate::io::demos::DemoSet;
 use crate::learn::{self, ModeModel, TrainOutcome, TrainSettings};
-use crate::plan::{self, ObstacleForm, PlanSettings};
+use crate::plan::{self, ObstacleForm, PlanSettings, SegmentLengths};
 use crate::segment::{self, SegmentCount, SegmentSettings};
 
 pub mod figures;
@@ -204,6 +204,13 @@ pub fn evaluate(
 /// The planner settings each test task uses.
 pub fn plan_settings(task: Task) -> PlanSettings {
     let mut s = PlanSettings::default();
+    if task == Task::PickObstacle {
+        // The training sequence is the plan, so each mode gets the share of
+        // the horizon it had in the demonstrations (with equal segments the
+        // 4-step close and open modes get 10 steps, and the rows that
+        // encode their rates must go; see the README).
+        s.segment_lengths = SegmentLengths::Demonstrated;
+    }
     if task == Task::Block2dStack {
         s.obstacle_form = ObstacleForm::Disjunctive;
         // Bounds a trial's breadth-first search, the same on every machine:
@@ -273,6 +280,15 @@ pub struct TrainedModels {
     pub block2d: Result<(ModeModel, ModeModel), String>,
 }
 
+/// How the Pick model is trained: compatible with the demonstrated segment
+/// lengths [`plan_settings`] plans pick-obstacle with.
+pub fn pick_train_settings() -> TrainSettings {
+    TrainSettings {
+        segment_lengths: SegmentLengths::Demonstrated,
+        ..TrainSettings::default()
+    }
+}
+
 /// Trains the models of the three experiments from the built-in experts.
 /// A model whose training fails is reported, not fatal: its conditions
 /// score 0 with the reason.
@@ -282,7 +298,7 @@ pub fn train_all(seed: u64) -> TrainedModels {
         .map(|o| o.model)
         .map_err(|e| e.to_string());
     let pick = demos("pick", 5, seed, Some(5))
-        .and_then(|set| train(&set, &TrainSettings::default()))
+        .and_then(|set| train(&set, &pick_train_settings()))
         .map(|o| o.model)
         .map_err(|e| e.to_string());
     let block2d = (|| -> Result<(ModeModel, ModeModel), ExperimentError> {

@@ -40,6 +40,7 @@ pub fn continuity(features: &[String]) -> ModeConstraints {
         w,
         spectrum: None,
         boundary: None,
+        duration: None,
     }
 }
 

@@ -29,6 +29,12 @@ pub struct ModeConstraints {
     /// that pair obeys only part of the mode's relations.
     #[serde(default, rename = "W_boundary", skip_serializing_if = "Option::is_none")]
     pub boundary: Option<Vec<Vec<f64>>>,
+    /// The share of a demonstration the mode lasted (mean over the
+    /// training demonstrations, in `(0, 1]`), when learned from data; the
+    /// planner's [`crate::plan::SegmentLengths::Demonstrated`] sizes
+    /// segments by it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
 }
 
 /// How a model was trained.
@@ -100,6 +106,16 @@ impl ModeModel {
         }
         if self.modes.is_empty() {
             return Err(err("modes".into(), "a model needs at least one mode"));
+        }
+        for (i, m) in self.modes.iter().enumerate() {
+            if let Some(d) = m.duration {
+                if !(d.is_finite() && d > 0.0 && d <= 1.0) {
+                    return Err(err(
+                        format!("modes[{i}].duration"),
+                        format!("must be in (0, 1], got {d}"),
+                    ));
+                }
+            }
         }
         for (list, name) in [(&self.modes, "modes"), (&self.fixed, "fixed")] {
             for (i, m) in list.iter().enumerate() {

@@ -45,10 +45,13 @@ pub struct TrainSettings {
     /// penalty (default [`CONSTRAINT_WEIGHT`]), `None` as hard equalities
     /// (see [`TrajectoryQp::weight`]).
     pub constraint_weight: Option<f64>,
-    /// With the counts read off the spectra, drop the rows that keep the
-    /// model from re-planning its own demonstrations on equal-length
-    /// segments, as the planner will (see [`train`]).
+    /// With the counts read off the spectra, remove the row directions that
+    /// keep a mode from re-planning its own demonstrated segments with the
+    /// segment lengths the planner will use ([`Self::segment_lengths`]).
     pub plan_compatible: bool,
+    /// The planner's segment lengths the model is made compatible with
+    /// (default: equal, the planner's default).
+    pub segment_lengths: crate::traj::SegmentLengths,
     /// Learn each mode's `W` from its interior pairs and, for a mode another
     /// follows, separate boundary rows for its last pair (the rows every
     /// pair of the mode obeys, that one included); see
@@ -71,6 +74,7 @@ impl Default for TrainSettings {
             progress: false,
             constraint_weight: Some(CONSTRAINT_WEIGHT),
             plan_compatible: true,
+            segment_lengths: crate::traj::SegmentLengths::Equal,
             boundary_rows: true,
         }
     }
@@ -309,6 +313,20 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
                 .collect()
         })
         .collect();
+    // Each mode's mean share of its demonstrations' step pairs.
+    let durations: Vec<Option<f64>> = (0..m)
+        .map(|j| {
+            let shares: Vec<f64> = set
+                .demos
+                .iter()
+                .zip(&segs)
+                .filter(|(d, _)| d.states.len() > 1)
+                .map(|(d, sg)| sg[j].pairs.len() as f64 / (d.states.len() - 1) as f64)
+                .collect();
+            let mean = shares.iter().sum::<f64>() / shares.len().max(1) as f64;
+            (mean > 0.0 && mean.is_finite()).then_some(mean)
+        })
+        .collect();
     let fixed: Vec<Vec<Vec<f64>>> = settings.fixed.iter().map(|f| f.w.clone()).collect();
     let fixed_scaled: Vec<Vec<f64>> = fixed.iter().flat_map(|w| scale_rows(w, &scales)).collect();
     // Initial constraints per mode, in scaled space.
@@ -393,7 +411,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         && settings.constraints_per_mode.is_none()
         && settings.init == Init::DataDriven
     {
-        drop_timing_rows(&prob, &mut w_s, &scales, settings)?;
+        drop_timing_rows(&prob, &mut w_s, &scales, &durations, settings)?;
     }
 
     let bar = progress_bar(settings);
@@ -482,6 +500,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
                         normalise(&mut b);
                         b
                     }),
+                    duration: durations[j],
                 }
             })
             .collect(),
@@ -513,14 +532,16 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
 /// the same rate over the same four steps in every demonstration is, with
 /// a feature that is constant in the mode, an exact linear relation).
 /// Such rows make every plan with other durations infeasible. So each
-/// demonstration's own problem (initial state, goals) is solved on equal
-/// segments of the training sequence, and while some row is violated by
+/// demonstration's own problem (initial state, goals) is solved on the
+/// segments the planner will use (equal, or the modes' mean demonstrated
+/// shares, as [`TrainSettings::segment_lengths`] says), and while some row is violated by
 /// more than [`super::qp::MODE_TOL`] the most violated row (over all
 /// demonstrations) is dropped, never a mode's last one.
 fn drop_timing_rows(
     prob: &Problem<'_>,
     w_s: &mut [Vec<Vec<f64>>],
     scales: &[f64],
+    durations: &[Option<f64>],
     settings: &TrainSettings,
 ) -> Result<(), LearnError> {
     let weight = Some(settings.constraint_weight.unwrap_or(CONSTRAINT_WEIGHT));
@@ -529,7 +550,13 @@ fn drop_timing_rows(
         let per_demo: Vec<Result<Vec<Vec<f64>>, LearnError>> = prob
             .demos
             .par_iter()
-            .map(|demo| equal_segment_residuals(prob, demo, &modes, scales, weight))
+            .map(|demo| {
+                let ranges = settings
+                    .segment_lengths
+                    .ranges(demo.states.len(), durations)
+                    .unwrap_or_else(|_| crate::traj::equal_segments(demo.states.len(), durations.len()));
+                replanned_residuals(prob, demo, ranges, &modes, scales, weight)
+            })
             .collect();
         let mut worst: Option<(f64, usize, usize)> = None;
         for res in per_demo {
@@ -554,16 +581,17 @@ fn drop_timing_rows(
 }
 
 /// Per mode and row, the largest residual of a demonstration's problem
-/// solved on equal segments of the training sequence.
-fn equal_segment_residuals(
+/// solved on the given segments of the training sequence.
+fn replanned_residuals(
     prob: &Problem<'_>,
     demo: &Demo,
+    ranges: Vec<std::ops::Range<usize>>,
     modes: &[Vec<Vec<f64>>],
     scales: &[f64],
     weight: Option<f64>,
 ) -> Result<Vec<Vec<f64>>, LearnError> {
     let t_len = demo.states.len();
-    let segments: Vec<Segment> = crate::traj::equal_segments(t_len, modes.len())
+    let segments: Vec<Segment> = ranges
         .into_iter()
         .enumerate()
         .map(|(mode, pairs)| Segment { mode, pairs })

@@ -89,6 +89,7 @@ pub fn lift(
                 w,
                 spectrum: None,
                 boundary,
+                duration: m.duration,
             });
         }
         for f in &model.fixed {
@@ -101,6 +102,7 @@ pub fn lift(
                 w,
                 spectrum: None,
                 boundary: None,
+                duration: None,
             });
         }
     }

@@ -1,6 +1,8 @@
 //! Planning with learned modes (paper section III): breadth-first search
 //! over mode sequences; each node is a trajectory optimisation with the
-//! initial state, the goals, the node's modes on equal-length segments, the
+//! initial state, the goals, the node's modes on equal-length segments (or,
+//! with [`SegmentLengths::Demonstrated`], segments as long as the modes
+//! lasted in the demonstrations), the
 //! models' fixed constraints and the obstacles; the first feasible node in
 //! breadth-first order wins.
 use std::time::{Duration, Instant};
@@ -15,7 +17,8 @@ use crate::io::problem::{Obstacle, PlanningProblem, Search};
 use crate::learn::qp::{Segment, TrajectoryQp};
 use crate::learn::ModeModel;
 use crate::solver::{Settings, SolveError, Status, WarmStart};
-use crate::traj::{self, equal_segments, Layout};
+pub use crate::traj::SegmentLengths;
+use crate::traj::{self, Layout};
 
 mod lift;
 pub use lift::lift;
@@ -139,6 +142,8 @@ pub struct PlanSettings {
     /// is feasible only if every mode row is met to
     /// [`crate::learn::qp::MODE_TOL`] either way.
     pub constraint_weight: Option<f64>,
+    /// How long each mode's segment is (default: equal, as FORMATS.md says).
+    pub segment_lengths: SegmentLengths,
 }
 
 impl Default for PlanSettings {
@@ -157,6 +162,7 @@ impl Default for PlanSettings {
             },
             parallel: true,
             constraint_weight: Some(crate::learn::qp::CONSTRAINT_WEIGHT),
+            segment_lengths: SegmentLengths::Equal,
         }
     }
 }
@@ -198,6 +204,8 @@ struct Context<'a> {
     problem: &'a PlanningProblem,
     modes: Vec<Vec<Vec<f64>>>,
     boundary: Vec<Option<Vec<Vec<f64>>>>,
+    /// Each mode's demonstrated share (for [`SegmentLengths::Demonstrated`]).
+    durations: Vec<Option<f64>>,
     fixed: Vec<Vec<Vec<f64>>>,
     cost: CostSpec,
     scales: Vec<f64>,
@@ -289,6 +297,19 @@ fn inside(o: &Obstacle, x: &[f64]) -> bool {
 }
 
 impl Context<'_> {
+    /// The pair ranges of a sequence's segments.
+    fn ranges(&self, seq: &[usize]) -> Vec<std::ops::Range<usize>> {
+        let d: Vec<Option<f64>> = seq
+            .iter()
+            .map(|&m| self.durations.get(m).copied().flatten())
+            .collect();
+        // Every mode's duration was checked when the search started.
+        self.settings
+            .segment_lengths
+            .ranges(self.layout.steps, &d)
+            .unwrap_or_else(|_| traj::equal_segments(self.layout.steps, seq.len()))
+    }
+
     fn eval(&self, seq: &[usize]) -> Result<NodeResult, PlanError> {
         let start = Instant::now();
         // Past the budget a node is not solved; within it, its solves get
@@ -310,7 +331,8 @@ impl Context<'_> {
             solver.time_limit = Some(solver.time_limit.map_or(left, |t| t.min(left)));
         }
         let l = self.layout;
-        let segments: Vec<Segment> = equal_segments(l.steps, seq.len())
+        let segments: Vec<Segment> = self
+            .ranges(seq)
             .into_iter()
             .zip(seq)
             .map(|(pairs, &mode)| Segment { mode, pairs })
@@ -491,6 +513,18 @@ pub fn plan(
         .iter()
         .flat_map(|m| crate::learn::qp::unit_scaled_boundaries(&m.modes, &scales))
         .collect();
+    let durations: Vec<Option<f64>> = models
+        .iter()
+        .flat_map(|m| m.modes.iter().map(|c| c.duration))
+        .collect();
+    if settings.segment_lengths == SegmentLengths::Demonstrated {
+        if let Some(i) = durations.iter().position(Option::is_none) {
+            return Err(PlanError::Invalid(format!(
+                "demonstrated segment lengths need every mode's duration; mode {i} has none \
+                 (train the model again, or plan with equal segments)"
+            )));
+        }
+    }
     // Fixed rows, each once (lifted models repeat the gripper's rows for
     // every object; duplicated hard rows only make the KKT system singular).
     let mut fixed_rows: Vec<Vec<f64>> = Vec::new();
@@ -522,6 +556,7 @@ pub fn plan(
         problem,
         modes,
         boundary,
+        durations,
         fixed,
         cost,
         scales,
@@ -618,11 +653,7 @@ pub fn plan(
             node_ms.push(r.ms);
             last = format!("{s:?}: {}", r.reason);
             if r.feasible {
-                let switch_times = equal_segments(problem.horizon, s.len())
-                    .iter()
-                    .skip(1)
-                    .map(|r| r.start)
-                    .collect();
+                let switch_times = ctx.ranges(s).iter().skip(1).map(|r| r.start).collect();
                 return Ok(Plan {
                     format: PLAN_FORMAT.to_string(),
                     status: r.status.as_str().to_string(),

@@ -337,6 +337,73 @@ pub fn equal_segments(steps: usize, m: usize) -> Vec<Range<usize>> {
     (0..m).map(|j| (j * pairs / m)..((j + 1) * pairs / m)).collect()
 }
 
+/// How long the planner makes each mode's segment.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SegmentLengths {
+    /// All segments equally long (the paper's choice, and FORMATS.md's
+    /// default).
+    #[default]
+    Equal,
+    /// Each mode's segment as long as its share of the demonstrations
+    /// ([`crate::learn::ModeConstraints::duration`]), the shares of a
+    /// sequence rescaled to fill the horizon.
+    Demonstrated,
+}
+
+impl SegmentLengths {
+    /// The pair ranges of a sequence of modes with the given durations
+    /// over `steps` steps; `Err(i)`: the sequence's `i`-th mode has no
+    /// duration (with [`SegmentLengths::Demonstrated`]).
+    pub fn ranges(self, steps: usize, durations: &[Option<f64>]) -> Result<Vec<Range<usize>>, usize> {
+        match self {
+            SegmentLengths::Equal => Ok(equal_segments(steps, durations.len())),
+            SegmentLengths::Demonstrated => {
+                let w: Vec<f64> = durations
+                    .iter()
+                    .enumerate()
+                    .map(|(i, d)| d.ok_or(i))
+                    .collect::<Result<_, _>>()?;
+                Ok(weighted_segments(steps, &w))
+            }
+        }
+    }
+
+    /// Parses `equal` or `demonstrated`.
+    pub fn parse(s: &str) -> Option<SegmentLengths> {
+        match s {
+            "equal" => Some(SegmentLengths::Equal),
+            "demonstrated" => Some(SegmentLengths::Demonstrated),
+            _ => None,
+        }
+    }
+}
+
+/// Pair ranges of `weights.len()` consecutive segments over `steps` steps,
+/// each as long as its weight's share (cumulative rounding, at least one
+/// pair each while there are enough pairs; equal segments when a weight is
+/// not positive and finite).
+pub fn weighted_segments(steps: usize, weights: &[f64]) -> Vec<Range<usize>> {
+    let m = weights.len().max(1);
+    let total: f64 = weights.iter().sum();
+    let pairs = steps.saturating_sub(1);
+    if weights.is_empty() || pairs < m || weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+        return equal_segments(steps, m);
+    }
+    let mut out = Vec::with_capacity(m);
+    let (mut start, mut acc) = (0usize, 0.0);
+    for (j, w) in weights.iter().enumerate() {
+        acc += w;
+        let end = if j + 1 == m {
+            pairs
+        } else {
+            ((pairs as f64 * acc / total).round() as usize).clamp(start + 1, pairs - (m - 1 - j))
+        };
+        out.push(start..end);
+        start = end;
+    }
+    out
+}
+
 /// Pair ranges of the modes of a demo from its switch times (`[]` = one mode).
 pub fn segments_from_switches(steps: usize, switch_times: &[usize]) -> Vec<Range<usize>> {
     let pairs = steps.saturating_sub(1);
@@ -349,6 +416,21 @@ pub fn segments_from_switches(steps: usize, switch_times: &[usize]) -> Vec<Range
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn weighted_segments_follow_the_weights() {
+        assert_eq!(
+            weighted_segments(50, &[14.0, 4.0, 16.0, 4.0, 11.0]),
+            vec![0..14, 14..18, 18..34, 34..38, 38..49]
+        );
+        // Shares, not counts: the same split of a longer horizon.
+        assert_eq!(weighted_segments(99, &[0.25, 0.75]), vec![0..25, 25..98]);
+        // Every segment keeps at least one pair.
+        assert_eq!(weighted_segments(4, &[1e-9, 1.0, 1e-9]), vec![0..1, 1..2, 2..3]);
+        // Bad weights fall back to equal segments.
+        assert_eq!(weighted_segments(9, &[1.0, f64::NAN]), equal_segments(9, 2));
+        assert_eq!(weighted_segments(9, &[1.0, 0.0]), equal_segments(9, 2));
+    }
 
     #[test]
     fn goal_steps_resolve_and_reject() {

@@ -80,3 +80,21 @@ pub fn load_models(paths: &[std::path::PathBuf]) -> Result<Vec<modeplan::learn::
         })
         .collect()
 }
+
+/// `--segment-lengths`: how long the planner makes each mode's segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SegmentLengthsArg {
+    /// All segments equally long (the paper's choice).
+    Equal,
+    /// Each mode as long as it lasted in the demonstrations.
+    Demonstrated,
+}
+
+impl From<SegmentLengthsArg> for modeplan::plan::SegmentLengths {
+    fn from(a: SegmentLengthsArg) -> Self {
+        match a {
+            SegmentLengthsArg::Equal => modeplan::plan::SegmentLengths::Equal,
+            SegmentLengthsArg::Demonstrated => modeplan::plan::SegmentLengths::Demonstrated,
+        }
+    }
+}

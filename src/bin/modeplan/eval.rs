@@ -5,7 +5,7 @@ use modeplan::envs::Task;
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::ModeModel;
 
-use crate::common::{load_models, progress, write_output, CliError};
+use crate::common::{load_models, progress, write_output, CliError, SegmentLengthsArg};
 
 /// Arguments of `modeplan eval`.
 #[derive(clap::Args)]
@@ -25,6 +25,10 @@ pub struct Args {
     /// Seed of the first trial.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Segment lengths [default: the task's, as `reproduce` uses them:
+    /// demonstrated on pick-obstacle, equal elsewhere].
+    #[arg(long, value_enum)]
+    segment_lengths: Option<SegmentLengthsArg>,
     /// Output file for the results JSON, `-` for standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE", default_value = "-")]
     output: PathBuf,
@@ -52,7 +56,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let models = load_models(&args.models)?;
     let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
-    let r = evaluate_with_progress(task, &models, args.trials, args.seed, "trials")?;
+    let mut settings = experiments::plan_settings(task);
+    if let Some(l) = args.segment_lengths {
+        settings.segment_lengths = l.into();
+    }
+    let r = evaluate_with_progress(task, &models, args.trials, args.seed, &settings, "trials")?;
     let results = Results {
         format: RESULTS_FORMAT.into(),
         conditions: vec![r],
@@ -70,18 +78,12 @@ pub fn evaluate_with_progress(
     models: &[ModeModel],
     trials: usize,
     seed: u64,
+    settings: &modeplan::plan::PlanSettings,
     label: &str,
 ) -> Result<experiments::ConditionResult, CliError> {
     let bar = progress(trials as u64, label);
-    let r = experiments::evaluate(
-        task,
-        models,
-        trials,
-        seed,
-        &experiments::plan_settings(task),
-        bar.as_ref(),
-    )
-    .map_err(CliError::msg)?;
+    let r =
+        experiments::evaluate(task, models, trials, seed, settings, bar.as_ref()).map_err(CliError::msg)?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

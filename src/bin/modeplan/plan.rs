@@ -5,7 +5,7 @@ use modeplan::backends::BackendId;
 use modeplan::io::problem::PlanningProblem;
 use modeplan::plan::{self, ObstacleForm, PlanSettings};
 
-use crate::common::{load_models, write_output, CliError};
+use crate::common::{load_models, write_output, CliError, SegmentLengthsArg};
 
 /// Arguments of `modeplan plan`.
 #[derive(clap::Args)]
@@ -25,6 +25,10 @@ pub struct Args {
     /// Total time budget in seconds.
     #[arg(long)]
     time_budget: Option<f64>,
+    /// Segment lengths: equal (as FORMATS.md says), or each mode as long as
+    /// it lasted in the demonstrations (models trained with durations).
+    #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
+    segment_lengths: SegmentLengthsArg,
     /// Output plan file, `-` for standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     output: PathBuf,
@@ -52,6 +56,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let settings = PlanSettings {
         backend,
         time_budget,
+        segment_lengths: args.segment_lengths.into(),
         obstacle_form: if args.disjunctive_obstacles {
             ObstacleForm::Disjunctive
         } else {

@@ -69,6 +69,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             &prepared,
             args.trials,
             args.seed,
+            &experiments::plan_settings(task),
             &format!("{label:<18}"),
         )?;
         eprintln!("{label:<18} success {:.3}", r.success);

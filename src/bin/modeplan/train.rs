@@ -5,7 +5,7 @@ use modeplan::io::demos::DemoSet;
 use modeplan::learn::{self, Init, TrainSettings};
 use modeplan::segment::{segment_set, SegmentCount, SegmentSettings};
 
-use crate::common::{write_output, CliError};
+use crate::common::{write_output, CliError, SegmentLengthsArg};
 
 /// Arguments of `modeplan train`.
 #[derive(clap::Args)]
@@ -33,6 +33,9 @@ pub struct Args {
     /// Give continuity p_{t+1} = p_t + v_t (for every `x`/`vx` feature pair) as a fixed constraint.
     #[arg(long)]
     fixed_continuity: bool,
+    /// The planner's segment lengths the model is made compatible with.
+    #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
+    segment_lengths: SegmentLengthsArg,
     /// Output model file, `-` for standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     output: PathBuf,
@@ -76,6 +79,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         seed: args.seed,
         fixed,
         progress: true,
+        segment_lengths: args.segment_lengths.into(),
         ..TrainSettings::default()
     };
     let out = learn::train(&set, &settings).map_err(CliError::msg)?;
