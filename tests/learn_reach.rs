@@ -56,3 +56,54 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
         }
     }
 }
+
+/// The paper's footnote 2: the `T` steps of one demonstration are not
+/// independent examples of its mode (they share its start and goal), so one
+/// demonstration five times as long, with as many steps as five ordinary
+/// ones, generalises worse than the five.
+#[test]
+fn one_long_demonstration_generalises_worse_than_five_short_ones() {
+    use modeplan::envs::reach::{ReachScene, STEPS_PER_GOAL};
+    use modeplan::io::demos::{Demo, DemoSet};
+    let five = experiments::demos("reach", 5, 0, Some(1)).unwrap();
+    let steps: usize = five.demos.iter().map(|d| d.states.len()).sum();
+    assert_eq!(steps, 5 * STEPS_PER_GOAL);
+    // One reach to one goal, stretched over the same number of steps.
+    let mut scene = ReachScene::sample(0, 1, 1).unwrap();
+    scene.horizon = steps;
+    scene.goal_times = vec![steps - 1];
+    let states = scene.expert();
+    assert_eq!(states.len(), steps);
+    assert_eq!(
+        scene.execute(&states).unwrap().score,
+        1.0,
+        "the long demonstration reaches its goal"
+    );
+    let one = DemoSet {
+        demos: vec![Demo {
+            states,
+            goals: scene.goals(),
+            switch_times: Some(Vec::new()),
+            expert_switch_times: None,
+        }],
+        ..five.clone()
+    };
+    let held = experiments::demos("reach", 20, 1000, Some(1)).unwrap();
+    let settings = TrainSettings::default();
+    let evaluate = |set: &modeplan::io::demos::DemoSet| -> (f64, usize) {
+        let m = experiments::train(set, &settings).unwrap().model;
+        let mut err = 0.0;
+        for d in &held.demos {
+            err += match reconstruct(&m, d, &held.cost, settings.regularization) {
+                Ok(r) => per_step_error(&r, &d.states, &[0, 1, 2]),
+                Err(_) => f64::INFINITY, // the model cannot even reproduce the demo's goal
+            };
+        }
+        (err / held.demos.len() as f64, m.modes[0].w.len())
+    };
+    let (e5, c5) = evaluate(&five);
+    let (e1, c1) = evaluate(&one);
+    eprintln!("five demos of {STEPS_PER_GOAL} steps: C = {c5}, held-out error {e5:.4} m/step; one of {steps}: C = {c1}, {e1:.4} m/step");
+    assert!(e5 < 0.01, "{e5}");
+    assert!(e1 > 3.0 * e5 && e1 > 0.01, "one long demo: {e1}, five: {e5}");
+}
