@@ -116,9 +116,31 @@ pub fn lift(
             Some(c) => Some(remap_cost(c, from, target)?),
             None => None,
         },
-        scales: None,
+        scales: model
+            .scales
+            .as_ref()
+            .map(|sc| lift_scales(sc, from, target, &pre, objects)),
         training: model.training.clone(),
     })
+}
+
+/// The source model's feature scales on the target features: an object's
+/// feature gets the scale of the source object's feature of that name, a
+/// shared feature keeps its own, any other feature gets 1.
+fn lift_scales(scales: &[f64], from: &[String], target: &[String], pre: &str, objects: &[&str]) -> Vec<f64> {
+    target
+        .iter()
+        .map(|f| {
+            let source = objects
+                .iter()
+                .find_map(|o| f.strip_prefix(&format!("{o}_")))
+                .map_or_else(|| f.clone(), |rest| format!("{pre}{rest}"));
+            from.iter()
+                .position(|n| *n == source)
+                .and_then(|i| scales.get(i).copied())
+                .unwrap_or(1.0)
+        })
+        .collect()
 }
 
 fn remap_cost(
@@ -142,4 +164,69 @@ fn remap_cost(
         squared: map(&c.squared)?,
         differences: map(&c.differences)?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    /// One block: the block moves with the gripper (`Δblock_x = Δgrip_x`).
+    fn one_block() -> ModeModel {
+        ModeModel {
+            format: MODEL_FORMAT.into(),
+            features: names(&["grip_x", "block_x", "block_vx"]),
+            modes: vec![ModeConstraints {
+                name: "carry".into(),
+                w: vec![vec![1.0, -1.0, 0.0, -1.0, 1.0, 0.0]],
+                spectrum: None,
+                boundary: None,
+                duration: Some(0.4),
+            }],
+            fixed: vec![],
+            mode_sequence: vec![0],
+            cost: None,
+            scales: Some(vec![0.5, 0.2, 0.03]),
+            training: None,
+        }
+    }
+
+    #[test]
+    fn each_mode_acts_on_one_object_and_holds_the_others() {
+        let target = names(&["grip_x", "orange_x", "orange_vx", "pink_x", "pink_vx"]);
+        let m = lift(&one_block(), &target, "block", &["orange", "pink"]).unwrap();
+        assert_eq!(m.features, target);
+        let modes: Vec<&str> = m.modes.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(modes, ["carry@orange", "carry@pink"]);
+        // The learned row on the orange block, then the pink block held:
+        // its position unchanged, its velocity zero.
+        assert_eq!(
+            m.modes[0].w,
+            vec![
+                vec![1.0, -1.0, 0.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0, 0.0],
+                vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0],
+                vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+            ]
+        );
+        assert_eq!(
+            m.modes[1].w[0],
+            vec![1.0, 0.0, 0.0, -1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0]
+        );
+        // The durations and the feature scales carry over (the scales set
+        // the planner's penalty weights and mode tolerance).
+        assert!(m.modes.iter().all(|c| c.duration == Some(0.4)));
+        assert_eq!(m.scales, Some(vec![0.5, 0.2, 0.03, 0.2, 0.03]));
+    }
+
+    #[test]
+    fn a_missing_target_feature_is_an_error() {
+        let target = names(&["grip_x", "orange_x", "pink_x", "pink_vx"]);
+        match lift(&one_block(), &target, "block", &["orange", "pink"]) {
+            Err(PlanError::Lift(m)) => assert!(m.contains("`orange_vx`"), "{m}"),
+            other => panic!("expected a lift error, got {other:?}"),
+        }
+    }
 }
