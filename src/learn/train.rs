@@ -526,17 +526,17 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     })
 }
 
-/// The planner puts a sequence's modes on equal-length segments, but the
-/// data-driven rows include every relation the demonstrations obey, also
+/// The planner puts a sequence's modes on equal-length segments by default,
+/// but the data-driven rows include every relation the demonstrations obey, also
 /// those that only hold at the demonstrated durations (a finger closing at
 /// the same rate over the same four steps in every demonstration is, with
 /// a feature that is constant in the mode, an exact linear relation).
 /// Such rows make every plan with other durations infeasible. So each
 /// demonstration's own problem (initial state, goals) is solved on the
 /// segments the planner will use (equal, or the modes' mean demonstrated
-/// shares, as [`TrainSettings::segment_lengths`] says), and while some row is violated by
-/// more than [`super::qp::MODE_TOL`] the most violated row (over all
-/// demonstrations) is dropped, never a mode's last one.
+/// shares, as [`TrainSettings::segment_lengths`] says), and while some row
+/// is violated by more than [`super::qp::MODE_TOL`] the most violated row
+/// (over all demonstrations) is dropped, never a mode's last one.
 fn drop_timing_rows(
     prob: &Problem<'_>,
     w_s: &mut [Vec<Vec<f64>>],
