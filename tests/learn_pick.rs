@@ -55,3 +55,65 @@ fn pick_learns_five_modes_and_the_grasp() {
         .collect();
     assert!(ang.len() == 3 && ang.iter().all(|&a| a < 5.0), "{ang:?}");
 }
+
+/// The model `reproduce` plans pick-obstacle with: invariant to shifting
+/// the gripper and the block together along x and along y.
+#[test]
+fn invariant_pick_model_keeps_the_physics_and_drops_the_start_goal_relations() {
+    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
+    let plain = TrainSettings {
+        invariances: Vec::new(),
+        null_rule: modeplan::learn::NullRule::Relative,
+        ..experiments::pick_train_settings()
+    };
+    let p = experiments::train(&set, &plain).unwrap().model;
+    let inv = experiments::train(&set, &experiments::pick_train_settings())
+        .unwrap()
+        .model;
+    // Every learned row is unchanged by the shifts (in raw units: the
+    // weights of a group's features at t and t+1 sum to zero).
+    for (j, m) in inv.modes.iter().enumerate() {
+        for (r, w) in m.w.iter().enumerate() {
+            for g in [[0, 3], [1, 4]] {
+                let s: f64 = g.iter().map(|&i| w[i] + w[7 + i]).sum();
+                let n = w.iter().map(|v| v * v).sum::<f64>().sqrt();
+                assert!(
+                    s.abs() < 1e-9 * n,
+                    "mode {j} row {r} moves with the shift {g:?}: {s}"
+                );
+            }
+        }
+    }
+    // The approach and return modes (straight legs from and to the start,
+    // 5 demonstrations) lose relations that tie the start to the goal; the
+    // released block's settling relations (1e-4 of the scale) are kept.
+    let counts = |m: &modeplan::learn::ModeModel| m.modes.iter().map(|c| c.w.len()).collect::<Vec<_>>();
+    eprintln!(
+        "rows per mode: plain {:?}, invariant {:?}",
+        counts(&p),
+        counts(&inv)
+    );
+    assert!(inv.modes[0].w.len() < p.modes[0].w.len());
+    assert!(inv.modes[4].w.len() < p.modes[4].w.len());
+    assert!(inv.modes[3].w.len() > p.modes[3].w.len());
+    // The grasp: the carried block moves with the gripper.
+    let truth: Vec<Vec<f64>> = (0..3)
+        .map(|a| {
+            let mut r = vec![0.0; 14];
+            r[a] = 1.0;
+            r[3 + a] = -1.0;
+            r[7 + a] = -1.0;
+            r[10 + a] = 1.0;
+            r
+        })
+        .collect();
+    let ang = principal_angles(&truth, &inv.modes[2].w);
+    assert!(ang.iter().all(|a| a.to_degrees() < 5.0), "{ang:?}");
+    // A bad group is refused.
+    let bad = TrainSettings {
+        invariances: vec![vec![0, 9]],
+        ..experiments::pick_train_settings()
+    };
+    let e = experiments::train(&set, &bad).unwrap_err().to_string();
+    assert!(e.contains("invariances[0]"), "{e}");
+}

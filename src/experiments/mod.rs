@@ -281,10 +281,16 @@ pub struct TrainedModels {
 }
 
 /// How the Pick model is trained: compatible with the demonstrated segment
-/// lengths [`plan_settings`] plans pick-obstacle with.
+/// lengths [`plan_settings`] plans pick-obstacle with; invariant to shifting
+/// the gripper and the block together along `x` and along `y` (a flat
+/// table: this removes the relations that only tie each demonstration's
+/// start to its own goal); the constraint counts read at the spectra's gaps
+/// (which keeps the released block's settling relations).
 pub fn pick_train_settings() -> TrainSettings {
     TrainSettings {
         segment_lengths: SegmentLengths::Demonstrated,
+        invariances: vec![vec![0, 3], vec![1, 4]],
+        null_rule: crate::learn::NullRule::Gap,
         ..TrainSettings::default()
     }
 }

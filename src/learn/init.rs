@@ -12,6 +12,14 @@
 //! least one constraint is kept. Fixed constraints are excluded from the
 //! candidates by appending them, scaled far above the data, to the stacked
 //! pairs. The spectrum is saved with the model, so the choice can be checked.
+//!
+//! That is [`NullRule::Relative`], the default. [`NullRule::Gap`] instead
+//! cuts the spectrum at its last clear gap (consecutive values at least
+//! [`NULL_GAP`] apart) below [`NULL_MAX_REL`] of the largest value, so it
+//! also keeps relations the data obeys only to, say, `1e-5` of its scale
+//! (a released block settling on the table) when nothing lies between them
+//! and the data's own directions; it falls back to the relative rule when
+//! the spectrum has no such gap.
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -19,6 +27,20 @@ use crate::dense::{norm, svd_right};
 
 /// Relative size below which a singular value counts as zero.
 pub const NULL_REL: f64 = 1e-5;
+/// [`NullRule::Gap`]: relative size above which a value never counts as zero.
+pub const NULL_MAX_REL: f64 = 1e-3;
+/// [`NullRule::Gap`]: ratio between consecutive singular values that counts as a gap.
+pub const NULL_GAP: f64 = 1e3;
+
+/// How the number of constraints is read off a mode's spectrum (see the module docs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum NullRule {
+    /// The values below [`NULL_REL`] of the largest.
+    #[default]
+    Relative,
+    /// Up to the last gap of [`NULL_GAP`] below [`NULL_MAX_REL`] of the largest.
+    Gap,
+}
 
 /// Singular values (ascending) and matching right singular vectors of the
 /// stacked pairs, with the fixed rows pushed to the top of the spectrum.
@@ -37,17 +59,22 @@ pub fn spectrum(pairs: &[Vec<f64>], fixed: &[Vec<f64>], n: usize) -> (Vec<f64>, 
 }
 
 /// The number of constraints the spectrum supports (see the module docs).
-pub fn choose_count(ascending: &[f64], fixed: usize) -> usize {
+pub fn choose_count(ascending: &[f64], fixed: usize, rule: NullRule) -> usize {
     let n = ascending.len().saturating_sub(fixed);
     if n == 0 {
         return 1;
     }
-    let top = ascending[n - 1];
-    ascending[..n]
-        .iter()
-        .filter(|&&s| s < NULL_REL * top)
-        .count()
-        .clamp(1, n.max(1))
+    let s = &ascending[..n];
+    let top = s[n - 1];
+    let relative = || s.iter().filter(|&&v| v < NULL_REL * top).count();
+    let count = match rule {
+        NullRule::Relative => relative(),
+        NullRule::Gap => (1..n)
+            .rev()
+            .find(|&c| s[c - 1] < NULL_MAX_REL * top && s[c] >= NULL_GAP * s[c - 1].max(f64::MIN_POSITIVE))
+            .unwrap_or_else(relative),
+    };
+    count.clamp(1, n.max(1))
 }
 
 /// `c` random unit rows of length `n`.
@@ -71,12 +98,28 @@ mod tests {
 
     #[test]
     fn gap_picks_the_null_space_dimension() {
-        assert_eq!(choose_count(&[1e-14, 2e-14, 3e-14, 0.4, 0.9, 1.0], 0), 3);
+        let r = NullRule::Relative;
+        assert_eq!(choose_count(&[1e-14, 2e-14, 3e-14, 0.4, 0.9, 1.0], 0, r), 3);
         // Contact jitter (1e-7 relative) still counts as zero; 1e-3 does not.
-        assert_eq!(choose_count(&[1e-15, 3e-7, 4e-7, 2e-6, 2e-3, 0.5, 25.0], 0), 4);
-        assert_eq!(choose_count(&[0.3, 0.5, 1.0], 0), 1);
+        assert_eq!(choose_count(&[1e-15, 3e-7, 4e-7, 2e-6, 2e-3, 0.5, 25.0], 0, r), 4);
+        assert_eq!(choose_count(&[0.3, 0.5, 1.0], 0, r), 1);
         // Fixed rows at the top are ignored.
-        assert_eq!(choose_count(&[1e-12, 0.5, 1.0, 1e6], 1), 1);
+        assert_eq!(choose_count(&[1e-12, 0.5, 1.0, 1e6], 1, r), 1);
+    }
+
+    #[test]
+    fn gap_rule_cuts_at_the_last_clear_gap() {
+        let g = NullRule::Gap;
+        // A released block settling (1e-4..3e-4 of a top of 10) sits between
+        // two gaps: the relative rule stops below it, the gap rule above.
+        let s = [1e-17, 4e-16, 7e-7, 1e-4, 2e-4, 3e-4, 0.7, 1.0, 7.0, 10.0];
+        assert_eq!(choose_count(&s, 0, NullRule::Relative), 3);
+        assert_eq!(choose_count(&s, 0, g), 6);
+        // A value of 1e-2 of a top of 30 is above NULL_MAX_REL: never a row.
+        assert_eq!(choose_count(&[1e-15, 2e-15, 1e-2, 4e-2, 1.0, 30.0], 0, g), 2);
+        // Small gaps only (ratios under 1e3): the relative rule decides.
+        assert_eq!(choose_count(&[1e-7, 1e-5, 1e-3, 0.1, 1.0], 0, g), 1);
+        assert_eq!(choose_count(&[0.3, 0.5, 1.0], 0, g), 1);
     }
 
     #[test]
@@ -90,7 +133,7 @@ mod tests {
         }
         let (s, v) = spectrum(&pairs, &[], 4);
         assert!(s[0] < 1e-12 * s[3], "{s:?}");
-        assert_eq!(choose_count(&s, 0), 1);
+        assert_eq!(choose_count(&s, 0, NullRule::Relative), 1);
         let w = &v[0];
         let ratio = w[0] / w[2];
         assert!(

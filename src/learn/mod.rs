@@ -8,6 +8,7 @@ pub mod model;
 pub mod qp;
 mod train;
 
+pub use init::NullRule;
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 pub use train::{reconstruct, reconstruct_with, train, Init, TrainOutcome, TrainSettings};
 

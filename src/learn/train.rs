@@ -2,7 +2,7 @@
 //! constraint rows, rows kept at unit norm, best model kept, early stop.
 use rayon::prelude::*;
 
-use super::init::{choose_count, random_rows, spectrum};
+use super::init::{choose_count, random_rows, spectrum, NullRule};
 use super::model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 use super::qp::{solve_equality, unit_scaled_rows, Segment, TrajectoryQp, CONSTRAINT_WEIGHT};
 use super::LearnError;
@@ -49,6 +49,15 @@ pub struct TrainSettings {
     /// keep a mode from re-planning its own demonstrated segments with the
     /// segment lengths the planner will use ([`Self::segment_lengths`]).
     pub plan_compatible: bool,
+    /// Groups of features the task is unchanged by shifting together (e.g.
+    /// the gripper's and the block's `x` on a flat table): no learned
+    /// relation may change when all features of a group move by the same
+    /// amount. With few demonstrations this removes the relations that
+    /// only tie each demonstration's start to its own goal (the paper's
+    /// footnote 2). Default: none.
+    pub invariances: Vec<Vec<usize>>,
+    /// How each mode's number of constraints is read off its spectrum.
+    pub null_rule: NullRule,
     /// The planner's segment lengths the model is made compatible with
     /// (default: equal, the planner's default).
     pub segment_lengths: crate::traj::SegmentLengths,
@@ -75,6 +84,8 @@ impl Default for TrainSettings {
             constraint_weight: Some(CONSTRAINT_WEIGHT),
             plan_compatible: true,
             segment_lengths: crate::traj::SegmentLengths::Equal,
+            invariances: Vec::new(),
+            null_rule: NullRule::Relative,
             boundary_rows: true,
         }
     }
@@ -328,7 +339,24 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         })
         .collect();
     let fixed: Vec<Vec<Vec<f64>>> = settings.fixed.iter().map(|f| f.w.clone()).collect();
-    let fixed_scaled: Vec<Vec<f64>> = fixed.iter().flat_map(|w| scale_rows(w, &scales)).collect();
+    let mut fixed_scaled: Vec<Vec<f64>> = fixed.iter().flat_map(|w| scale_rows(w, &scales)).collect();
+    // Invariances: shifting a group of features together (a gripper and a
+    // block along x) must not change any learned relation, so the shift
+    // directions are kept out of the candidates, as the fixed rows are.
+    for (g, group) in settings.invariances.iter().enumerate() {
+        if group.is_empty() || group.iter().any(|&i| i >= k) {
+            return Err(LearnError::Invalid(format!(
+                "invariances[{g}]: needs at least one feature index, each below k = {k}"
+            )));
+        }
+        let mut d = vec![0.0; 2 * k];
+        for &i in group {
+            // A shift by delta in raw units is delta / scale in scaled space.
+            d[i] = 1.0 / scales[i];
+            d[k + i] = 1.0 / scales[i];
+        }
+        fixed_scaled.push(d);
+    }
     // Initial constraints per mode, in scaled space.
     let mut w_s: Vec<Vec<Vec<f64>>> = Vec::with_capacity(m);
     let mut boundary: Vec<Option<Vec<Vec<f64>>>> = Vec::with_capacity(m);
@@ -354,7 +382,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         boundary.push(if with_boundary {
             let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();
             let (s, v) = spectrum(&all, &fixed_scaled, 2 * k);
-            let c = choose_count(&s, fixed_scaled.len()).min(2 * k);
+            let c = choose_count(&s, fixed_scaled.len(), settings.null_rule).min(2 * k);
             Some(unscale(&v[..c], &scales))
         } else {
             None
@@ -370,7 +398,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         let (s, v) = spectrum(&pairs, &fixed_scaled, 2 * k);
         let c = settings
             .constraints_per_mode
-            .unwrap_or_else(|| choose_count(&s, fixed_scaled.len()))
+            .unwrap_or_else(|| choose_count(&s, fixed_scaled.len(), settings.null_rule))
             .min(2 * k);
         let rows = match settings.init {
             Init::DataDriven => v[..c].to_vec(),

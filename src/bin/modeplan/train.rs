@@ -33,12 +33,48 @@ pub struct Args {
     /// Give continuity p_{t+1} = p_t + v_t (for every `x`/`vx` feature pair) as a fixed constraint.
     #[arg(long)]
     fixed_continuity: bool,
+    /// Features the task is unchanged by shifting together, comma-separated
+    /// names (e.g. `grip_x,block_x`); repeat for several groups.
+    #[arg(long = "invariant", value_name = "FEATURES")]
+    invariants: Vec<String>,
+    /// How the number of constraints is read off each mode's spectrum.
+    #[arg(long, value_enum, default_value_t = NullRuleArg::Relative)]
+    null_rule: NullRuleArg,
     /// The planner's segment lengths the model is made compatible with.
     #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
     segment_lengths: SegmentLengthsArg,
     /// Output model file, `-` for standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     output: PathBuf,
+}
+
+/// `--null-rule`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum NullRuleArg {
+    /// Singular values below 1e-5 of the largest.
+    Relative,
+    /// Up to the spectrum's last clear gap below 1e-3 of the largest.
+    Gap,
+}
+
+/// Feature indices of each `--invariant` group.
+fn invariant_groups(groups: &[String], features: &[String]) -> Result<Vec<Vec<usize>>, CliError> {
+    groups
+        .iter()
+        .map(|g| {
+            g.split(',')
+                .map(|name| {
+                    let name = name.trim();
+                    features.iter().position(|f| f == name).ok_or_else(|| {
+                        CliError::msg(format!(
+                            "--invariant: unknown feature `{name}` (the demonstrations have {})",
+                            features.join(", ")
+                        ))
+                    })
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Trains a model and writes it.
@@ -80,6 +116,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
         fixed,
         progress: true,
         segment_lengths: args.segment_lengths.into(),
+        invariances: invariant_groups(&args.invariants, &set.features)?,
+        null_rule: match args.null_rule {
+            NullRuleArg::Relative => learn::NullRule::Relative,
+            NullRuleArg::Gap => learn::NullRule::Gap,
+        },
         ..TrainSettings::default()
     };
     let out = learn::train(&set, &settings).map_err(CliError::msg)?;
