@@ -5,6 +5,21 @@ use modeplan::dense::principal_angles;
 use modeplan::experiments;
 use modeplan::learn::{reconstruct, TrainSettings};
 
+/// `(b_{t+1} - b_t) - (g_{t+1} - g_t) = 0` on each axis: the carried block
+/// moves with the gripper.
+fn carry_relation() -> Vec<Vec<f64>> {
+    (0..3)
+        .map(|a| {
+            let mut r = vec![0.0; 14];
+            r[a] = 1.0;
+            r[3 + a] = -1.0;
+            r[7 + a] = -1.0;
+            r[10 + a] = 1.0;
+            r
+        })
+        .collect()
+}
+
 #[test]
 fn pick_learns_five_modes_and_the_grasp() {
     let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
@@ -37,16 +52,7 @@ fn pick_learns_five_modes_and_the_grasp() {
     // Carry (mode 2): the block's displacement equals the gripper's,
     // (b_{t+1} - b_t) - (g_{t+1} - g_t) = 0 on each axis, lies in the
     // learned rows' span.
-    let truth: Vec<Vec<f64>> = (0..3)
-        .map(|a| {
-            let mut r = vec![0.0; 14];
-            r[a] = 1.0;
-            r[3 + a] = -1.0;
-            r[7 + a] = -1.0;
-            r[10 + a] = 1.0;
-            r
-        })
-        .collect();
+    let truth = carry_relation();
     let w = &m.modes[2].w;
     // Angles between the truth and its projection on the learned span.
     let ang: Vec<f64> = principal_angles(&truth, w)
@@ -97,16 +103,7 @@ fn invariant_pick_model_keeps_the_physics_and_drops_the_start_goal_relations() {
     assert!(inv.modes[4].w.len() < p.modes[4].w.len());
     assert!(inv.modes[3].w.len() > p.modes[3].w.len());
     // The grasp: the carried block moves with the gripper.
-    let truth: Vec<Vec<f64>> = (0..3)
-        .map(|a| {
-            let mut r = vec![0.0; 14];
-            r[a] = 1.0;
-            r[3 + a] = -1.0;
-            r[7 + a] = -1.0;
-            r[10 + a] = 1.0;
-            r
-        })
-        .collect();
+    let truth = carry_relation();
     let ang = principal_angles(&truth, &inv.modes[2].w);
     assert!(ang.iter().all(|a| a.to_degrees() < 5.0), "{ang:?}");
     // A bad group is refused.
