@@ -215,11 +215,12 @@ pub fn plan_settings(task: Task) -> PlanSettings {
         s.obstacle_form = ObstacleForm::Disjunctive;
         // Bounds a trial's breadth-first search, the same on every machine:
         // the 64 sequences of depth 1 and 2 over the 8 lifted modes, each
-        // branch and bound stopped after 20 nodes. (The expert's 4-mode
-        // sequence is near node 1500 in breadth-first order; reaching it
-        // takes minutes per trial with the big-M form, see the README.)
+        // branch and bound stopped after 10 nodes (20 gave the same plans on
+        // the seeds checked, at twice the time). The expert's 4-mode
+        // sequence is node 2025 in breadth-first order; reaching it takes
+        // minutes per trial with the big-M form, see the README.
         s.node_budget = Some(64);
-        s.solver.node_limit = 20;
+        s.solver.node_limit = 10;
     }
     s
 }
