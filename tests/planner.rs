@@ -177,3 +177,60 @@ fn demonstrated_segment_lengths_follow_the_modes_durations() {
     let p = plan(&[m], &problem(1.0, seq), &PlanSettings::default()).unwrap();
     assert_eq!(p.switch_times, vec![10]);
 }
+
+#[test]
+fn moves_between_steps_do_not_cut_through_obstacles() {
+    use modeplan::io::problem::Obstacle;
+    // A free 2-D point: p_{t+1} = p_t + v_t on both axes.
+    let k = 4;
+    let cont = |a: usize| {
+        let mut r = vec![0.0; 2 * k];
+        r[a] = 1.0;
+        r[a + 2] = 1.0;
+        r[k + a] = -1.0;
+        r
+    };
+    let m = ModeModel::from_rows(
+        vec!["x".into(), "y".into(), "vx".into(), "vy".into()],
+        vec![("free".into(), vec![cont(0), cont(1)])],
+        Some(CostSpec {
+            squared: vec![2, 3],
+            differences: vec![],
+        }),
+    );
+    m.validate().unwrap();
+    // From (0, 0) to (2, 0) in 4 steps past a thin wall at x = 1: the
+    // straight line puts no step inside the wall (x = 2/3, 4/3), but the
+    // move between them crosses it. (The wall is off-centre: at its very
+    // centre the linearised obstacle constraint has no direction.)
+    let wall = Obstacle::Box {
+        features: vec![0, 1],
+        center: vec![1.0, 0.1],
+        half_extents: vec![0.05, 0.5],
+    };
+    let problem = PlanningProblem {
+        format: PROBLEM_FORMAT.into(),
+        horizon: 4,
+        initial: vec![0.0; 4],
+        goals: vec![Goal::Point {
+            t: -1,
+            features: vec![0, 1],
+            value: vec![2.0, 0.0],
+        }],
+        obstacles: vec![wall],
+        search: Search::Sequence { sequence: vec![0] },
+        cost: None,
+    };
+    let p = plan(&[m], &problem, &PlanSettings::default()).unwrap();
+    let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.05 - 1e-6 || (y - 0.1).abs() >= 0.5 - 1e-6;
+    for w in p.states.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        assert!(outside(b[0], b[1]), "a step inside the wall: {:?}", p.states);
+        let (mx, my) = (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]));
+        assert!(outside(mx, my), "a move through the wall: {:?}", p.states);
+    }
+    // That is all the planner promises: a move longer than the obstacle is
+    // thick can still pass it with both its ends and its midpoint outside
+    // (here the cheapest plan jumps from x = 0 to x = 1.07 in one step;
+    // see the README).
+}

@@ -87,6 +87,37 @@ fn err(field: String, reason: impl Into<String>) -> FormatError {
 }
 
 impl ModeModel {
+    /// A hand-written model: named modes of rows (`2k` numbers each), the
+    /// training sequence `0, 1, ...`, no fixed constraints, the given cost;
+    /// no scales, spectra, boundary rows or durations. Check it with
+    /// [`ModeModel::validate`].
+    pub fn from_rows(
+        features: Vec<String>,
+        modes: Vec<(String, Vec<Vec<f64>>)>,
+        cost: Option<CostSpec>,
+    ) -> ModeModel {
+        let n = modes.len();
+        ModeModel {
+            format: MODEL_FORMAT.to_string(),
+            features,
+            modes: modes
+                .into_iter()
+                .map(|(name, w)| ModeConstraints {
+                    name,
+                    w,
+                    spectrum: None,
+                    boundary: None,
+                    duration: None,
+                })
+                .collect(),
+            fixed: Vec::new(),
+            mode_sequence: (0..n).collect(),
+            cost,
+            scales: None,
+            training: None,
+        }
+    }
+
     /// Number of features `k`.
     pub fn k(&self) -> usize {
         self.features.len()

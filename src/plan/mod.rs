@@ -271,6 +271,13 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
     Ok(k)
 }
 
+/// The state at a point of a row-major trajectory (a step, or the mean of
+/// two consecutive steps).
+fn row(x: &[f64], k: usize, at: traj::Along) -> Vec<f64> {
+    let all: Vec<usize> = (0..k).collect();
+    at.point(x, k, &all).unwrap_or_else(|| vec![f64::NAN; k])
+}
+
 fn inside(o: &Obstacle, x: &[f64]) -> bool {
     match o {
         Obstacle::Box {
@@ -372,11 +379,15 @@ impl Context<'_> {
         };
         // Obstacles are added lazily: solve without them, then impose each
         // obstacle at the steps (and their neighbours) whose point lies inside
-        // it, warm-starting from the last trajectory, until no step is inside
+        // it, and at the midpoints of consecutive steps that lie inside it (a
+        // straight move between two clear steps can cut through an obstacle),
+        // warm-starting from the last trajectory, until no point is inside
         // any obstacle (at most `MAX_OBSTACLE_ROUNDS` rounds).
         let base = p.clone();
         let mut sol = solve(&p, None)?;
-        let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; self.problem.obstacles.len()];
+        let n_obs = self.problem.obstacles.len();
+        let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
+        let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
         // Obstacles only add constraints: a node whose obstacle-free
         // solution already fails its modes (or has no usable point) is
         // not worth the non-convex rounds.
@@ -390,13 +401,18 @@ impl Context<'_> {
             let mut added = false;
             for (o, obs) in self.problem.obstacles.iter().enumerate() {
                 for t in 1..l.steps {
-                    let x_t = &sol.x[t * l.features..(t + 1) * l.features];
-                    if inside(obs, x_t) {
+                    if inside(obs, &row(&sol.x, l.features, traj::Along::Step(t))) {
                         let (lo, hi) = (t.saturating_sub(1).max(1), (t + 2).min(l.steps));
                         for a in &mut active[o][lo..hi] {
                             added |= !*a;
                             *a = true;
                         }
+                    }
+                }
+                for (t, a) in active_mid[o].iter_mut().enumerate().take(l.steps - 1) {
+                    if inside(obs, &row(&sol.x, l.features, traj::Along::Midpoint(t))) {
+                        added |= !*a;
+                        *a = true;
                     }
                 }
             }
@@ -405,13 +421,21 @@ impl Context<'_> {
             }
             p = base.clone();
             for (o, obs) in self.problem.obstacles.iter().enumerate() {
-                for t in (1..l.steps).filter(|&t| active[o][t]) {
+                let points = (1..l.steps)
+                    .filter(|&t| active[o][t])
+                    .map(traj::Along::Step)
+                    .chain(
+                        (0..l.steps - 1)
+                            .filter(|&t| active_mid[o][t])
+                            .map(traj::Along::Midpoint),
+                    );
+                for at in points {
                     match self.settings.obstacle_form {
                         ObstacleForm::Nonconvex => {
-                            traj::add_obstacle_nonconvex(&mut p, &l, obs, t..t + 1)?;
+                            traj::add_obstacle_nonconvex_at(&mut p, &l, obs, at)?;
                         }
                         ObstacleForm::Disjunctive => {
-                            traj::add_obstacle_bigm(&mut p, &l, obs, t..t + 1)?;
+                            traj::add_obstacle_bigm_at(&mut p, &l, obs, at)?;
                         }
                     }
                 }
@@ -425,11 +449,12 @@ impl Context<'_> {
                 });
             sol = solve(&p, warm.as_ref())?;
         }
-        let clear =
-            sol.x.len() >= l.len()
-                && self.problem.obstacles.iter().all(|obs| {
-                    (1..l.steps).all(|t| !inside(obs, &sol.x[t * l.features..(t + 1) * l.features]))
-                });
+        let clear = sol.x.len() >= l.len()
+            && self.problem.obstacles.iter().all(|obs| {
+                (1..l.steps).all(|t| !inside(obs, &row(&sol.x, l.features, traj::Along::Step(t))))
+                    && (0..l.steps - 1)
+                        .all(|t| !inside(obs, &row(&sol.x, l.features, traj::Along::Midpoint(t))))
+            });
         // A node is feasible when the solver returns a point that meets every
         // constraint: an optimum, or the incumbent / last iterate of a solve
         // stopped by a limit (the plan's status then says which).

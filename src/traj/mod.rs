@@ -13,7 +13,10 @@ use crate::io::demos::{CostSpec, Goal};
 use crate::ir::{LinId, Problem};
 
 mod obstacles;
-pub use obstacles::{add_obstacle_bigm, add_obstacle_nonconvex, ObstacleError};
+pub use obstacles::{
+    add_obstacle_bigm, add_obstacle_bigm_at, add_obstacle_nonconvex, add_obstacle_nonconvex_at, Along,
+    ObstacleError,
+};
 
 /// Why a trajectory term could not be added.
 #[derive(Debug, Clone, PartialEq, Error)]

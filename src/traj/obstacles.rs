@@ -10,9 +10,10 @@
 //!   point lies beyond that face, and at least one `z` is 1); a sphere by its
 //!   bounding box (conservative near the corners).
 //!
-//! Constraints hold at the steps only: a straight move between two steps
-//! can cut a corner, so callers inflate obstacles by the step length they
-//! allow when that matters.
+//! Each constraint holds at one point of the trajectory ([`Along`]): a step,
+//! or the midpoint of two consecutive steps (a straight move between two
+//! clear steps can still cut through an obstacle; the planner checks the
+//! midpoints too).
 use thiserror::Error;
 
 use super::{Layout, TrajError};
@@ -81,6 +82,60 @@ fn shape(layout: &Layout, o: &Obstacle) -> Result<Shape, ObstacleError> {
     })
 }
 
+/// Where on the trajectory an obstacle constraint holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Along {
+    /// The point of step `t`.
+    Step(usize),
+    /// The midpoint of steps `t` and `t + 1` (a straight move between two
+    /// steps can cut through an obstacle both steps are clear of).
+    Midpoint(usize),
+}
+
+impl Along {
+    fn check(self, layout: &Layout) -> Result<(), ObstacleError> {
+        let last = match self {
+            Along::Step(t) => t,
+            Along::Midpoint(t) => t + 1,
+        };
+        if last >= layout.steps {
+            return Err(TrajError::StepOutOfRange {
+                what: "obstacle steps",
+                t: last as i64,
+                steps: layout.steps,
+            }
+            .into());
+        }
+        Ok(())
+    }
+
+    /// The point's coordinate for feature `f`, as an affine expression.
+    fn coordinate(self, layout: &Layout, f: usize) -> LinExpr {
+        let mut e = LinExpr::new();
+        match self {
+            Along::Step(t) => {
+                e.add_term(VarId(layout.index(t, f)), 1.0);
+            }
+            Along::Midpoint(t) => {
+                e.add_term(VarId(layout.index(t, f)), 0.5);
+                e.add_term(VarId(layout.index(t + 1, f)), 0.5);
+            }
+        }
+        e
+    }
+
+    /// The point's coordinates for `features` in a row-major trajectory.
+    pub fn point(self, x: &[f64], k: usize, features: &[usize]) -> Option<Vec<f64>> {
+        features
+            .iter()
+            .map(|&f| match self {
+                Along::Step(t) => x.get(t * k + f).copied(),
+                Along::Midpoint(t) => Some(0.5 * (x.get(t * k + f)? + x.get((t + 1) * k + f)?)),
+            })
+            .collect()
+    }
+}
+
 /// Adds the non-convex quadratic form of `o` at every step in `steps`.
 pub fn add_obstacle_nonconvex(
     p: &mut Problem,
@@ -88,40 +143,37 @@ pub fn add_obstacle_nonconvex(
     o: &Obstacle,
     steps: std::ops::Range<usize>,
 ) -> Result<Vec<QuadId>, ObstacleError> {
+    steps
+        .map(|t| add_obstacle_nonconvex_at(p, layout, o, Along::Step(t)))
+        .collect()
+}
+
+/// Adds the non-convex quadratic form of `o` at one point of the trajectory.
+pub fn add_obstacle_nonconvex_at(
+    p: &mut Problem,
+    layout: &Layout,
+    o: &Obstacle,
+    at: Along,
+) -> Result<QuadId, ObstacleError> {
     let s = shape(layout, o)?;
-    if steps.end > layout.steps {
-        return Err(TrajError::StepOutOfRange {
-            what: "obstacle steps",
-            t: steps.end as i64,
-            steps: layout.steps,
-        }
-        .into());
-    }
-    let d = s.features.len() as f64;
-    let mut ids = Vec::new();
-    for t in steps {
-        // -sum w_i (x_i - c_i)^2 <= -rhs with w_i = 1 (sphere) or 1/h_i^2 (box).
-        let mut e = QuadExpr::new();
-        let mut konst = 0.0;
-        for (j, &f) in s.features.iter().enumerate() {
-            let v = VarId(layout.index(t, f));
-            let w = if s.sphere.is_some() {
-                1.0
-            } else {
-                1.0 / (s.half[j] * s.half[j])
-            };
-            let c = s.center[j];
-            e.add_quad(v, v, -w);
-            e.linear.add_term(v, 2.0 * w * c);
-            konst -= w * c * c;
-        }
-        let rhs = match s.sphere {
-            Some(r) => r * r,
-            None => d,
+    at.check(layout)?;
+    // -sum w_i (x_i - c_i)^2 <= -rhs with w_i = 1 (sphere) or 1/h_i^2 (box).
+    let mut e = QuadExpr::new();
+    for (j, &f) in s.features.iter().enumerate() {
+        let w = if s.sphere.is_some() {
+            1.0
+        } else {
+            1.0 / (s.half[j] * s.half[j])
         };
-        ids.push(p.add_quadratic_constraint(&e, -rhs - konst));
+        let mut d = at.coordinate(layout, f);
+        d.constant -= s.center[j];
+        e.add_square(&d, -w);
     }
-    Ok(ids)
+    let rhs = match s.sphere {
+        Some(r) => r * r,
+        None => s.features.len() as f64,
+    };
+    Ok(p.add_quadratic_constraint(&e, -rhs))
 }
 
 /// Adds the big-M (indicator) disjunctive form of `o` at every step in `steps`.
@@ -132,32 +184,38 @@ pub fn add_obstacle_bigm(
     o: &Obstacle,
     steps: std::ops::Range<usize>,
 ) -> Result<(Vec<VarId>, Vec<LinId>), ObstacleError> {
-    let s = shape(layout, o)?;
-    if steps.end > layout.steps {
-        return Err(TrajError::StepOutOfRange {
-            what: "obstacle steps",
-            t: steps.end as i64,
-            steps: layout.steps,
-        }
-        .into());
-    }
     let mut zs = Vec::new();
     let mut rows = Vec::new();
     for t in steps {
-        let mut any = LinExpr::new();
-        for (j, &f) in s.features.iter().enumerate() {
-            let v = VarId(layout.index(t, f));
-            let (c, h) = (s.center[j], s.half[j]);
-            let lo = p.add_binary("");
-            p.add_indicator(lo, true, LinExpr::from(v).le(c - h));
-            let hi = p.add_binary("");
-            p.add_indicator(hi, true, LinExpr::from(v).ge(c + h));
-            any += lo;
-            any += hi;
-            zs.push(lo);
-            zs.push(hi);
-        }
-        rows.push(p.add_constraint(any.ge(1.0)));
+        let (z, r) = add_obstacle_bigm_at(p, layout, o, Along::Step(t))?;
+        zs.extend(z);
+        rows.push(r);
     }
     Ok((zs, rows))
+}
+
+/// Adds the disjunctive form of `o` at one point: one binary per face
+/// (`2 d`), and the row that makes at least one of them 1.
+pub fn add_obstacle_bigm_at(
+    p: &mut Problem,
+    layout: &Layout,
+    o: &Obstacle,
+    at: Along,
+) -> Result<(Vec<VarId>, LinId), ObstacleError> {
+    let s = shape(layout, o)?;
+    at.check(layout)?;
+    let mut zs = Vec::new();
+    let mut any = LinExpr::new();
+    for (j, &f) in s.features.iter().enumerate() {
+        let (c, h) = (s.center[j], s.half[j]);
+        let lo = p.add_binary("");
+        p.add_indicator(lo, true, at.coordinate(layout, f).le(c - h));
+        let hi = p.add_binary("");
+        p.add_indicator(hi, true, at.coordinate(layout, f).ge(c + h));
+        any += lo;
+        any += hi;
+        zs.push(lo);
+        zs.push(hi);
+    }
+    Ok((zs, p.add_constraint(any.ge(1.0))))
 }
