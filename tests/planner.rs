@@ -178,6 +178,8 @@ fn demonstrated_segment_lengths_follow_the_modes_durations() {
     assert_eq!(p.switch_times, vec![10]);
 }
 
+/// Obstacles make the node non-convex: SQP, which needs a convex backend.
+#[cfg(feature = "clarabel")]
 #[test]
 fn moves_between_steps_do_not_cut_through_obstacles() {
     use modeplan::io::problem::Obstacle;
