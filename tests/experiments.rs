@@ -58,6 +58,14 @@ fn eval_and_reproduce_reject_bad_arguments_with_one_line() {
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.json");
     std::fs::write(&bad, "{ not json").unwrap();
+    // A valid Pick model from before durations were recorded.
+    let old = dir.join("old_pick.json");
+    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
+    let mut m = experiments::train(&set, &experiments::pick_train_settings())
+        .unwrap()
+        .model;
+    m.modes.iter_mut().for_each(|c| c.duration = None);
+    std::fs::write(&old, m.to_json()).unwrap();
     let cases: Vec<Vec<String>> = vec![
         vec![
             "eval".into(),
@@ -88,6 +96,15 @@ fn eval_and_reproduce_reject_bad_arguments_with_one_line() {
             "/nonexistent/m.json".into(),
         ],
         vec!["reproduce".into(), "--trials".into(), "0".into()],
+        vec![
+            "eval".into(),
+            "--task".into(),
+            "pick-obstacle".into(),
+            "--model".into(),
+            old.display().to_string(),
+            "--trials".into(),
+            "2".into(),
+        ],
     ];
     for c in cases {
         let args: Vec<&str> = c.iter().map(String::as_str).collect();
