@@ -203,11 +203,11 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
     m.validate().unwrap();
     // From (0, 0) to (2, 0) in 4 steps past a thin wall at x = 1: the
     // straight line puts no step inside the wall (x = 2/3, 4/3), but the
-    // move between them crosses it. (The wall is off-centre: at its very
-    // centre the linearised obstacle constraint has no direction.)
+    // move between them crosses it, right through the wall's centre (where
+    // the obstacle constraint has no gradient).
     let wall = Obstacle::Box {
         features: vec![0, 1],
-        center: vec![1.0, 0.1],
+        center: vec![1.0, 0.0],
         half_extents: vec![0.05, 0.5],
     };
     let problem = PlanningProblem {
@@ -224,7 +224,7 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
         cost: None,
     };
     let p = plan(&[m], &problem, &PlanSettings::default()).unwrap();
-    let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.05 - 1e-6 || (y - 0.1).abs() >= 0.5 - 1e-6;
+    let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.05 - 1e-6 || y.abs() >= 0.5 - 1e-6;
     for w in p.states.windows(2) {
         let (a, b) = (&w[0], &w[1]);
         assert!(outside(b[0], b[1]), "a step inside the wall: {:?}", p.states);
@@ -233,6 +233,5 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
     }
     // That is all the planner promises: a move longer than the obstacle is
     // thick can still pass it with both its ends and its midpoint outside
-    // (here the cheapest plan jumps from x = 0 to x = 1.07 in one step;
-    // see the README).
+    // (see the README).
 }

@@ -271,6 +271,47 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
     Ok(k)
 }
 
+/// At an obstacle's centre its non-convex constraint has no gradient, and
+/// SQP cannot tell which way out (a straight move through the middle of a
+/// symmetric scene stops there as locally infeasible). A warm-start point
+/// within a thousandth of the extents of the centre is moved a tenth of the
+/// way out along the obstacle's shortest axis (on the side it already
+/// leans to).
+fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
+    let (features, center, half): (&[usize], &[f64], Vec<f64>) = match o {
+        Obstacle::Box {
+            features,
+            center,
+            half_extents,
+        } => (features, center, half_extents.clone()),
+        Obstacle::Sphere {
+            features,
+            center,
+            radius,
+        } => (features, center, vec![*radius; features.len()]),
+    };
+    let Some(p) = at.point(x, k, features) else {
+        return;
+    };
+    let at_centre = p
+        .iter()
+        .zip(center.iter().zip(&half))
+        .all(|(v, (c, h))| (v - c).abs() <= 1e-3 * h);
+    let axis = (0..half.len()).min_by(|&a, &b| half[a].total_cmp(&half[b]));
+    if let (true, Some(j)) = (at_centre, axis) {
+        let side = if p[j] < center[j] { -1.0 } else { 1.0 };
+        let steps = match at {
+            traj::Along::Step(t) => t..t + 1,
+            traj::Along::Midpoint(t) => t..t + 2,
+        };
+        for t in steps {
+            if let Some(v) = x.get_mut(t * k + features[j]) {
+                *v += side * 0.1 * half[j];
+            }
+        }
+    }
+}
+
 /// The state at a point of a row-major trajectory (a step, or the mean of
 /// two consecutive steps).
 fn row(x: &[f64], k: usize, at: traj::Along) -> Vec<f64> {
@@ -442,8 +483,22 @@ impl Context<'_> {
             }
             let warm =
                 (self.settings.obstacle_form == ObstacleForm::Nonconvex && !sol.x.is_empty()).then(|| {
+                    let mut x = sol.x[..l.len()].to_vec();
+                    for (o, obs) in self.problem.obstacles.iter().enumerate() {
+                        let points = (1..l.steps)
+                            .filter(|&t| active[o][t])
+                            .map(traj::Along::Step)
+                            .chain(
+                                (0..l.steps - 1)
+                                    .filter(|&t| active_mid[o][t])
+                                    .map(traj::Along::Midpoint),
+                            );
+                        for at in points {
+                            nudge_off_centre(&mut x, l.features, obs, at);
+                        }
+                    }
                     WarmStart {
-                        x: sol.x[..l.len()].to_vec(),
+                        x,
                         duals: Default::default(),
                     }
                 });
