@@ -271,6 +271,21 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
     Ok(k)
 }
 
+/// The points an obstacle is imposed at: the active steps (never step 0,
+/// the fixed initial state), then the active midpoints.
+fn active_points(steps: &[bool], midpoints: &[bool]) -> Vec<traj::Along> {
+    let n = steps.len();
+    (1..n)
+        .filter(|&t| steps[t])
+        .map(traj::Along::Step)
+        .chain(
+            (0..n.saturating_sub(1))
+                .filter(|&t| midpoints[t])
+                .map(traj::Along::Midpoint),
+        )
+        .collect()
+}
+
 /// At an obstacle's centre its non-convex constraint has no gradient, and
 /// SQP cannot tell which way out (a straight move through the middle of a
 /// symmetric scene stops there as locally infeasible). A warm-start point
@@ -462,15 +477,7 @@ impl Context<'_> {
             }
             p = base.clone();
             for (o, obs) in self.problem.obstacles.iter().enumerate() {
-                let points = (1..l.steps)
-                    .filter(|&t| active[o][t])
-                    .map(traj::Along::Step)
-                    .chain(
-                        (0..l.steps - 1)
-                            .filter(|&t| active_mid[o][t])
-                            .map(traj::Along::Midpoint),
-                    );
-                for at in points {
+                for at in active_points(&active[o], &active_mid[o]) {
                     match self.settings.obstacle_form {
                         ObstacleForm::Nonconvex => {
                             traj::add_obstacle_nonconvex_at(&mut p, &l, obs, at)?;
@@ -485,15 +492,7 @@ impl Context<'_> {
                 (self.settings.obstacle_form == ObstacleForm::Nonconvex && !sol.x.is_empty()).then(|| {
                     let mut x = sol.x[..l.len()].to_vec();
                     for (o, obs) in self.problem.obstacles.iter().enumerate() {
-                        let points = (1..l.steps)
-                            .filter(|&t| active[o][t])
-                            .map(traj::Along::Step)
-                            .chain(
-                                (0..l.steps - 1)
-                                    .filter(|&t| active_mid[o][t])
-                                    .map(traj::Along::Midpoint),
-                            );
-                        for at in points {
+                        for at in active_points(&active[o], &active_mid[o]) {
                             nudge_off_centre(&mut x, l.features, obs, at);
                         }
                     }
