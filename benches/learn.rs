@@ -1,7 +1,8 @@
 //! End-to-end training time of each experiment's models, on the
 //! demonstrations `modeplan reproduce` trains on (seed 0), generated and
 //! segmented once outside the timed loop: Reach (5 demos, one mode), Pick
-//! (5 demos, 5 segments) and the 2-D pick and push models of Pick+Push
+//! (5 demos, 5 segments, `experiments::pick_train_settings` as `reproduce`
+//! trains it) and the 2-D pick and push models of Pick+Push
 //! (4 demos each, continuity as a fixed constraint; both models per
 //! iteration). Each iteration is one `experiments::train` per model.
 //!
@@ -58,7 +59,8 @@ fn bench(c: &mut Criterion) {
         ..TrainSettings::default()
     };
     report("reach", &reach, &default);
-    report("pick", &pick, &default);
+    let pick_settings = experiments::pick_train_settings();
+    report("pick", &pick, &pick_settings);
     report("block2d-pick", &pick2d, &s2d);
     report("block2d-push", &push2d, &s2d);
 
@@ -71,7 +73,7 @@ fn bench(c: &mut Criterion) {
     });
     g.measurement_time(Duration::from_secs(20));
     g.bench_function("pick (5 demos, 5 modes)", |b| {
-        b.iter(|| experiments::train(black_box(&pick), &default).map(|o| o.model))
+        b.iter(|| experiments::train(black_box(&pick), &pick_settings).map(|o| o.model))
     });
     g.bench_function("pick+push (4 + 4 demos, 2-D pick and push)", |b| {
         b.iter(|| {
