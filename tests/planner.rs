@@ -235,3 +235,47 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
     // thick can still pass it with both its ends and its midpoint outside
     // (see the README).
 }
+
+#[test]
+fn a_node_whose_modes_fail_without_obstacles_says_so() {
+    use modeplan::io::problem::Obstacle;
+    // The mode keeps the point still; the goal asks it to move, through a box.
+    let mut stay = vec![0.0; 4];
+    stay[0] = 1.0;
+    stay[2] = -1.0;
+    let mut stay_y = vec![0.0; 4];
+    stay_y[1] = 1.0;
+    stay_y[3] = -1.0;
+    let m = ModeModel::from_rows(
+        vec!["x".into(), "y".into()],
+        vec![("stay".into(), vec![stay, stay_y])],
+        Some(CostSpec {
+            squared: vec![],
+            differences: vec![0, 1],
+        }),
+    );
+    let problem = PlanningProblem::new(
+        5,
+        vec![0.0, 0.0],
+        vec![Goal::Point {
+            t: -1,
+            features: vec![0, 1],
+            value: vec![2.0, 0.0],
+        }],
+        vec![Obstacle::Box {
+            features: vec![0, 1],
+            center: vec![1.0, 0.2],
+            half_extents: vec![0.5, 0.5],
+        }],
+        Search::Sequence { sequence: vec![0] },
+    );
+    match plan(&[m], &problem, &PlanSettings::default()) {
+        Err(PlanError::NoFeasiblePlan { last, .. }) => {
+            assert!(
+                last.contains("mode residual") && last.contains("already without obstacles"),
+                "{last}"
+            )
+        }
+        other => panic!("expected no feasible plan, got {other:?}"),
+    }
+}

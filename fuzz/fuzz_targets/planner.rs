@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use libfuzzer_sys::fuzz_target;
 use modeplan::io::demos::{CostSpec, Goal};
-use modeplan::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
+use modeplan::io::problem::{Obstacle, PlanningProblem, Search};
 use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
 use modeplan::plan::{plan, PlanSettings};
 use modeplan_fuzz::{assert_finite, small_settings, Bytes};
@@ -123,15 +123,7 @@ fuzz_target!(|data: &[u8]| {
             max_depth: b.below(5),
         }
     };
-    let problem = PlanningProblem {
-        format: PROBLEM_FORMAT.into(),
-        horizon,
-        initial,
-        goals,
-        obstacles,
-        search,
-        cost: None,
-    };
+    let problem = PlanningProblem::new(horizon, initial, goals, obstacles, search);
     let settings = PlanSettings {
         time_budget: Some(Duration::from_millis(300)),
         solver: small_settings(),

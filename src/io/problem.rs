@@ -76,6 +76,25 @@ pub enum Search {
 use super::{json, FormatError};
 
 impl PlanningProblem {
+    /// A problem in the current format, planned with the model's cost.
+    pub fn new(
+        horizon: usize,
+        initial: Vec<f64>,
+        goals: Vec<Goal>,
+        obstacles: Vec<Obstacle>,
+        search: Search,
+    ) -> PlanningProblem {
+        PlanningProblem {
+            format: PROBLEM_FORMAT.to_string(),
+            horizon,
+            initial,
+            goals,
+            obstacles,
+            search,
+            cost: None,
+        }
+    }
+
     /// Parses and validates a problem file (errors name the field and index).
     pub fn from_json(text: &str) -> Result<PlanningProblem, FormatError> {
         let value = json::parse(text)?;

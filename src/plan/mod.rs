@@ -519,13 +519,20 @@ impl Context<'_> {
             );
         let mode_residual = qp.mode_residual(&sol.x);
         let violation = p.max_violation(&sol.x);
+        let modes_fail = mode_residual.is_nan() || mode_residual > crate::learn::qp::MODE_TOL;
         let reason = if !usable {
             format!("solver status {}", sol.status.as_str())
+        } else if !base_ok && modes_fail {
+            // The obstacle rounds were skipped: no obstacle can mend the modes.
+            format!(
+                "mode residual {mode_residual:.1e} above {:.0e} (already without obstacles)",
+                crate::learn::qp::MODE_TOL
+            )
         } else if !clear {
             "trajectory inside an obstacle".to_string()
         } else if violation.is_nan() || violation > FEASIBILITY_TOL {
             format!("constraint violation {violation:.1e}")
-        } else if mode_residual.is_nan() || mode_residual > crate::learn::qp::MODE_TOL {
+        } else if modes_fail {
             format!(
                 "mode residual {mode_residual:.1e} above {:.0e}",
                 crate::learn::qp::MODE_TOL
