@@ -2,12 +2,13 @@
 //! message or status it gets. Every reader, the planner, the solvers and
 //! the LP reader answer bad data with a typed error or a status, never a
 //! panic or a silent default.
+mod common;
 use modeplan::backends::{self, BackendId};
-use modeplan::io::demos::{CostSpec, DemoSet, Goal};
+use modeplan::io::demos::{DemoSet, Goal};
 use modeplan::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::io::read_lp;
 use modeplan::ir::Problem;
-use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
+use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, Plan, PlanSettings};
 use modeplan::solver::Settings;
 use serde_json::{json, Value};
@@ -39,34 +40,7 @@ fn demos_with(edit: impl FnOnce(&mut Value)) -> String {
 
 /// 1-D point mass (p, v): mode "stay" (p' = p, v' = 0) and "move" (p' = p + v).
 fn model() -> ModeModel {
-    ModeModel {
-        format: MODEL_FORMAT.into(),
-        features: vec!["p".into(), "v".into()],
-        modes: vec![
-            ModeConstraints {
-                name: "stay".into(),
-                w: vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
-                spectrum: None,
-                boundary: None,
-                duration: None,
-            },
-            ModeConstraints {
-                name: "move".into(),
-                w: vec![vec![1.0, 1.0, -1.0, 0.0]],
-                spectrum: None,
-                boundary: None,
-                duration: None,
-            },
-        ],
-        fixed: vec![],
-        mode_sequence: vec![0, 1],
-        cost: Some(CostSpec {
-            squared: vec![1],
-            differences: vec![],
-        }),
-        scales: None,
-        training: None,
-    }
+    common::point_mass()
 }
 
 fn model_with(edit: impl FnOnce(&mut ModeModel)) -> String {

@@ -8,7 +8,7 @@ use modeplan::backends::{self, BackendId};
 use modeplan::io::demos::{CostSpec, Goal};
 use modeplan::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::ir::{LinExpr, Problem, QuadExpr};
-use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
+use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanError, PlanSettings};
 use modeplan::solver::{Settings, Solution, Status};
 
@@ -173,35 +173,23 @@ fn branch_and_bound_honours_its_node_limit_with_bound_and_incumbent() {
 /// `m` modes for a 1-D point mass (p, v): mode 0 "move" (p' = p + v), the
 /// others "stay" variants (p' = c p).
 fn model(m: usize) -> ModeModel {
-    let mut modes = vec![ModeConstraints {
-        name: "move".into(),
-        w: vec![vec![1.0, 1.0, -1.0, 0.0]],
-        spectrum: None,
-        boundary: None,
-        duration: None,
-    }];
+    let mut modes = vec![("move".to_string(), vec![vec![1.0, 1.0, -1.0, 0.0]])];
     for i in 1..m {
-        modes.push(ModeConstraints {
-            name: format!("stay{i}"),
-            w: vec![vec![1.0 + 0.1 * i as f64, 0.0, -1.0, 0.0]],
-            spectrum: None,
-            boundary: None,
-            duration: None,
-        });
+        modes.push((
+            format!("stay{i}"),
+            vec![vec![1.0 + 0.1 * i as f64, 0.0, -1.0, 0.0]],
+        ));
     }
-    ModeModel {
-        format: MODEL_FORMAT.into(),
-        features: vec!["p".into(), "v".into()],
+    let mut model = ModeModel::from_rows(
+        vec!["p".into(), "v".into()],
         modes,
-        fixed: vec![],
-        mode_sequence: vec![0],
-        cost: Some(CostSpec {
+        Some(CostSpec {
             squared: vec![1],
             differences: vec![],
         }),
-        scales: None,
-        training: None,
-    }
+    );
+    model.mode_sequence = vec![0];
+    model
 }
 
 /// Contradictory final goals: no node is feasible, so only a limit ends the search.

@@ -1,39 +1,14 @@
 //! The planner on a hand-made two-mode model of a 1-D point mass
 //! (features: position p, velocity v).
+mod common;
 use modeplan::io::demos::{CostSpec, Goal};
 use modeplan::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
-use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
+use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths};
 
 /// Mode 0 "stay": p_{t+1} = p_t, v_{t+1} = 0. Mode 1 "move": p_{t+1} = p_t + v_t.
 fn model() -> ModeModel {
-    let stay = ModeConstraints {
-        name: "stay".into(),
-        w: vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
-        spectrum: None,
-        boundary: None,
-        duration: None,
-    };
-    let mv = ModeConstraints {
-        name: "move".into(),
-        w: vec![vec![1.0, 1.0, -1.0, 0.0]],
-        spectrum: None,
-        boundary: None,
-        duration: None,
-    };
-    ModeModel {
-        format: MODEL_FORMAT.into(),
-        features: vec!["p".into(), "v".into()],
-        modes: vec![stay, mv],
-        fixed: vec![],
-        mode_sequence: vec![0, 1],
-        cost: Some(CostSpec {
-            squared: vec![1],
-            differences: vec![],
-        }),
-        scales: None,
-        training: None,
-    }
+    common::point_mass()
 }
 
 fn problem(goal: f64, search: Search) -> PlanningProblem {

@@ -9,34 +9,25 @@ use std::time::{Duration, Instant};
 use libfuzzer_sys::fuzz_target;
 use modeplan::io::demos::{CostSpec, Goal};
 use modeplan::io::problem::{Obstacle, PlanningProblem, Search};
-use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
+use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanSettings};
 use modeplan_fuzz::{assert_finite, small_settings, Bytes};
 
 fn model() -> ModeModel {
-    let c = |name: &str, w: Vec<Vec<f64>>| ModeConstraints {
-        name: name.into(),
-        w,
-        spectrum: None,
-        boundary: None,
-        duration: None,
-    };
-    ModeModel {
-        format: MODEL_FORMAT.into(),
-        features: vec!["p".into(), "v".into()],
-        modes: vec![
-            c("stay", vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]]),
-            c("move", vec![vec![1.0, 1.0, -1.0, 0.0]]),
+    ModeModel::from_rows(
+        vec!["p".into(), "v".into()],
+        vec![
+            (
+                "stay".into(),
+                vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
+            ),
+            ("move".into(), vec![vec![1.0, 1.0, -1.0, 0.0]]),
         ],
-        fixed: vec![],
-        mode_sequence: vec![0, 1],
-        cost: Some(CostSpec {
+        Some(CostSpec {
             squared: vec![1],
             differences: vec![],
         }),
-        scales: None,
-        training: None,
-    }
+    )
 }
 
 fn goal(b: &mut Bytes) -> Goal {

@@ -147,16 +147,9 @@ pub fn evaluate(
     if trials == 0 {
         return Err(ExperimentError::Invalid("trials must be at least 1".into()));
     }
-    if settings.segment_lengths == SegmentLengths::Demonstrated {
-        let modes = models.iter().flat_map(|m| m.modes.iter());
-        if let Some((i, _)) = modes.enumerate().find(|(_, c)| c.duration.is_none()) {
-            return Err(ExperimentError::Invalid(format!(
-                "{} plans with demonstrated segment lengths, but mode {i} of the models has no duration \
-                 (train it again, or evaluate with equal segments)",
-                task.name()
-            )));
-        }
-    }
+    // A model that cannot be planned with the task's settings fails the
+    // condition, not each trial.
+    plan::check_segment_lengths(models, settings.segment_lengths)?;
     let runs: Vec<Result<TrialRun, ExperimentError>> = (0..trials as u64)
         .into_par_iter()
         .map(|i| {

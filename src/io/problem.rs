@@ -75,6 +75,25 @@ pub enum Search {
 
 use super::{json, FormatError};
 
+impl Obstacle {
+    /// The features forming the point, the centre, and the half extent
+    /// along each feature (a sphere's radius on every axis).
+    pub fn axes(&self) -> (&[usize], &[f64], Vec<f64>) {
+        match self {
+            Obstacle::Box {
+                features,
+                center,
+                half_extents,
+            } => (features, center, half_extents.clone()),
+            Obstacle::Sphere {
+                features,
+                center,
+                radius,
+            } => (features, center, vec![*radius; features.len()]),
+        }
+    }
+}
+
 impl PlanningProblem {
     /// A problem in the current format, planned with the model's cost.
     pub fn new(
@@ -153,18 +172,7 @@ impl PlanningProblem {
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             let at = |f: &str| format!("obstacles[{i}].{f}");
-            let (features, center, ext): (&Vec<usize>, &Vec<f64>, Vec<f64>) = match o {
-                Obstacle::Box {
-                    features,
-                    center,
-                    half_extents,
-                } => (features, center, half_extents.clone()),
-                Obstacle::Sphere {
-                    features,
-                    center,
-                    radius,
-                } => (features, center, vec![*radius]),
-            };
+            let (features, center, ext) = o.axes();
             if !(2..=3).contains(&features.len()) {
                 return Err(FormatError::invalid(
                     at("features"),

@@ -34,7 +34,7 @@ use faer::linalg::solvers::Llt;
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 
-use super::kkt::KktSolve;
+use super::kkt::{inf_norm as norm, refine, KktSolve};
 use super::LinalgError;
 
 /// Relative squared pivot below which a row (or a direction of `P`) is
@@ -85,10 +85,6 @@ fn col_mut(x: &mut [f64]) -> MatMut<'_, f64> {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, a| m.max(a.abs()))
 }
 
 /// `L` of `M = L L'`, refusing small pivots (module docs); `offset` is
@@ -416,44 +412,15 @@ impl DenseKkt {
                 self.num_rows()
             )));
         }
-        let residual = |x: &[f64], y: &[f64]| {
-            let (kx, ky) = self.mul(x, y);
-            let sx: Vec<f64> = rx.iter().zip(&kx).map(|(r, k)| r - k).collect();
-            let sy: Vec<f64> = ry.iter().zip(&ky).map(|(r, k)| r - k).collect();
-            (sx, sy)
-        };
-        let (mut x, mut y) = self.solve_once(rx, ry);
-        let (mut sx, mut sy) = residual(&x, &y);
-        let mut best = norm(&sx).max(norm(&sy));
         let floor = REFINE_TOL * (1.0 + norm(rx).max(norm(ry)));
-        let mut steps = 0;
-        while steps < max_refine && best > floor && best.is_finite() {
-            let (dx, dy) = self.solve_once(&sx, &sy);
-            let nx: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + b).collect();
-            let ny: Vec<f64> = y.iter().zip(&dy).map(|(a, b)| a + b).collect();
-            let (tx, ty) = residual(&nx, &ny);
-            let r = norm(&tx).max(norm(&ty));
-            steps += 1;
-            if r.is_nan() || r >= best {
-                break;
-            }
-            let halved = r <= 0.5 * best;
-            x = nx;
-            y = ny;
-            sx = tx;
-            sy = ty;
-            best = r;
-            if !halved {
-                break;
-            }
-        }
-        Ok(KktSolve {
-            res_x: norm(&sx),
-            res_y: norm(&sy),
-            x,
-            y,
-            steps,
-        })
+        Ok(refine(
+            |a, b| self.solve_once(a, b),
+            |x, y| self.mul(x, y),
+            rx,
+            ry,
+            max_refine,
+            floor,
+        ))
     }
 }
 

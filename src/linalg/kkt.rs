@@ -77,6 +77,65 @@ pub struct KktSolve {
     pub steps: usize,
 }
 
+/// Largest absolute entry.
+pub(super) fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, a| m.max(a.abs()))
+}
+
+/// Iterative refinement of `K [x; y] = [rx; ry]`, shared by the sparse and
+/// the dense systems: `solve` applies the (regularised) factorisation,
+/// `mul` the exact `K`. Starting from `solve(rx, ry)`, a correction is
+/// kept while it lowers the residual's largest entry, at most `max_refine`
+/// times, and refinement stops once a step fails to halve it or the
+/// residual reaches `floor`; the best iterate is returned with its
+/// residuals.
+pub(super) fn refine(
+    solve: impl Fn(&[f64], &[f64]) -> (Vec<f64>, Vec<f64>),
+    mul: impl Fn(&[f64], &[f64]) -> (Vec<f64>, Vec<f64>),
+    rx: &[f64],
+    ry: &[f64],
+    max_refine: usize,
+    floor: f64,
+) -> KktSolve {
+    let residual = |x: &[f64], y: &[f64]| {
+        let (kx, ky) = mul(x, y);
+        let sx: Vec<f64> = rx.iter().zip(&kx).map(|(r, k)| r - k).collect();
+        let sy: Vec<f64> = ry.iter().zip(&ky).map(|(r, k)| r - k).collect();
+        (sx, sy)
+    };
+    let (mut x, mut y) = solve(rx, ry);
+    let (mut sx, mut sy) = residual(&x, &y);
+    let mut best = inf_norm(&sx).max(inf_norm(&sy));
+    let mut steps = 0;
+    while steps < max_refine && best > floor && best.is_finite() {
+        let (dx, dy) = solve(&sx, &sy);
+        let nx: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + b).collect();
+        let ny: Vec<f64> = y.iter().zip(&dy).map(|(a, b)| a + b).collect();
+        let (tx, ty) = residual(&nx, &ny);
+        let r = inf_norm(&tx).max(inf_norm(&ty));
+        steps += 1;
+        if r.is_nan() || r >= best {
+            break;
+        }
+        let halved = r <= 0.5 * best;
+        x = nx;
+        y = ny;
+        sx = tx;
+        sy = ty;
+        best = r;
+        if !halved {
+            break;
+        }
+    }
+    KktSolve {
+        res_x: inf_norm(&sx),
+        res_y: inf_norm(&sy),
+        x,
+        y,
+        steps,
+    }
+}
+
 /// A factorised KKT system (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct KktSystem {
@@ -336,46 +395,16 @@ impl KktSystem {
                 self.m
             )));
         }
-        let (mut x, mut y) = self.solve_reg(rx, ry);
-        let residual = |x: &[f64], y: &[f64]| {
-            let (kx, ky) = self.mul(x, y);
-            let sx: Vec<f64> = rx.iter().zip(&kx).map(|(r, k)| r - k).collect();
-            let sy: Vec<f64> = ry.iter().zip(&ky).map(|(r, k)| r - k).collect();
-            (sx, sy)
-        };
-        let norm = |v: &[f64]| v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-        let (mut sx, mut sy) = residual(&x, &y);
-        let mut best = norm(&sx).max(norm(&sy));
-        let mut steps = 0;
         // Rounding level of the right-hand side: no step can improve on it.
-        let floor = 4.0 * f64::EPSILON * norm(rx).max(norm(ry));
-        while steps < self.settings.max_refine && best > floor && best.is_finite() {
-            let (dx, dy) = self.solve_reg(&sx, &sy);
-            let nx: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + b).collect();
-            let ny: Vec<f64> = y.iter().zip(&dy).map(|(a, b)| a + b).collect();
-            let (tx, ty) = residual(&nx, &ny);
-            let r = norm(&tx).max(norm(&ty));
-            steps += 1;
-            if r.is_nan() || r >= best {
-                break;
-            }
-            let halved = r <= 0.5 * best;
-            x = nx;
-            y = ny;
-            sx = tx;
-            sy = ty;
-            best = r;
-            if !halved {
-                break;
-            }
-        }
-        Ok(KktSolve {
-            res_x: norm(&sx),
-            res_y: norm(&sy),
-            x,
-            y,
-            steps,
-        })
+        let floor = 4.0 * f64::EPSILON * inf_norm(rx).max(inf_norm(ry));
+        Ok(refine(
+            |a, b| self.solve_reg(a, b),
+            |x, y| self.mul(x, y),
+            rx,
+            ry,
+            self.settings.max_refine,
+            floor,
+        ))
     }
 
     /// The dual regularisation of each row.

@@ -293,18 +293,7 @@ fn active_points(steps: &[bool], midpoints: &[bool]) -> Vec<traj::Along> {
 /// way out along the obstacle's shortest axis (on the side it already
 /// leans to).
 fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
-    let (features, center, half): (&[usize], &[f64], Vec<f64>) = match o {
-        Obstacle::Box {
-            features,
-            center,
-            half_extents,
-        } => (features, center, half_extents.clone()),
-        Obstacle::Sphere {
-            features,
-            center,
-            radius,
-        } => (features, center, vec![*radius; features.len()]),
-    };
+    let (features, center, half) = o.axes();
     let Some(p) = at.point(x, k, features) else {
         return;
     };
@@ -327,14 +316,19 @@ fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
     }
 }
 
-/// The state at a point of a row-major trajectory (a step, or the mean of
-/// two consecutive steps).
-fn row(x: &[f64], k: usize, at: traj::Along) -> Vec<f64> {
-    let all: Vec<usize> = (0..k).collect();
-    at.point(x, k, &all).unwrap_or_else(|| vec![f64::NAN; k])
+/// Whether the state `x` (one row of `k` features) lies inside `o`.
+fn inside(o: &Obstacle, x: &[f64]) -> bool {
+    inside_by(o, |f| x.get(f).copied())
 }
 
-fn inside(o: &Obstacle, x: &[f64]) -> bool {
+/// Whether a point of the row-major trajectory `x` lies inside `o`.
+fn inside_at(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
+    inside_by(o, |f| at.value(x, k, f))
+}
+
+/// Whether the point whose feature `f` is `value(f)` lies inside `o` (a
+/// missing feature: outside).
+fn inside_by(o: &Obstacle, value: impl Fn(usize) -> Option<f64>) -> bool {
     match o {
         Obstacle::Box {
             features,
@@ -343,7 +337,7 @@ fn inside(o: &Obstacle, x: &[f64]) -> bool {
         } => features
             .iter()
             .zip(center.iter().zip(half_extents))
-            .all(|(&f, (c, h))| x.get(f).is_some_and(|v| (v - c).abs() < *h)),
+            .all(|(&f, (c, h))| value(f).is_some_and(|v| (v - c).abs() < *h)),
         Obstacle::Sphere {
             features,
             center,
@@ -352,7 +346,7 @@ fn inside(o: &Obstacle, x: &[f64]) -> bool {
             features
                 .iter()
                 .zip(center)
-                .map(|(&f, c)| x.get(f).map_or(f64::INFINITY, |v| (v - c) * (v - c)))
+                .map(|(&f, c)| value(f).map_or(f64::INFINITY, |v| (v - c) * (v - c)))
                 .sum::<f64>()
                 < radius * radius
         }
@@ -457,7 +451,7 @@ impl Context<'_> {
             let mut added = false;
             for (o, obs) in self.problem.obstacles.iter().enumerate() {
                 for t in 1..l.steps {
-                    if inside(obs, &row(&sol.x, l.features, traj::Along::Step(t))) {
+                    if inside_at(obs, &sol.x, l.features, traj::Along::Step(t)) {
                         let (lo, hi) = (t.saturating_sub(1).max(1), (t + 2).min(l.steps));
                         for a in &mut active[o][lo..hi] {
                             added |= !*a;
@@ -466,7 +460,7 @@ impl Context<'_> {
                     }
                 }
                 for (t, a) in active_mid[o].iter_mut().enumerate().take(l.steps - 1) {
-                    if inside(obs, &row(&sol.x, l.features, traj::Along::Midpoint(t))) {
+                    if inside_at(obs, &sol.x, l.features, traj::Along::Midpoint(t)) {
                         added |= !*a;
                         *a = true;
                     }
@@ -505,9 +499,8 @@ impl Context<'_> {
         }
         let clear = sol.x.len() >= l.len()
             && self.problem.obstacles.iter().all(|obs| {
-                (1..l.steps).all(|t| !inside(obs, &row(&sol.x, l.features, traj::Along::Step(t))))
-                    && (0..l.steps - 1)
-                        .all(|t| !inside(obs, &row(&sol.x, l.features, traj::Along::Midpoint(t))))
+                (1..l.steps).all(|t| !inside_at(obs, &sol.x, l.features, traj::Along::Step(t)))
+                    && (0..l.steps - 1).all(|t| !inside_at(obs, &sol.x, l.features, traj::Along::Midpoint(t)))
             });
         // A node is feasible when the solver returns a point that meets every
         // constraint: an optimum, or the incumbent / last iterate of a solve
@@ -553,6 +546,21 @@ impl Context<'_> {
             backend: sol.backend,
         })
     }
+}
+
+/// Whether the models can be planned with `lengths`: demonstrated segment
+/// lengths need every mode's duration.
+pub fn check_segment_lengths(models: &[ModeModel], lengths: SegmentLengths) -> Result<(), PlanError> {
+    if lengths == SegmentLengths::Demonstrated {
+        let modes = models.iter().flat_map(|m| m.modes.iter());
+        if let Some((i, _)) = modes.enumerate().find(|(_, c)| c.duration.is_none()) {
+            return Err(PlanError::Invalid(format!(
+                "demonstrated segment lengths need every mode's duration; mode {i} has none \
+                 (train the model again, or plan with equal segments)"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Mode sequences of length `d` over `m` modes, no mode twice in a row, in lexicographic order.
@@ -603,14 +611,7 @@ pub fn plan(
         .iter()
         .flat_map(|m| m.modes.iter().map(|c| c.duration))
         .collect();
-    if settings.segment_lengths == SegmentLengths::Demonstrated {
-        if let Some(i) = durations.iter().position(Option::is_none) {
-            return Err(PlanError::Invalid(format!(
-                "demonstrated segment lengths need every mode's duration; mode {i} has none \
-                 (train the model again, or plan with equal segments)"
-            )));
-        }
-    }
+    check_segment_lengths(models, settings.segment_lengths)?;
     // Fixed rows, each once (lifted models repeat the gripper's rows for
     // every object; duplicated hard rows only make the KKT system singular).
     let mut fixed_rows: Vec<Vec<f64>> = Vec::new();

@@ -40,17 +40,10 @@ struct Shape {
 }
 
 fn shape(layout: &Layout, o: &Obstacle) -> Result<Shape, ObstacleError> {
-    let (features, center, half, sphere) = match o {
-        Obstacle::Box {
-            features,
-            center,
-            half_extents,
-        } => (features, center, half_extents.clone(), None),
-        Obstacle::Sphere {
-            features,
-            center,
-            radius,
-        } => (features, center, vec![*radius; features.len()], Some(*radius)),
+    let (features, center, half) = o.axes();
+    let sphere = match o {
+        Obstacle::Sphere { radius, .. } => Some(*radius),
+        Obstacle::Box { .. } => None,
     };
     if !(2..=3).contains(&features.len()) {
         return Err(ObstacleError::Shape(format!(
@@ -75,8 +68,8 @@ fn shape(layout: &Layout, o: &Obstacle) -> Result<Shape, ObstacleError> {
         layout.check_feature("obstacle", f)?;
     }
     Ok(Shape {
-        features: features.clone(),
-        center: center.clone(),
+        features: features.to_vec(),
+        center: center.to_vec(),
         half,
         sphere,
     })
@@ -94,19 +87,11 @@ pub enum Along {
 
 impl Along {
     fn check(self, layout: &Layout) -> Result<(), ObstacleError> {
-        let last = match self {
-            Along::Step(t) => t,
-            Along::Midpoint(t) => t + 1,
+        let end = match self {
+            Along::Step(t) => t + 1,
+            Along::Midpoint(t) => t + 2,
         };
-        if last >= layout.steps {
-            return Err(TrajError::StepOutOfRange {
-                what: "obstacle steps",
-                t: last as i64,
-                steps: layout.steps,
-            }
-            .into());
-        }
-        Ok(())
+        check_steps(layout, &(0..end))
     }
 
     /// The point's coordinate for feature `f`, as an affine expression.
@@ -124,15 +109,18 @@ impl Along {
         e
     }
 
+    /// The point's value of feature `f` in a row-major trajectory of `k`
+    /// features per step (`None` past its end).
+    pub fn value(self, x: &[f64], k: usize, f: usize) -> Option<f64> {
+        match self {
+            Along::Step(t) => x.get(t * k + f).copied(),
+            Along::Midpoint(t) => Some(0.5 * (x.get(t * k + f)? + x.get((t + 1) * k + f)?)),
+        }
+    }
+
     /// The point's coordinates for `features` in a row-major trajectory.
     pub fn point(self, x: &[f64], k: usize, features: &[usize]) -> Option<Vec<f64>> {
-        features
-            .iter()
-            .map(|&f| match self {
-                Along::Step(t) => x.get(t * k + f).copied(),
-                Along::Midpoint(t) => Some(0.5 * (x.get(t * k + f)? + x.get((t + 1) * k + f)?)),
-            })
-            .collect()
+        features.iter().map(|&f| self.value(x, k, f)).collect()
     }
 }
 
@@ -143,9 +131,25 @@ pub fn add_obstacle_nonconvex(
     o: &Obstacle,
     steps: std::ops::Range<usize>,
 ) -> Result<Vec<QuadId>, ObstacleError> {
+    let s = shape(layout, o)?;
+    check_steps(layout, &steps)?;
     steps
-        .map(|t| add_obstacle_nonconvex_at(p, layout, o, Along::Step(t)))
+        .map(|t| nonconvex_point(p, layout, &s, Along::Step(t)))
         .collect()
+}
+
+/// A step range (end exclusive) must lie inside the layout; a range is
+/// checked whole, before anything is added.
+fn check_steps(layout: &Layout, steps: &std::ops::Range<usize>) -> Result<(), ObstacleError> {
+    if steps.end > layout.steps {
+        return Err(TrajError::StepOutOfRange {
+            what: "obstacle steps",
+            t: steps.end as i64,
+            steps: layout.steps,
+        }
+        .into());
+    }
+    Ok(())
 }
 
 /// Adds the non-convex quadratic form of `o` at one point of the trajectory.
@@ -155,7 +159,10 @@ pub fn add_obstacle_nonconvex_at(
     o: &Obstacle,
     at: Along,
 ) -> Result<QuadId, ObstacleError> {
-    let s = shape(layout, o)?;
+    nonconvex_point(p, layout, &shape(layout, o)?, at)
+}
+
+fn nonconvex_point(p: &mut Problem, layout: &Layout, s: &Shape, at: Along) -> Result<QuadId, ObstacleError> {
     at.check(layout)?;
     // -sum w_i (x_i - c_i)^2 <= -rhs with w_i = 1 (sphere) or 1/h_i^2 (box).
     let mut e = QuadExpr::new();
@@ -184,10 +191,12 @@ pub fn add_obstacle_bigm(
     o: &Obstacle,
     steps: std::ops::Range<usize>,
 ) -> Result<(Vec<VarId>, Vec<LinId>), ObstacleError> {
+    let s = shape(layout, o)?;
+    check_steps(layout, &steps)?;
     let mut zs = Vec::new();
     let mut rows = Vec::new();
     for t in steps {
-        let (z, r) = add_obstacle_bigm_at(p, layout, o, Along::Step(t))?;
+        let (z, r) = bigm_point(p, layout, &s, Along::Step(t))?;
         zs.extend(z);
         rows.push(r);
     }
@@ -202,7 +211,15 @@ pub fn add_obstacle_bigm_at(
     o: &Obstacle,
     at: Along,
 ) -> Result<(Vec<VarId>, LinId), ObstacleError> {
-    let s = shape(layout, o)?;
+    bigm_point(p, layout, &shape(layout, o)?, at)
+}
+
+fn bigm_point(
+    p: &mut Problem,
+    layout: &Layout,
+    s: &Shape,
+    at: Along,
+) -> Result<(Vec<VarId>, LinId), ObstacleError> {
     at.check(layout)?;
     let mut zs = Vec::new();
     let mut any = LinExpr::new();

@@ -1,0 +1,22 @@
+//! Fixtures shared by the integration tests.
+use modeplan::io::demos::CostSpec;
+use modeplan::learn::ModeModel;
+
+/// A 1-D point mass (features `p`, `v`) with mode 0 "stay" (`p' = p`,
+/// `v' = 0`) and mode 1 "move" (`p' = p + v`), cost `sum v^2`.
+pub fn point_mass() -> ModeModel {
+    ModeModel::from_rows(
+        vec!["p".into(), "v".into()],
+        vec![
+            (
+                "stay".into(),
+                vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
+            ),
+            ("move".into(), vec![vec![1.0, 1.0, -1.0, 0.0]]),
+        ],
+        Some(CostSpec {
+            squared: vec![1],
+            differences: vec![],
+        }),
+    )
+}
