@@ -25,7 +25,7 @@ fn trajectory_qp(steps: usize, k: usize, boxed: bool) -> Problem {
     }
     traj::add_mode(&mut p, &l, &w, 0..steps - 1).unwrap();
     let x0: Vec<f64> = (0..k).map(|i| if i < d { 0.1 * i as f64 } else { 0.0 }).collect();
-    traj::add_initial(&mut p, &l, &x0).unwrap();
+    traj::add_initial(&mut p, &l, &x0, &[]).unwrap();
     let goal = Goal::Point {
         t: -1,
         features: (0..d).collect(),

@@ -59,6 +59,7 @@ fn point(t: i64, features: Vec<usize>, value: Vec<f64>) -> Goal {
 
 fn problem() -> PlanningProblem {
     PlanningProblem {
+        free_initial: Vec::new(),
         format: PROBLEM_FORMAT.into(),
         horizon: 11,
         initial: vec![0.0, 0.0],
@@ -201,11 +202,7 @@ fn cases() -> Vec<Case> {
             "problem: infinite obstacle centre",
             Box::new(move || {
                 plan_with(|p| {
-                    p.obstacles = vec![Obstacle::Sphere {
-                        features: vec![0, 1],
-                        center: vec![inf, 0.0],
-                        radius: 0.1,
-                    }]
+                    p.obstacles = vec![Obstacle::sphere(vec![0, 1], vec![inf, 0.0], 0.1)]
                 })
             }),
             "problem: obstacles[0].center: centre must be finite and sizes finite and > 0",
@@ -326,11 +323,7 @@ fn cases() -> Vec<Case> {
             "planner: obstacle naming a feature the model lacks",
             Box::new(|| {
                 plan_with(|p| {
-                    p.obstacles = vec![Obstacle::Sphere {
-                        features: vec![0, 2],
-                        center: vec![5.0, 5.0],
-                        radius: 0.1,
-                    }]
+                    p.obstacles = vec![Obstacle::sphere(vec![0, 2], vec![5.0, 5.0], 0.1)]
                 })
             }),
             "problem: obstacles[0].features: feature index 2 out of range (k = 2)",
@@ -370,11 +363,7 @@ fn cases() -> Vec<Case> {
             "planner: obstacle containing the initial state",
             Box::new(|| {
                 plan_with(|p| {
-                    p.obstacles = vec![Obstacle::Box {
-                        features: vec![0, 1],
-                        center: vec![0.0, 0.0],
-                        half_extents: vec![0.1, 0.1],
-                    }]
+                    p.obstacles = vec![Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.1, 0.1])]
                 })
             }),
             "obstacles[0] contains the initial state",

@@ -200,6 +200,7 @@ fn infeasible(max_depth: usize) -> PlanningProblem {
         value: vec![v],
     };
     PlanningProblem {
+        free_initial: Vec::new(),
         format: PROBLEM_FORMAT.into(),
         horizon: 41,
         initial: vec![0.0, 0.0],

@@ -228,8 +228,8 @@ fn demos_are_deterministic_and_complete() {
     for (task, k, t, modes) in [
         ("reach", 6, 20, 1),
         ("pick", 7, 50, 5),
-        ("block2d-pick", 9, 21, 2),
-        ("block2d-push", 9, 21, 2),
+        ("block2d-pick", 10, 21, 2),
+        ("block2d-push", 10, 21, 2),
     ] {
         let a = make_demos(task, 4, 11).unwrap();
         let b = make_demos(task, 4, 11).unwrap();
@@ -294,17 +294,19 @@ fn expert_trajectories_satisfy_the_hand_coded_collision_constraints() {
             for (t, row) in roll.states.iter().enumerate() {
                 for o in &trial.problem.obstacles {
                     let Obstacle::Box {
-                        features,
-                        center,
-                        half_extents,
+                        center, half_extents, ..
                     } = o
                     else {
                         panic!("boxes only")
                     };
-                    let outside = features
-                        .iter()
-                        .zip(center.iter().zip(half_extents))
-                        .any(|(&f, (c, h))| (row[f] - c).abs() >= *h);
+                    // Boxes relative to a block are contacts when touched (the
+                    // expert pushes and carries on their faces): a contact
+                    // may sink 1 mm into the simulated block.
+                    let slack = if o.relative_to().is_empty() { 0.0 } else { 1e-3 };
+                    let outside = (0..center.len()).any(|j| {
+                        let q = o.coordinate(j, |f| row.get(f).copied()).unwrap();
+                        (q - center[j]).abs() >= half_extents[j] - slack
+                    });
                     assert!(outside, "{} seed {seed} row {t} in {o:?}", task.name());
                 }
             }

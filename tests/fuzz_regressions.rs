@@ -34,6 +34,7 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
         training: None,
     };
     let problem = PlanningProblem {
+        free_initial: Vec::new(),
         format: PROBLEM_FORMAT.into(),
         horizon: 5,
         initial: vec![0.0, 0.0],
@@ -42,11 +43,7 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
             features: vec![0],
             value: vec![1.0],
         }],
-        obstacles: vec![Obstacle::Box {
-            features: vec![0, 2],
-            center: vec![0.5, 0.0],
-            half_extents: vec![1.0, 1.0],
-        }],
+        obstacles: vec![Obstacle::cuboid(vec![0, 2], vec![0.5, 0.0], vec![1.0, 1.0])],
         search: Search::Bfs { max_depth: 1 },
         cost: None,
     };

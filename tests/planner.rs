@@ -13,6 +13,7 @@ fn model() -> ModeModel {
 
 fn problem(goal: f64, search: Search) -> PlanningProblem {
     PlanningProblem {
+        free_initial: Vec::new(),
         format: PROBLEM_FORMAT.into(),
         horizon: 21,
         initial: vec![0.0, 0.0],
@@ -180,12 +181,9 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
     // straight line puts no step inside the wall (x = 2/3, 4/3), but the
     // move between them crosses it, right through the wall's centre (where
     // the obstacle constraint has no gradient).
-    let wall = Obstacle::Box {
-        features: vec![0, 1],
-        center: vec![1.0, 0.0],
-        half_extents: vec![0.05, 0.5],
-    };
+    let wall = Obstacle::cuboid(vec![0, 1], vec![1.0, 0.0], vec![0.05, 0.5]);
     let problem = PlanningProblem {
+        free_initial: Vec::new(),
         format: PROBLEM_FORMAT.into(),
         horizon: 4,
         initial: vec![0.0; 4],
@@ -237,11 +235,7 @@ fn a_node_whose_modes_fail_without_obstacles_says_so() {
             features: vec![0, 1],
             value: vec![2.0, 0.0],
         }],
-        vec![Obstacle::Box {
-            features: vec![0, 1],
-            center: vec![1.0, 0.2],
-            half_extents: vec![0.5, 0.5],
-        }],
+        vec![Obstacle::cuboid(vec![0, 1], vec![1.0, 0.2], vec![0.5, 0.5])],
         Search::Sequence { sequence: vec![0] },
     );
     match plan(&[m], &problem, &PlanSettings::default()) {

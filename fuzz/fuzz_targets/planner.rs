@@ -58,17 +58,9 @@ fn obstacle(b: &mut Bytes) -> Obstacle {
     let center = features.iter().map(|_| b.f64()).collect();
     if b.bool() {
         let half_extents = features.iter().map(|_| b.f64()).collect();
-        Obstacle::Box {
-            features,
-            center,
-            half_extents,
-        }
+        Obstacle::cuboid(features, center, half_extents)
     } else {
-        Obstacle::Sphere {
-            features,
-            center,
-            radius: b.f64(),
-        }
+        Obstacle::sphere(features, center, b.f64())
     }
 }
 

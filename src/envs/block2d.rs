@@ -11,10 +11,16 @@
 //! [`BLOCK`]). Velocities are displacements per step (forward in
 //! trajectories). Features:
 //!
-//! - one block (`k = 9`): `0 grip_x, 1 grip_y, 2 grip_vx, 3 grip_vy,
-//!   4 block_x, 5 block_y, 6 block_vx, 7 block_vy, 8 grasp`;
-//! - two blocks (`k = 13`): `0..4` gripper, `4..8` orange block
-//!   (`orange_x, orange_y, orange_vx, orange_vy`), `8..12` pink block, `12 grasp`.
+//! - one block (`k = 10`): `0 grip_x, 1 grip_y, 2 grip_vx, 3 grip_vy,
+//!   4 block_x, 5 block_y, 6 block_vx, 7 block_vy, 8 grasp, 9 one`;
+//! - two blocks (`k = 14`): `0..4` gripper, `4..8` orange block
+//!   (`orange_x, orange_y, orange_vx, orange_vy`), `8..12` pink block,
+//!   `12 grasp`, `13 one`.
+//!
+//! The paper's nine features plus `one`, which is 1 in every state
+//! ([`crate::learn::CONSTANT_FEATURE`]): learned rows are homogeneous, and
+//! without a constant they cannot hold the contact offsets of pushing and
+//! carrying.
 //!
 //! `T = 21` (training), `T = 40` (stack); `dt = 0.1` s, 3 substeps of 2
 //! solver iterations each (enough for these slow contacts, and fast).
@@ -25,14 +31,16 @@
 //!
 //! # Grasp model
 //!
-//! A **fixed joint**: when the signal is on and a block's top touches the
-//! gripper's bottom (within 1.5 cm vertically, 3 cm horizontally), the
-//! nearest such block is welded to the gripper (contacts between them off);
-//! when the signal goes off the joint is removed and the block falls. The
-//! `grasp` feature is 1 while a block is attached. Pushing is plain contact.
-//! The kinematic gripper would pass through the overhang, so any overlap of
-//! the gripper with it marks the run as collided (score 0); blocks collide
-//! with it physically.
+//! A **rigid, self-centring grasp**: when the signal is on and a block's
+//! top touches the gripper's bottom (within 1.5 cm vertically, 3 cm
+//! horizontally), the nearest such block is centred under the gripper and
+//! from then on moves with it exactly (it becomes kinematic: it pushes the
+//! other block, nothing pushes it); when the signal goes off it becomes
+//! dynamic again and falls. The `grasp` feature is 1 while a block is
+//! held. Pushing is plain contact. The kinematic gripper, and a held block,
+//! would pass through the overhang and the floor, so any overlap of either
+//! with the overhang, or of a held block with the floor, marks the run as
+//! collided (score 0); a block that is not held collides physically.
 use crate::io::demos::Goal;
 use crate::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use rand::Rng;
@@ -61,6 +69,18 @@ pub const STACK_HORIZON: usize = 40;
 pub const TOLERANCE: f64 = 0.05;
 /// Overhang box of the stacking task: centre and half extents (m).
 pub const OVERHANG: ([f64; 2], [f64; 2]) = ([0.4, 0.2], [0.2, 0.06]);
+/// The stacking problem's high-level plan, in the modes of the 2-D pick and
+/// push models lifted to two blocks (`0, 1`: pick approach and carry of the
+/// orange block; `2, 3` the same for the pink one; `4, 5`: push approach
+/// and push of the orange block; `6, 7` for the pink one): two approach
+/// legs (down under the overhang, then to the orange block's side), the
+/// push, a third leg up and back, the pick approach onto the block, and
+/// the carry onto the pink block. The approach modes move in a straight
+/// line at constant velocity, as their demonstrations do, so going around
+/// the overhang and the block takes separate legs; breadth-first search
+/// over the 8 lifted modes would reach this 6-mode sequence only after
+/// about 10^5 nodes (see the README).
+pub const STACK_SEQUENCE: [usize; 6] = [4, 4, 5, 4, 0, 1];
 /// Safety margin added to the grown obstacle boxes of the problem (m).
 pub const MARGIN: f64 = 0.005;
 
@@ -92,6 +112,7 @@ pub fn feature_names(blocks: usize) -> Vec<String> {
         }
     }
     f.push("grasp".to_string());
+    f.push(crate::learn::CONSTANT_FEATURE.to_string());
     f
 }
 
@@ -182,12 +203,12 @@ impl Block2dScene {
 
     /// Number of features.
     pub fn k(&self) -> usize {
-        4 * (1 + self.blocks.len()) + 1
+        4 * (1 + self.blocks.len()) + 2
     }
 
     /// Index of the grasp feature.
     pub fn grasp_index(&self) -> usize {
-        self.k() - 1
+        self.k() - 2
     }
 
     /// Number of steps.
@@ -204,7 +225,7 @@ impl Block2dScene {
         for b in &self.blocks {
             x.extend([b[0], b[1], 0.0, 0.0]);
         }
-        x.push(0.0);
+        x.extend([0.0, 1.0]);
         x
     }
 
@@ -238,34 +259,89 @@ impl Block2dScene {
 
     /// Collision constraints: the overhang grown for the gripper point and
     /// for each block point (positions are bottom centres, so the box grows
-    /// by the object's height downwards only).
+    /// by the object's height downwards only); with two blocks also the
+    /// gripper kept out of each block and the orange block out of the pink
+    /// one (boxes relative to the moving block: the learned modes say how
+    /// objects move together, not that they cannot pass through each
+    /// other). The orange-pink box is 1.5 blocks wide so that the carried
+    /// block comes down onto the pink one from above instead of across its
+    /// corner between two steps; its top face is the goal's height.
     pub fn obstacles(&self) -> Vec<Obstacle> {
         let Some((c, h)) = self.overhang else {
             return vec![];
         };
-        let grown = |features: Vec<usize>, half_w: f64, height: f64| Obstacle::Box {
-            features,
-            center: vec![c[0], c[1] - 0.5 * height],
-            half_extents: vec![h[0] + half_w + MARGIN, h[1] + 0.5 * height + MARGIN],
+        let grown = |features: Vec<usize>, half_w: f64, height: f64| {
+            Obstacle::cuboid(
+                features,
+                vec![c[0], c[1] - 0.5 * height],
+                vec![h[0] + half_w + MARGIN, h[1] + 0.5 * height + MARGIN],
+            )
         };
         let mut o = vec![grown(vec![0, 1], GRIPPER[0], GRIPPER[1])];
         for i in 0..self.blocks.len() {
             o.push(grown(vec![4 + 4 * i, 5 + 4 * i], 0.5 * BLOCK, BLOCK));
         }
+        if self.blocks.len() == 2 {
+            for i in 0..2 {
+                let b = 4 + 4 * i;
+                o.push(
+                    Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![GRIPPER[0] + 0.5 * BLOCK, BLOCK])
+                        .relative(vec![b, b + 1]),
+                );
+            }
+            o.push(
+                Obstacle::cuboid(vec![4, 5], vec![0.0, 0.0], vec![1.5 * BLOCK, BLOCK]).relative(vec![8, 9]),
+            );
+        }
         o
     }
 
-    /// The planning problem (stack: breadth-first search up to 4 modes).
+    /// Features of the initial state a plan chooses: the velocities
+    /// (forward: the first step's displacements).
+    pub fn velocity_features(&self) -> Vec<usize> {
+        (0..=self.blocks.len())
+            .flat_map(|i| [4 * i + 2, 4 * i + 3])
+            .collect()
+    }
+
+    /// The floor: every height (gripper and blocks) at least 0 after step 0.
+    pub fn floor(&self) -> Vec<Goal> {
+        let heights: Vec<usize> = (0..=self.blocks.len()).map(|i| 4 * i + 1).collect();
+        (1..self.horizon() as i64)
+            .flat_map(|t| {
+                heights.iter().map(move |&f| Goal::Linear {
+                    t,
+                    terms: vec![(f, 1.0)],
+                    equals: None,
+                    lower: Some(0.0),
+                    upper: None,
+                })
+            })
+            .collect()
+    }
+
+    /// The planning problem. Pick and push: their two training modes.
+    /// Stack: the goals and the floor, the obstacles, and the mode sequence
+    /// [`STACK_SEQUENCE`].
     pub fn problem(&self) -> PlanningProblem {
+        let stack = self.kind == Block2dKind::Stack;
+        let mut goals = self.goals();
+        if stack {
+            goals.extend(self.floor());
+        }
         PlanningProblem {
             format: PROBLEM_FORMAT.to_string(),
             horizon: self.horizon(),
             initial: self.initial(),
-            goals: self.goals(),
+            free_initial: self.velocity_features(),
+            goals,
             obstacles: self.obstacles(),
-            search: match self.kind {
-                Block2dKind::Stack => Search::Bfs { max_depth: 4 },
-                _ => Search::Sequence { sequence: vec![0, 1] },
+            search: Search::Sequence {
+                sequence: if stack {
+                    STACK_SEQUENCE.to_vec()
+                } else {
+                    vec![0, 1]
+                },
             },
             cost: None,
         }
@@ -316,7 +392,8 @@ pub struct Block2dWorld {
     phys: PhysicsWorld,
     gripper: RigidBodyHandle,
     blocks: Vec<RigidBodyHandle>,
-    joint: Option<ImpulseJointHandle>,
+    /// The block held, if any.
+    held: Option<usize>,
     grip: [f64; 2],
     last: Vec<f64>,
     overhang: Option<([f64; 2], [f64; 2])>,
@@ -379,7 +456,7 @@ impl Block2dWorld {
             phys,
             gripper,
             blocks,
-            joint: None,
+            held: None,
             grip: scene.gripper,
             last: vec![],
             overhang: scene.overhang,
@@ -400,7 +477,7 @@ impl Block2dWorld {
 
     /// Whether a block is attached.
     pub fn grasping(&self) -> bool {
-        self.joint.is_some()
+        self.held.is_some()
     }
 
     fn positions(&self) -> Vec<f64> {
@@ -420,24 +497,38 @@ impl Block2dWorld {
     }
 
     fn hits_overhang(&self) -> bool {
+        let held = self.held.map(|i| self.block(i));
+        if held.is_some_and(|b| b[1] < -0.005) {
+            return true;
+        }
         let Some((c, h)) = self.overhang else {
             return false;
         };
-        let g = self.grip;
-        g[0] - GRIPPER[0] < c[0] + h[0]
-            && g[0] + GRIPPER[0] > c[0] - h[0]
-            && g[1] < c[1] + h[1]
-            && g[1] + GRIPPER[1] > c[1] - h[1]
+        let overlaps = |p: [f64; 2], half_w: f64, height: f64| {
+            p[0] - half_w < c[0] + h[0]
+                && p[0] + half_w > c[0] - h[0]
+                && p[1] < c[1] + h[1]
+                && p[1] + height > c[1] - h[1]
+        };
+        overlaps(self.grip, GRIPPER[0], GRIPPER[1]) || held.is_some_and(|b| overlaps(b, 0.5 * BLOCK, BLOCK))
+    }
+
+    /// Centre of the held block for the gripper at `g`.
+    fn held_centre(g: [f64; 2]) -> Vector {
+        v2(g[0], g[1] - 0.5 * BLOCK)
     }
 
     fn set_grasp(&mut self, on: bool) {
         if !on {
-            if let Some(j) = self.joint.take() {
-                self.phys.impulse_joints.remove(j, true);
+            if let Some(h) = self.held.take().and_then(|i| self.blocks.get(i)) {
+                if let Some(b) = self.phys.bodies.get_mut(*h) {
+                    b.set_body_type(RigidBodyType::Dynamic, true);
+                    b.set_linvel(Vector::ZERO, true);
+                }
             }
             return;
         }
-        if self.joint.is_some() {
+        if self.held.is_some() {
             return;
         }
         let g = self.grip;
@@ -445,17 +536,13 @@ impl Block2dWorld {
             .map(|i| (i, self.block(i)))
             .filter(|(_, b)| (b[0] - g[0]).abs() <= 0.03 && (b[1] + BLOCK - g[1]).abs() <= 0.015)
             .min_by(|a, b| (a.1[0] - g[0]).abs().total_cmp(&(b.1[0] - g[0]).abs()));
-        if let Some((i, b)) = best {
-            let anchor = v2(b[0] - g[0], b[1] + 0.5 * BLOCK - g[1]);
-            let joint = FixedJointBuilder::new()
-                .local_anchor1(anchor)
-                .local_anchor2(Vector::ZERO)
-                .contacts_enabled(false);
-            self.joint = Some(
-                self.phys
-                    .impulse_joints
-                    .insert(self.gripper, self.blocks[i], joint, true),
-            );
+        if let Some((i, _)) = best {
+            if let Some(b) = self.blocks.get(i).and_then(|h| self.phys.bodies.get_mut(*h)) {
+                b.set_body_type(RigidBodyType::KinematicPositionBased, true);
+                b.set_translation(Self::held_centre(g), true);
+                b.set_next_kinematic_translation(Self::held_centre(g));
+                self.held = Some(i);
+            }
         }
     }
 }
@@ -472,12 +559,13 @@ impl World for Block2dWorld {
     }
     fn observe(&self) -> Vec<f64> {
         let p = self.positions();
-        let mut x = Vec::with_capacity(4 * (1 + self.blocks.len()) + 1);
+        let mut x = Vec::with_capacity(4 * (1 + self.blocks.len()) + 2);
         for i in 0..=self.blocks.len() {
             let (a, b) = (p[2 * i], p[2 * i + 1]);
             x.extend([a, b, a - self.last[2 * i], b - self.last[2 * i + 1]]);
         }
         x.push(if self.grasping() { 1.0 } else { 0.0 });
+        x.push(1.0);
         x
     }
     fn reset(&mut self, seed: u64) {
@@ -492,6 +580,13 @@ impl World for Block2dWorld {
             self.grip = [from[0] + f * control[0], from[1] + f * control[1]];
             if let Some(b) = self.phys.bodies.get_mut(self.gripper) {
                 b.set_next_kinematic_translation(v2(self.grip[0], self.grip[1]));
+            }
+            if let Some(b) = self
+                .held
+                .and_then(|i| self.blocks.get(i))
+                .and_then(|h| self.phys.bodies.get_mut(*h))
+            {
+                b.set_next_kinematic_translation(Self::held_centre(self.grip));
             }
             self.phys.step();
             self.collided |= self.hits_overhang();

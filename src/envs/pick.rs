@@ -167,22 +167,15 @@ impl PickScene {
         };
         let grown = |inf: [f64; 3]| (0..3).map(|i| OBSTACLE_HALF[i] + inf[i]).collect();
         vec![
-            Obstacle::Box {
-                features: vec![0, 1, 2],
-                center: c.to_vec(),
-                half_extents: grown(GRIPPER_INFLATION),
-            },
-            Obstacle::Box {
-                features: vec![3, 4, 5],
-                center: c.to_vec(),
-                half_extents: grown(BLOCK_INFLATION),
-            },
+            Obstacle::cuboid(vec![0, 1, 2], c.to_vec(), grown(GRIPPER_INFLATION)),
+            Obstacle::cuboid(vec![3, 4, 5], c.to_vec(), grown(BLOCK_INFLATION)),
         ]
     }
 
     /// The planning problem: the five training modes in order.
     pub fn problem(&self) -> PlanningProblem {
         PlanningProblem {
+            free_initial: Vec::new(),
             format: PROBLEM_FORMAT.to_string(),
             horizon: HORIZON,
             initial: self.initial(),

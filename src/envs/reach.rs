@@ -120,6 +120,7 @@ impl ReachScene {
     /// The planning problem (one mode over the whole horizon).
     pub fn problem(&self) -> PlanningProblem {
         PlanningProblem {
+            free_initial: Vec::new(),
             format: PROBLEM_FORMAT.to_string(),
             horizon: self.horizon,
             initial: self.initial(),

@@ -215,15 +215,12 @@ pub fn plan_settings(task: Task) -> PlanSettings {
         s.segment_lengths = SegmentLengths::Demonstrated;
     }
     if task == Task::Block2dStack {
-        s.obstacle_form = ObstacleForm::Disjunctive;
-        // Bounds a trial's breadth-first search, the same on every machine:
-        // the 64 sequences of depth 1 and 2 over the 8 lifted modes, each
-        // branch and bound stopped after 10 nodes (20 gave the same plans on
-        // the seeds checked, at twice the time). The expert's 4-mode
-        // sequence is node 2025 in breadth-first order; reaching it takes
-        // minutes per trial with the big-M form, see the README.
-        s.node_budget = Some(64);
-        s.solver.node_limit = 10;
+        // Every obstacle point gets the face it is nearest to leaving
+        // through: each node stays one convex QP (25 ms), and the contact
+        // modes can touch a face exactly (the circumscribed ellipses of the
+        // non-convex form reach under the overhang, where the push happens).
+        s.obstacle_form = ObstacleForm::Faces;
+        s.segment_lengths = SegmentLengths::Demonstrated;
     }
     s
 }
@@ -299,6 +296,26 @@ pub fn pick_train_settings() -> TrainSettings {
     }
 }
 
+/// How the 2-D pick and push models are trained: continuity (and the
+/// constant feature) given as a fixed constraint, as the paper does; the
+/// rows read off the data-driven start (no gradient epochs: the simulated
+/// contacts are exact to `1e-5` of the data's scale and the epochs only
+/// trade the contact offsets for lower reconstruction loss), without the
+/// plan-compatibility pass and with one `W` per mode, not separate rows
+/// for its last pair (four demonstrations cannot pin those: with them the
+/// first carrying step was tied to where the demonstrations went).
+/// Demonstrated segment lengths, as [`plan_settings`] plans the stack with.
+pub fn block2d_train_settings(features: &[String]) -> TrainSettings {
+    TrainSettings {
+        fixed: vec![continuity(features)],
+        epochs: 0,
+        plan_compatible: false,
+        boundary_rows: false,
+        segment_lengths: SegmentLengths::Demonstrated,
+        ..TrainSettings::default()
+    }
+}
+
 /// Trains the models of the three experiments from the built-in experts.
 /// A model whose training fails is reported, not fatal: its conditions
 /// score 0 with the reason.
@@ -314,10 +331,7 @@ pub fn train_all(seed: u64) -> TrainedModels {
     let block2d = (|| -> Result<(ModeModel, ModeModel), ExperimentError> {
         let pick2d_set = demos("block2d-pick", 4, seed, None)?;
         let push2d_set = demos("block2d-push", 4, seed, None)?;
-        let s2d = TrainSettings {
-            fixed: vec![continuity(&pick2d_set.features)],
-            ..TrainSettings::default()
-        };
+        let s2d = block2d_train_settings(&pick2d_set.features);
         Ok((train(&pick2d_set, &s2d)?.model, train(&push2d_set, &s2d)?.model))
     })()
     .map_err(|e| e.to_string());

@@ -20,6 +20,11 @@ pub struct PlanningProblem {
     pub horizon: usize,
     /// The initial state `x_0` (k numbers).
     pub initial: Vec<f64>,
+    /// Features of `x_0` left free (their `initial` numbers are ignored):
+    /// forward velocities are the first step's control, which the plan
+    /// chooses. Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub free_initial: Vec<usize>,
     /// Goal constraints, as in the demonstrations.
     #[serde(default)]
     pub goals: Vec<Goal>,
@@ -45,6 +50,11 @@ pub enum Obstacle {
         center: Vec<f64>,
         /// Half side lengths.
         half_extents: Vec<f64>,
+        /// When given (as many as `features`), the point is the difference
+        /// `x[features] - x[relative_to]`: the shape moves with another
+        /// object (a gripper kept out of a block). Default: none.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        relative_to: Vec<usize>,
     },
     /// A sphere (a disc in 2-D).
     Sphere {
@@ -54,6 +64,9 @@ pub enum Obstacle {
         center: Vec<f64>,
         /// Radius.
         radius: f64,
+        /// As for a box.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        relative_to: Vec<usize>,
     },
 }
 
@@ -84,12 +97,80 @@ impl Obstacle {
                 features,
                 center,
                 half_extents,
+                ..
             } => (features, center, half_extents.clone()),
             Obstacle::Sphere {
                 features,
                 center,
                 radius,
+                ..
             } => (features, center, vec![*radius; features.len()]),
+        }
+    }
+
+    /// An absolute box.
+    pub fn cuboid(features: Vec<usize>, center: Vec<f64>, half_extents: Vec<f64>) -> Obstacle {
+        Obstacle::Box {
+            features,
+            center,
+            half_extents,
+            relative_to: vec![],
+        }
+    }
+
+    /// An absolute sphere.
+    pub fn sphere(features: Vec<usize>, center: Vec<f64>, radius: f64) -> Obstacle {
+        Obstacle::Sphere {
+            features,
+            center,
+            radius,
+            relative_to: vec![],
+        }
+    }
+
+    /// The same shape around the point `x[features] - x[relative_to]`.
+    pub fn relative(self, relative_to: Vec<usize>) -> Obstacle {
+        match self {
+            Obstacle::Box {
+                features,
+                center,
+                half_extents,
+                ..
+            } => Obstacle::Box {
+                features,
+                center,
+                half_extents,
+                relative_to,
+            },
+            Obstacle::Sphere {
+                features,
+                center,
+                radius,
+                ..
+            } => Obstacle::Sphere {
+                features,
+                center,
+                radius,
+                relative_to,
+            },
+        }
+    }
+
+    /// The features subtracted from the point (empty: none).
+    pub fn relative_to(&self) -> &[usize] {
+        match self {
+            Obstacle::Box { relative_to, .. } | Obstacle::Sphere { relative_to, .. } => relative_to,
+        }
+    }
+
+    /// Coordinate `j` of the point, where feature `f` has value `value(f)`
+    /// (`None` when a feature is missing).
+    pub fn coordinate(&self, j: usize, value: impl Fn(usize) -> Option<f64>) -> Option<f64> {
+        let (features, _, _) = self.axes();
+        let v = value(*features.get(j)?)?;
+        match self.relative_to().get(j) {
+            Some(&r) => Some(v - value(r)?),
+            None => Some(v),
         }
     }
 }
@@ -104,6 +185,7 @@ impl PlanningProblem {
         search: Search,
     ) -> PlanningProblem {
         PlanningProblem {
+            free_initial: Vec::new(),
             format: PROBLEM_FORMAT.to_string(),
             horizon,
             initial,
@@ -167,6 +249,12 @@ impl PlanningProblem {
                 "number is not finite",
             ));
         }
+        if let Some(&f) = self.free_initial.iter().find(|&&f| f >= k) {
+            return Err(FormatError::invalid(
+                "free_initial",
+                format!("feature index {f} out of range (k = {k})"),
+            ));
+        }
         for (i, g) in self.goals.iter().enumerate() {
             g.validate(k, self.horizon, &format!("goals[{i}]"))?;
         }
@@ -189,6 +277,19 @@ impl PlanningProblem {
                 return Err(FormatError::invalid(
                     at("center"),
                     format!("expected {} numbers, got {}", features.len(), center.len()),
+                ));
+            }
+            let rel = o.relative_to();
+            if !rel.is_empty() && rel.len() != features.len() {
+                return Err(FormatError::invalid(
+                    at("relative_to"),
+                    format!("expected {} numbers, got {}", features.len(), rel.len()),
+                ));
+            }
+            if let Some(&f) = rel.iter().find(|&&f| f >= k || features.contains(&f)) {
+                return Err(FormatError::invalid(
+                    at("relative_to"),
+                    format!("feature index {f} out of range (k = {k}) or also in features"),
                 ));
             }
             if matches!(o, Obstacle::Box { .. }) && ext.len() != features.len() {

@@ -12,9 +12,16 @@ pub use init::NullRule;
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 pub use train::{reconstruct, reconstruct_with, train, Init, TrainOutcome, TrainSettings};
 
+/// Name of a feature that is 1 in every state (the 2-D block world has
+/// one): with it the homogeneous rows `W [x_t; x_{t+1}] = 0` can hold
+/// offsets (a pushing gripper 8 cm behind the block's centre, a carried
+/// block 10 cm under the gripper). [`continuity`] keeps it constant.
+pub const CONSTANT_FEATURE: &str = "one";
+
 /// Continuity `p_{t+1} - p_t - v_t = 0` for every feature pair named
 /// `{obj}_{axis}` / `{obj}_v{axis}` (forward velocities), as the fixed
-/// constraint the paper gives in Pick+Push.
+/// constraint the paper gives in Pick+Push, and `c_{t+1} = c_t` for the
+/// [`CONSTANT_FEATURE`].
 pub fn continuity(features: &[String]) -> ModeConstraints {
     let k = features.len();
     let mut w = Vec::new();
@@ -35,6 +42,13 @@ pub fn continuity(features: &[String]) -> ModeConstraints {
             row.iter_mut().for_each(|v| *v /= n);
             w.push(row);
         }
+    }
+    // A constant feature stays constant.
+    if let Some(i) = features.iter().position(|f| f == CONSTANT_FEATURE) {
+        let mut row = vec![0.0; 2 * k];
+        row[i] = std::f64::consts::FRAC_1_SQRT_2;
+        row[k + i] = -std::f64::consts::FRAC_1_SQRT_2;
+        w.push(row);
     }
     ModeConstraints {
         name: "continuity".into(),

@@ -60,6 +60,8 @@ pub struct TrajectoryQp<'a> {
     pub layout: Layout,
     /// Initial state.
     pub x0: &'a [f64],
+    /// Features of the initial state left free.
+    pub free_initial: &'a [usize],
     /// Goals.
     pub goals: &'a [Goal],
     /// Cost.
@@ -115,7 +117,7 @@ impl TrajectoryQp<'_> {
     pub fn build(&self) -> Result<(Problem, ModeRows), LearnError> {
         let l = self.layout;
         let mut p = l.new_problem();
-        traj::add_initial(&mut p, &l, self.x0)?;
+        traj::add_initial(&mut p, &l, self.x0, self.free_initial)?;
         for g in self.goals {
             traj::add_goal(&mut p, &l, g)?;
         }
@@ -197,7 +199,7 @@ impl TrajectoryQp<'_> {
     }
 
     /// The largest boundary-row residual.
-    fn boundary_residual(&self, z: &[f64]) -> f64 {
+    pub fn boundary_residual(&self, z: &[f64]) -> f64 {
         let mut worst = 0.0f64;
         for si in 0..self.segments.len() {
             if let (_, Some((b, t))) = self.split(si) {

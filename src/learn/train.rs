@@ -193,6 +193,7 @@ impl Problem<'_> {
         let k = self.scales.len();
         let layout = Layout::new(demo.states.len(), k);
         let qp = TrajectoryQp {
+            free_initial: &[],
             layout,
             x0: &demo.states[0],
             goals: &demo.goals,
@@ -625,6 +626,7 @@ fn replanned_residuals(
         .map(|(mode, pairs)| Segment { mode, pairs })
         .collect();
     let qp = TrajectoryQp {
+        free_initial: &[],
         layout: Layout::new(t_len, scales.len()),
         x0: &demo.states[0],
         goals: &demo.goals,
@@ -698,6 +700,7 @@ pub fn reconstruct_with(
     let fixed: Vec<Vec<Vec<f64>>> = model.fixed.iter().map(|m| m.w.clone()).collect();
     let boundary = super::qp::unit_scaled_boundaries(&model.modes, &scales);
     let qp = TrajectoryQp {
+        free_initial: &[],
         layout: Layout::new(t_len, k),
         x0: &demo.states[0],
         goals: &demo.goals,

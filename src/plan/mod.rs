@@ -111,6 +111,15 @@ pub enum ObstacleForm {
     Nonconvex,
     /// Big-M disjunctions with binaries (solved by branch and bound).
     Disjunctive,
+    /// One linear half-space per point inside an obstacle: the face of a
+    /// box (the tangent plane of a sphere) the point is nearest to leaving
+    /// through, chosen when the point first lands inside and kept after
+    /// (see [`traj::separating_halfspace`]). Every node stays a convex QP,
+    /// so it is fast, and exact on the chosen face (objects can touch a
+    /// face, as a pushing gripper touches a block); it is a local choice,
+    /// so a point that should pass on the far side of an obstacle is not
+    /// found.
+    Faces,
 }
 
 /// Planner settings.
@@ -294,7 +303,10 @@ fn active_points(steps: &[bool], midpoints: &[bool]) -> Vec<traj::Along> {
 /// leans to).
 fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
     let (features, center, half) = o.axes();
-    let Some(p) = at.point(x, k, features) else {
+    let Some(p) = (0..features.len())
+        .map(|j| o.coordinate(j, |f| at.value(x, k, f)))
+        .collect::<Option<Vec<f64>>>()
+    else {
         return;
     };
     let at_centre = p
@@ -329,26 +341,12 @@ fn inside_at(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
 /// Whether the point whose feature `f` is `value(f)` lies inside `o` (a
 /// missing feature: outside).
 fn inside_by(o: &Obstacle, value: impl Fn(usize) -> Option<f64>) -> bool {
+    let (features, center, half) = o.axes();
+    let d = (0..features.len()).map(|j| o.coordinate(j, &value).map(|v| v - center[j]));
     match o {
-        Obstacle::Box {
-            features,
-            center,
-            half_extents,
-        } => features
-            .iter()
-            .zip(center.iter().zip(half_extents))
-            .all(|(&f, (c, h))| value(f).is_some_and(|v| (v - c).abs() < *h)),
-        Obstacle::Sphere {
-            features,
-            center,
-            radius,
-        } => {
-            features
-                .iter()
-                .zip(center)
-                .map(|(&f, c)| value(f).map_or(f64::INFINITY, |v| (v - c) * (v - c)))
-                .sum::<f64>()
-                < radius * radius
+        Obstacle::Box { .. } => d.zip(&half).all(|(v, h)| v.is_some_and(|v| v.abs() < *h)),
+        Obstacle::Sphere { radius, .. } => {
+            d.map(|v| v.map_or(f64::INFINITY, |v| v * v)).sum::<f64>() < radius * radius
         }
     }
 }
@@ -395,6 +393,7 @@ impl Context<'_> {
             .map(|(pairs, &mode)| Segment { mode, pairs })
             .collect();
         let qp = TrajectoryQp {
+            free_initial: &self.problem.free_initial,
             layout: l,
             x0: &self.problem.initial,
             goals: &self.problem.goals,
@@ -438,6 +437,7 @@ impl Context<'_> {
         let n_obs = self.problem.obstacles.len();
         let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
         let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
+        let mut faces: std::collections::HashMap<(usize, traj::Along), (Vec<f64>, f64)> = Default::default();
         // Obstacles only add constraints: a node whose obstacle-free
         // solution already fails its modes (or has no usable point) is
         // not worth the non-convex rounds.
@@ -478,6 +478,19 @@ impl Context<'_> {
                         }
                         ObstacleForm::Disjunctive => {
                             traj::add_obstacle_bigm_at(&mut p, &l, obs, at)?;
+                        }
+                        ObstacleForm::Faces => {
+                            let h = faces.entry((o, at)).or_insert_with(|| {
+                                let (features, _, _) = obs.axes();
+                                let q: Vec<f64> = (0..features.len())
+                                    .map(|j| {
+                                        obs.coordinate(j, |f| at.value(&sol.x, l.features, f))
+                                            .unwrap_or(0.0)
+                                    })
+                                    .collect();
+                                traj::separating_halfspace(obs, &q)
+                            });
+                            traj::add_obstacle_halfspace_at(&mut p, &l, obs, at, h)?;
                         }
                     }
                 }

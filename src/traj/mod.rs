@@ -14,8 +14,8 @@ use crate::ir::{LinId, Problem};
 
 mod obstacles;
 pub use obstacles::{
-    add_obstacle_bigm, add_obstacle_bigm_at, add_obstacle_nonconvex, add_obstacle_nonconvex_at, Along,
-    ObstacleError,
+    add_obstacle_bigm, add_obstacle_bigm_at, add_obstacle_halfspace_at, add_obstacle_nonconvex,
+    add_obstacle_nonconvex_at, separating_halfspace, Along, ObstacleError,
 };
 
 /// Why a trajectory term could not be added.
@@ -145,8 +145,14 @@ fn finite(what: &'static str, v: &[f64]) -> Result<(), TrajError> {
     }
 }
 
-/// Adds `x_0 = x0`.
-pub fn add_initial(p: &mut Problem, layout: &Layout, x0: &[f64]) -> Result<Vec<LinId>, TrajError> {
+/// Adds `x_0 = x0`, except for the features in `free` (one row each,
+/// unbounded for a free feature).
+pub fn add_initial(
+    p: &mut Problem,
+    layout: &Layout,
+    x0: &[f64],
+    free: &[usize],
+) -> Result<Vec<LinId>, TrajError> {
     if x0.len() != layout.features {
         return Err(TrajError::Length {
             what: "initial state",
@@ -156,7 +162,14 @@ pub fn add_initial(p: &mut Problem, layout: &Layout, x0: &[f64]) -> Result<Vec<L
     }
     finite("initial state", x0)?;
     Ok((0..layout.features)
-        .map(|i| p.add_linear_raw(vec![(layout.index(0, i), 1.0)], x0[i], x0[i]))
+        .map(|i| {
+            let (lo, hi) = if free.contains(&i) {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (x0[i], x0[i])
+            };
+            p.add_linear_raw(vec![(layout.index(0, i), 1.0)], lo, hi)
+        })
         .collect())
 }
 

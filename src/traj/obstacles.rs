@@ -34,6 +34,7 @@ pub enum ObstacleError {
 
 struct Shape {
     features: Vec<usize>,
+    relative_to: Vec<usize>,
     center: Vec<f64>,
     half: Vec<f64>,
     sphere: Option<f64>,
@@ -64,11 +65,20 @@ fn shape(layout: &Layout, o: &Obstacle) -> Result<Shape, ObstacleError> {
             "center and extents must be finite, extents > 0".into(),
         ));
     }
-    for &f in features {
+    let relative_to = o.relative_to();
+    if !relative_to.is_empty() && relative_to.len() != features.len() {
+        return Err(ObstacleError::Shape(format!(
+            "{} features but relative_to has {} numbers",
+            features.len(),
+            relative_to.len()
+        )));
+    }
+    for &f in features.iter().chain(relative_to) {
         layout.check_feature("obstacle", f)?;
     }
     Ok(Shape {
         features: features.to_vec(),
+        relative_to: relative_to.to_vec(),
         center: center.to_vec(),
         half,
         sphere,
@@ -76,7 +86,7 @@ fn shape(layout: &Layout, o: &Obstacle) -> Result<Shape, ObstacleError> {
 }
 
 /// Where on the trajectory an obstacle constraint holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Along {
     /// The point of step `t`.
     Step(usize),
@@ -105,6 +115,16 @@ impl Along {
                 e.add_term(VarId(layout.index(t, f)), 0.5);
                 e.add_term(VarId(layout.index(t + 1, f)), 0.5);
             }
+        }
+        e
+    }
+
+    /// Coordinate `j` of shape `s`'s point (minus the feature it is
+    /// relative to, if any).
+    fn axis(self, layout: &Layout, s: &Shape, j: usize) -> LinExpr {
+        let mut e = self.coordinate(layout, s.features[j]);
+        if let Some(&r) = s.relative_to.get(j) {
+            e -= self.coordinate(layout, r);
         }
         e
     }
@@ -166,13 +186,13 @@ fn nonconvex_point(p: &mut Problem, layout: &Layout, s: &Shape, at: Along) -> Re
     at.check(layout)?;
     // -sum w_i (x_i - c_i)^2 <= -rhs with w_i = 1 (sphere) or 1/h_i^2 (box).
     let mut e = QuadExpr::new();
-    for (j, &f) in s.features.iter().enumerate() {
+    for j in 0..s.features.len() {
         let w = if s.sphere.is_some() {
             1.0
         } else {
             1.0 / (s.half[j] * s.half[j])
         };
-        let mut d = at.coordinate(layout, f);
+        let mut d = at.axis(layout, s, j);
         d.constant -= s.center[j];
         e.add_square(&d, -w);
     }
@@ -181,6 +201,69 @@ fn nonconvex_point(p: &mut Problem, layout: &Layout, s: &Shape, at: Along) -> Re
         None => s.features.len() as f64,
     };
     Ok(p.add_quadratic_constraint(&e, -rhs))
+}
+
+/// The half-space of the free space that the point `q` (the obstacle's
+/// coordinates, relative ones already subtracted) leaves `o` through most
+/// directly: for a box the nearest face, for a sphere the tangent plane at
+/// the projection of `q` (the `+` first axis at the centre). Returned as
+/// `(n, b)`, meaning `n' q >= b`. A convex restriction of the free space
+/// around `q`, exact on that face.
+pub fn separating_halfspace(o: &Obstacle, q: &[f64]) -> (Vec<f64>, f64) {
+    let (_, center, half) = o.axes();
+    let d: Vec<f64> = q.iter().zip(center).map(|(v, c)| v - c).collect();
+    let mut n = vec![0.0; d.len()];
+    match o {
+        Obstacle::Box { .. } => {
+            let exit = |j: usize| half[j] - d[j].abs();
+            let j = (0..d.len())
+                .min_by(|&a, &b| exit(a).total_cmp(&exit(b)))
+                .unwrap_or(0);
+            if let Some(v) = n.get_mut(j) {
+                *v = if d[j] < 0.0 { -1.0 } else { 1.0 };
+            }
+            let b =
+                n.iter().zip(center).map(|(a, c)| a * c).sum::<f64>() + half.get(j).copied().unwrap_or(0.0);
+            (n, b)
+        }
+        Obstacle::Sphere { radius, .. } => {
+            let len = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if len > 1e-12 * radius.max(1e-300) {
+                n.iter_mut().zip(&d).for_each(|(a, v)| *a = v / len);
+            } else if let Some(v) = n.first_mut() {
+                *v = 1.0;
+            }
+            let b = n.iter().zip(center).map(|(a, c)| a * c).sum::<f64>() + radius;
+            (n, b)
+        }
+    }
+}
+
+/// Adds `n' q >= b` for the obstacle's point `q` at `at` (see
+/// [`separating_halfspace`]).
+pub fn add_obstacle_halfspace_at(
+    p: &mut Problem,
+    layout: &Layout,
+    o: &Obstacle,
+    at: Along,
+    halfspace: &(Vec<f64>, f64),
+) -> Result<LinId, ObstacleError> {
+    let s = shape(layout, o)?;
+    at.check(layout)?;
+    let (n, b) = halfspace;
+    if n.len() != s.features.len() || n.iter().chain([b]).any(|v| !v.is_finite()) {
+        return Err(ObstacleError::Shape(format!(
+            "half-space needs {} finite coefficients",
+            s.features.len()
+        )));
+    }
+    let mut e = LinExpr::new();
+    for (j, &a) in n.iter().enumerate() {
+        if a != 0.0 {
+            e += at.axis(layout, &s, j) * a;
+        }
+    }
+    Ok(p.add_constraint(e.ge(*b)))
 }
 
 /// Adds the big-M (indicator) disjunctive form of `o` at every step in `steps`.
@@ -223,12 +306,12 @@ fn bigm_point(
     at.check(layout)?;
     let mut zs = Vec::new();
     let mut any = LinExpr::new();
-    for (j, &f) in s.features.iter().enumerate() {
+    for j in 0..s.features.len() {
         let (c, h) = (s.center[j], s.half[j]);
         let lo = p.add_binary("");
-        p.add_indicator(lo, true, at.coordinate(layout, f).le(c - h));
+        p.add_indicator(lo, true, at.axis(layout, s, j).le(c - h));
         let hi = p.add_binary("");
-        p.add_indicator(hi, true, at.coordinate(layout, f).ge(c + h));
+        p.add_indicator(hi, true, at.axis(layout, s, j).ge(c + h));
         any += lo;
         any += hi;
         zs.push(lo);
