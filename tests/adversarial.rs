@@ -328,6 +328,40 @@ fn cases() -> Vec<Case> {
             }),
             "problem: obstacles[0].features: feature index 2 out of range (k = 2)",
         ),
+        (
+            "problem: relative obstacle with too few reference features",
+            Box::new(|| {
+                problem_json_with(|v| {
+                    v["obstacles"] = json!([{"shape": "sphere", "features": [0, 1], "center": [0.0, 0.0],
+                                             "radius": 0.1, "relative_to": [1]}])
+                })
+            }),
+            "obstacles[0].relative_to: expected 2 numbers, got 1",
+        ),
+        (
+            "problem: obstacle relative to one of its own features",
+            Box::new(|| {
+                problem_json_with(|v| {
+                    v["obstacles"] = json!([{"shape": "box", "features": [0], "center": [5.0],
+                                             "half_extents": [0.1], "relative_to": [0]}])
+                })
+            }),
+            "obstacles[0].features: needs 2 or 3 features, got 1",
+        ),
+        (
+            "planner: obstacle relative to itself",
+            Box::new(|| {
+                plan_with(|p| {
+                    p.obstacles = vec![Obstacle::sphere(vec![0, 1], vec![5.0, 5.0], 0.1).relative(vec![1, 0])]
+                })
+            }),
+            "problem: obstacles[0].relative_to: feature 1 is also one of the obstacle's features",
+        ),
+        (
+            "problem: free initial feature out of range",
+            Box::new(|| problem_json_with(|v| v["free_initial"] = json!([0, 7]))),
+            "free_initial: feature index 7 out of range (k = 2)",
+        ),
         // Infeasible and degenerate tasks.
         (
             "planner: contradictory goals",

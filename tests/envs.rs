@@ -104,6 +104,19 @@ fn block2d_grasp_carries_and_release_drops() {
     }
     assert!((w.block(0)[1] - 0.3).abs() < 0.01, "carried: {:?}", w.block(0));
     w.step(&[0.0, 0.0, 0.0]).unwrap();
+    // ... held rigidly: the block is centred under the gripper and moves
+    // with it exactly (its bottom 10 cm under the gripper's).
+    let mut h = Block2dWorld::new(&one_block([0.52, BLOCK + 0.01], [0.5, 0.0]));
+    h.step(&[0.0, 0.0, 1.0]).unwrap();
+    assert!(h.grasping());
+    for c in [[0.1, 0.1], [0.05, -0.02], [-0.2, 0.0]] {
+        h.step(&[c[0], c[1], 1.0]).unwrap();
+        let (g, b) = (h.observe(), h.block(0));
+        assert!(
+            (b[0] - g[0]).abs() < 1e-6 && (b[1] - (g[1] - BLOCK)).abs() < 1e-6,
+            "{g:?} {b:?}"
+        );
+    }
     assert!(!w.grasping());
     for _ in 0..10 {
         w.step(&[0.0, 0.0, 0.0]).unwrap();

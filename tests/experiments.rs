@@ -182,10 +182,11 @@ fn block2d_stack_pipeline_runs_in_simulation() {
     assert!(lifted
         .iter()
         .all(|m| m.features == modeplan::envs::feature_names(task)));
-    let r = experiments::evaluate(task, &lifted, 2, 0, &experiments::plan_settings(task), None).unwrap();
-    assert_eq!(r.trials, 2);
-    // No stacking plan succeeds yet (README); every trial is scored, and a
-    // trial without a plan says why.
-    assert!((0.0..=1.0).contains(&r.success));
-    assert!(r.failures.iter().all(|f| f.contains(": ")), "{:?}", r.failures);
+    // Seeds 0-4 of the reproduction, each executed in the simulator: the
+    // orange block is pushed out from under the overhang, picked and put on
+    // the pink one (91 of the first 100 seeds succeed, see the README).
+    let r = experiments::evaluate(task, &lifted, 5, 0, &experiments::plan_settings(task), None).unwrap();
+    assert_eq!(r.trials, 5);
+    assert_eq!(r.success, 1.0, "{:?}", r.failures);
+    assert!(r.failures.is_empty(), "{:?}", r.failures);
 }

@@ -48,3 +48,104 @@ fn block2d_pick_and_push_reconstruct_held_out_demos() {
         assert!(e < 0.02, "{task}: {e}");
     }
 }
+
+/// How far the row `terms` (feature name, `'` for `x_{t+1}`, coefficient)
+/// lies from the span of a mode's rows and the fixed rows, relative to its
+/// norm (0: the mode implies it).
+fn distance_from_span(features: &[String], rows: &[Vec<f64>], terms: &[(&str, f64)]) -> f64 {
+    let k = features.len();
+    let mut v = vec![0.0; 2 * k];
+    for (name, c) in terms {
+        let (base, next) = name.strip_suffix('\'').map_or((*name, 0), |b| (b, k));
+        let i = features.iter().position(|f| f == base).unwrap();
+        v[i + next] += c;
+    }
+    let norm = modeplan::dense::norm(&v);
+    for q in modeplan::dense::orthonormal_basis(rows) {
+        let d: f64 = v.iter().zip(&q).map(|(a, b)| a * b).sum();
+        v.iter_mut().zip(&q).for_each(|(a, b)| *a -= d * b);
+    }
+    modeplan::dense::norm(&v) / norm
+}
+
+/// The models the stacking experiment plans with hold the contacts: the
+/// pushing gripper 8 cm behind the block's centre and 1 cm above the floor,
+/// the block moving with it on the floor; the carried block 10 cm under the
+/// gripper, moving with it, the grasp flag on; the block at rest while the
+/// gripper approaches. A contact offset needs the constant feature.
+#[test]
+fn stacking_models_hold_the_contacts() {
+    let offset = GRIP_HALF_WIDTH + 0.5 * BLOCK;
+    let cases: [Case; 4] = [
+        (
+            "block2d-push",
+            1,
+            vec![
+                vec![("grip_x", 1.0), ("block_x", -1.0), ("one", offset)],
+                vec![("grip_y", 1.0), ("one", -0.01)],
+                vec![("block_y", 1.0)],
+                vec![("grip_vx", 1.0), ("block_vx", -1.0)],
+                vec![("block_vy", 1.0)],
+                vec![("grasp", 1.0)],
+            ],
+        ),
+        (
+            "block2d-pick",
+            1,
+            vec![
+                vec![("grip_x", 1.0), ("block_x", -1.0)],
+                vec![("grip_y", 1.0), ("block_y", -1.0), ("one", -BLOCK)],
+                vec![("grip_vx", 1.0), ("block_vx", -1.0)],
+                vec![("grip_vy", 1.0), ("block_vy", -1.0)],
+                vec![("grasp", 1.0), ("one", -1.0)],
+            ],
+        ),
+        (
+            "block2d-pick",
+            0,
+            vec![
+                vec![("block_vx", 1.0)],
+                vec![("block_vy", 1.0)],
+                vec![("block_y", 1.0)],
+            ],
+        ),
+        (
+            "block2d-push",
+            0,
+            vec![
+                vec![("block_vx", 1.0)],
+                vec![("block_vy", 1.0)],
+                vec![("block_y", 1.0)],
+            ],
+        ),
+    ];
+    for (task, mode, relations) in cases {
+        let set = experiments::demos(task, 4, 0, None).unwrap();
+        let settings = experiments::block2d_train_settings(&set.features);
+        let m = experiments::train(&set, &settings).unwrap().model;
+        let mut rows: Vec<Vec<f64>> = settings.fixed.iter().flat_map(|c| c.w.clone()).collect();
+        rows.extend(m.modes[mode].w.iter().cloned());
+        for r in relations {
+            let d = distance_from_span(&set.features, &rows, &r);
+            assert!(d < 1e-3, "{task} mode {mode}: {r:?} is {d:.1e} off the rows");
+        }
+        // Nor does the mode imply what the demonstrations do not obey: a
+        // block that stays put while pushed or carried, or a grasp in the
+        // approach of a push.
+        let wrong: Vec<(&str, f64)> = if mode == 1 {
+            vec![("block_vx", 1.0)]
+        } else {
+            vec![("grip_vx", 1.0)]
+        };
+        assert!(
+            distance_from_span(&set.features, &rows, &wrong) > 0.1,
+            "{task} mode {mode}"
+        );
+    }
+}
+
+/// A task, a mode, and the relations the mode must imply.
+type Case = (&'static str, usize, Vec<Vec<(&'static str, f64)>>);
+
+const BLOCK: f64 = modeplan::envs::block2d::BLOCK;
+const GRIP_HALF_WIDTH: f64 = modeplan::envs::block2d::GRIPPER[0];

@@ -154,12 +154,9 @@ fn demonstrated_segment_lengths_follow_the_modes_durations() {
     assert_eq!(p.switch_times, vec![10]);
 }
 
-/// Obstacles make the node non-convex: SQP, which needs a convex backend.
-#[cfg(feature = "clarabel")]
-#[test]
-fn moves_between_steps_do_not_cut_through_obstacles() {
-    use modeplan::io::problem::Obstacle;
-    // A free 2-D point: p_{t+1} = p_t + v_t on both axes.
+/// A free 2-D point: `p_{t+1} = p_t + v_t` on both axes (features x, y,
+/// vx, vy), with the squared velocities as cost.
+fn free_point() -> ModeModel {
     let k = 4;
     let cont = |a: usize| {
         let mut r = vec![0.0; 2 * k];
@@ -177,6 +174,15 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
         }),
     );
     m.validate().unwrap();
+    m
+}
+
+/// Obstacles make the node non-convex: SQP, which needs a convex backend.
+#[cfg(feature = "clarabel")]
+#[test]
+fn moves_between_steps_do_not_cut_through_obstacles() {
+    use modeplan::io::problem::Obstacle;
+    let m = free_point();
     // From (0, 0) to (2, 0) in 4 steps past a thin wall at x = 1: the
     // straight line puts no step inside the wall (x = 2/3, 4/3), but the
     // move between them crosses it, right through the wall's centre (where
@@ -247,4 +253,127 @@ fn a_node_whose_modes_fail_without_obstacles_says_so() {
         }
         other => panic!("expected no feasible plan, got {other:?}"),
     }
+}
+
+/// The face form keeps whole moves out of a box, also a box given relative
+/// to another object's position, and also when the obstacle-free path goes
+/// straight through the middle of the box.
+#[cfg(feature = "clarabel")]
+#[test]
+fn face_form_keeps_whole_moves_out_of_boxes_also_relative_ones() {
+    use modeplan::io::problem::Obstacle;
+    use modeplan::plan::ObstacleForm;
+    // A free point (x, y, vx, vy) and a block at rest (bx, by).
+    let k = 6;
+    let row = |terms: &[(usize, f64)]| {
+        let mut r = vec![0.0; 2 * k];
+        terms.iter().for_each(|&(i, c)| r[i] = c);
+        r
+    };
+    let rows = vec![
+        row(&[(0, 1.0), (2, 1.0), (k, -1.0)]),
+        row(&[(1, 1.0), (3, 1.0), (k + 1, -1.0)]),
+        row(&[(4, 1.0), (k + 4, -1.0)]),
+        row(&[(5, 1.0), (k + 5, -1.0)]),
+    ];
+    let names = ["x", "y", "vx", "vy", "bx", "by"].map(String::from).to_vec();
+    let m = ModeModel::from_rows(
+        names,
+        vec![("free".into(), rows)],
+        Some(CostSpec {
+            squared: vec![2, 3],
+            differences: vec![],
+        }),
+    );
+    m.validate().unwrap();
+    let settings = PlanSettings {
+        obstacle_form: ObstacleForm::Faces,
+        ..PlanSettings::default()
+    };
+    // A wall 0.4 thick at x = 1 crossed in 4 moves of about 0.5 (a move
+    // shorter than 4 times the wall's thickness has a quarter point inside
+    // when it crosses): once fixed, once around the block at (1, 0).
+    for relative in [false, true] {
+        let wall = if relative {
+            Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.2, 0.5]).relative(vec![4, 5])
+        } else {
+            Obstacle::cuboid(vec![0, 1], vec![1.0, 0.0], vec![0.2, 0.5])
+        };
+        let problem = PlanningProblem {
+            // The first move is the plan's too.
+            free_initial: vec![2, 3],
+            format: PROBLEM_FORMAT.into(),
+            horizon: 5,
+            initial: vec![0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            goals: vec![Goal::Point {
+                t: -1,
+                features: vec![0, 1],
+                value: vec![2.0, 0.0],
+            }],
+            obstacles: vec![wall.clone()],
+            search: Search::Sequence { sequence: vec![0] },
+            cost: None,
+        };
+        let p = plan(std::slice::from_ref(&m), &problem, &settings)
+            .unwrap_or_else(|e| panic!("relative {relative}: {e}"));
+        assert!(
+            !["sqp", "bnb"].contains(&p.stats.backend.as_str()),
+            "one convex QP per round"
+        );
+        for w in p.states.windows(2) {
+            // (Mode rows are stiff penalties: met to about 1e-6.)
+            assert!(
+                (w[1][4] - 1.0).abs() < 1e-5 && w[1][5].abs() < 1e-5,
+                "the block stays: {:?}",
+                w[1]
+            );
+            // Dense samples of every straight move.
+            for i in 0..=20 {
+                let f = i as f64 / 20.0;
+                let (x, y) = (
+                    w[0][0] + f * (w[1][0] - w[0][0]),
+                    w[0][1] + f * (w[1][1] - w[0][1]),
+                );
+                let outside = (x - 1.0).abs() >= 0.2 - 1e-5 || y.abs() >= 0.5 - 1e-5;
+                assert!(
+                    outside,
+                    "relative {relative}: a move through the wall: {:?}",
+                    p.states
+                );
+            }
+        }
+    }
+}
+
+/// Features named in `free_initial` are not held at their `initial`
+/// numbers: the first velocity is the plan's to choose.
+#[test]
+fn free_initial_features_are_chosen_by_the_plan() {
+    let m = free_point();
+    let mut problem = PlanningProblem {
+        free_initial: Vec::new(),
+        format: PROBLEM_FORMAT.into(),
+        horizon: 5,
+        initial: vec![0.0, 0.0, 3.0, 0.0],
+        goals: vec![Goal::Point {
+            t: -1,
+            features: vec![0, 1],
+            value: vec![1.0, 0.0],
+        }],
+        obstacles: vec![],
+        search: Search::Sequence { sequence: vec![0] },
+        cost: None,
+    };
+    let fixed = plan(std::slice::from_ref(&m), &problem, &PlanSettings::default()).unwrap();
+    assert!((fixed.states[0][2] - 3.0).abs() < 1e-6);
+    problem.free_initial = vec![2, 3];
+    let free = plan(std::slice::from_ref(&m), &problem, &PlanSettings::default()).unwrap();
+    // The cheapest plan moves at 0.25 per step from the start.
+    assert!((free.states[0][2] - 0.25).abs() < 1e-4, "{:?}", free.states[0]);
+    assert!(free.objective < fixed.objective);
+    problem.free_initial = vec![4];
+    let e = plan(&[m], &problem, &PlanSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("free_initial"), "{e}");
 }

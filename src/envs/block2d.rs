@@ -265,7 +265,7 @@ impl Block2dScene {
     /// objects move together, not that they cannot pass through each
     /// other). The orange-pink box is 1.5 blocks wide so that the carried
     /// block comes down onto the pink one from above instead of across its
-    /// corner between two steps; its top face is the goal's height.
+    /// corner; its top face is the goal's height.
     pub fn obstacles(&self) -> Vec<Obstacle> {
         let Some((c, h)) = self.overhang else {
             return vec![];

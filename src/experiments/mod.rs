@@ -312,6 +312,8 @@ pub fn block2d_train_settings(features: &[String]) -> TrainSettings {
         plan_compatible: false,
         boundary_rows: false,
         segment_lengths: SegmentLengths::Demonstrated,
+        scale_floor: 1e-2,
+        null_rule: crate::learn::NullRule::Gap,
         ..TrainSettings::default()
     }
 }

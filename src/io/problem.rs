@@ -286,10 +286,16 @@ impl PlanningProblem {
                     format!("expected {} numbers, got {}", features.len(), rel.len()),
                 ));
             }
-            if let Some(&f) = rel.iter().find(|&&f| f >= k || features.contains(&f)) {
+            if let Some(&f) = rel.iter().find(|&&f| f >= k) {
                 return Err(FormatError::invalid(
                     at("relative_to"),
-                    format!("feature index {f} out of range (k = {k}) or also in features"),
+                    format!("feature index {f} out of range (k = {k})"),
+                ));
+            }
+            if let Some(&f) = rel.iter().find(|&&f| features.contains(&f)) {
+                return Err(FormatError::invalid(
+                    at("relative_to"),
+                    format!("feature {f} is also one of the obstacle's features"),
                 ));
             }
             if matches!(o, Obstacle::Box { .. }) && ext.len() != features.len() {

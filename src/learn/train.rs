@@ -66,6 +66,12 @@ pub struct TrainSettings {
     /// pair of the mode obeys, that one included); see
     /// `ModeConstraints::boundary`. Off: one `W` from all pairs.
     pub boundary_rows: bool,
+    /// Smallest feature scale, as a fraction of the largest (0: none). A
+    /// feature that the data holds at a constant up to simulator noise (a
+    /// block resting on the floor at `0 +- 1e-7`) has an RMS scale of that
+    /// noise, which blows the noise up to unit size and hides the relations
+    /// the feature is in; a floor keeps them.
+    pub scale_floor: f64,
 }
 
 impl Default for TrainSettings {
@@ -87,6 +93,7 @@ impl Default for TrainSettings {
             invariances: Vec::new(),
             null_rule: NullRule::Relative,
             boundary_rows: true,
+            scale_floor: 0.0,
         }
     }
 }
@@ -312,7 +319,15 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             )));
         }
     }
-    let scales = feature_scales(&set.demos, k);
+    if !(0.0..1.0).contains(&settings.scale_floor) {
+        return Err(LearnError::Invalid(format!(
+            "scale_floor must be in [0, 1), got {}",
+            settings.scale_floor
+        )));
+    }
+    let mut scales = feature_scales(&set.demos, k);
+    let floor = settings.scale_floor * scales.iter().fold(0.0f64, |m, &v| m.max(v));
+    scales.iter_mut().for_each(|v| *v = v.max(floor));
     let segs: Vec<Vec<Segment>> = set
         .demos
         .iter()

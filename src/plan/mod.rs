@@ -114,7 +114,8 @@ pub enum ObstacleForm {
     /// One linear half-space per point inside an obstacle: the face of a
     /// box (the tangent plane of a sphere) the point is nearest to leaving
     /// through, chosen when the point first lands inside and kept after
-    /// (see [`traj::separating_halfspace`]). Every node stays a convex QP,
+    /// (see [`traj::separating_halfspace`]); for a point between two steps
+    /// it holds at both steps, so the whole straight move stays outside. Every node stays a convex QP,
     /// so it is fast, and exact on the chosen face (objects can touch a
     /// face, as a pushing gripper touches a block); it is a local choice,
     /// so a point that should pass on the far side of an obstacle is not
@@ -280,17 +281,112 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
     Ok(k)
 }
 
+/// Which obstacle points are imposed: per obstacle, the steps and the
+/// points between steps.
+type Active<'a> = (&'a [Vec<bool>], &'a [Vec<bool>]);
+
+/// Faces of the face form already chosen, per obstacle and point.
+type Faces = std::collections::HashMap<(usize, traj::Along), (Vec<f64>, f64)>;
+
+/// `base` with the obstacles imposed at the active points. The face form
+/// uses the faces already chosen and chooses the missing ones from the
+/// trajectory `x`: per move, or per pass through the obstacle when `runs`.
+fn with_obstacles(
+    base: &crate::ir::Problem,
+    l: &traj::Layout,
+    obstacles: &[Obstacle],
+    form: ObstacleForm,
+    (active, active_mid): Active<'_>,
+    faces: &mut Faces,
+    (x, runs): (&[f64], bool),
+) -> Result<crate::ir::Problem, PlanError> {
+    let mut p = base.clone();
+    for (o, obs) in obstacles.iter().enumerate() {
+        for at in active_points(&active[o], &active_mid[o]) {
+            match form {
+                ObstacleForm::Nonconvex => {
+                    traj::add_obstacle_nonconvex_at(&mut p, l, obs, at)?;
+                }
+                ObstacleForm::Disjunctive => {
+                    traj::add_obstacle_bigm_at(&mut p, l, obs, at)?;
+                }
+                ObstacleForm::Faces => {
+                    // A point between two steps puts the whole move on the
+                    // free side: the face is imposed at both of its ends (the
+                    // initial state only when it is already there).
+                    let ends = match at {
+                        traj::Along::Between(0, _) => vec![at, traj::Along::Step(1)],
+                        traj::Along::Between(t, _) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
+                        traj::Along::Step(_) => vec![at],
+                    };
+                    let h = faces.entry((o, at)).or_insert_with(|| {
+                        let span = if runs {
+                            run(obs, x, l.features, l.steps, at)
+                        } else {
+                            ends.clone()
+                        };
+                        face_of(obs, x, l.features, &span)
+                    });
+                    for end in ends {
+                        traj::add_obstacle_halfspace_at(&mut p, l, obs, end, h)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(p)
+}
+
+/// The face [`traj::separating_halfspace_of`] picks for the points `at` of
+/// the trajectory `x`.
+fn face_of(obs: &Obstacle, x: &[f64], k: usize, at: &[traj::Along]) -> (Vec<f64>, f64) {
+    let (features, _, _) = obs.axes();
+    let points: Vec<Vec<f64>> = at
+        .iter()
+        .map(|e| {
+            (0..features.len())
+                .map(|j| obs.coordinate(j, |f| e.value(x, k, f)).unwrap_or(0.0))
+                .collect()
+        })
+        .collect();
+    let refs: Vec<&[f64]> = points.iter().map(|q| q.as_slice()).collect();
+    traj::separating_halfspace_of(obs, &refs)
+}
+
+/// The steps of the pass through `obs` that the point `at` of `x` is part
+/// of: the run of consecutive steps and moves around it inside `obs`.
+fn run(obs: &Obstacle, x: &[f64], k: usize, steps: usize, at: traj::Along) -> Vec<traj::Along> {
+    let step_inside = |t: usize| inside_at(obs, x, k, traj::Along::Step(t));
+    let move_inside = |t: usize| (1..traj::BETWEEN).any(|q| inside_at(obs, x, k, traj::Along::Between(t, q)));
+    let (mut a, mut b) = match at {
+        traj::Along::Step(t) => (t, t),
+        traj::Along::Between(t, _) => (t, t + 1),
+    };
+    while a > 0 && (step_inside(a - 1) || move_inside(a - 1)) {
+        a -= 1;
+    }
+    while b + 1 < steps && (step_inside(b + 1) || move_inside(b)) {
+        b += 1;
+    }
+    (a..=b).map(traj::Along::Step).collect()
+}
+
+/// The `i`-th point between steps (`BETWEEN - 1` per move).
+fn between(i: usize) -> traj::Along {
+    traj::Along::Between(i / (traj::BETWEEN - 1), i % (traj::BETWEEN - 1) + 1)
+}
+
 /// The points an obstacle is imposed at: the active steps (never step 0,
-/// the fixed initial state), then the active midpoints.
+/// the fixed initial state), then the active points between steps.
 fn active_points(steps: &[bool], midpoints: &[bool]) -> Vec<traj::Along> {
     let n = steps.len();
     (1..n)
         .filter(|&t| steps[t])
         .map(traj::Along::Step)
         .chain(
-            (0..n.saturating_sub(1))
-                .filter(|&t| midpoints[t])
-                .map(traj::Along::Midpoint),
+            (0..n.saturating_sub(1) * (traj::BETWEEN - 1))
+                .filter(|&i| midpoints[i])
+                .map(between),
         )
         .collect()
 }
@@ -318,7 +414,7 @@ fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
         let side = if p[j] < center[j] { -1.0 } else { 1.0 };
         let steps = match at {
             traj::Along::Step(t) => t..t + 1,
-            traj::Along::Midpoint(t) => t..t + 2,
+            traj::Along::Between(t, _) => t..t + 2,
         };
         for t in steps {
             if let Some(v) = x.get_mut(t * k + features[j]) {
@@ -428,7 +524,7 @@ impl Context<'_> {
         };
         // Obstacles are added lazily: solve without them, then impose each
         // obstacle at the steps (and their neighbours) whose point lies inside
-        // it, and at the midpoints of consecutive steps that lie inside it (a
+        // it, and at the points a quarter, half and three quarters of the way between consecutive steps that lie inside it (a
         // straight move between two clear steps can cut through an obstacle),
         // warm-starting from the last trajectory, until no point is inside
         // any obstacle (at most `MAX_OBSTACLE_ROUNDS` rounds).
@@ -436,8 +532,9 @@ impl Context<'_> {
         let mut sol = solve(&p, None)?;
         let n_obs = self.problem.obstacles.len();
         let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
-        let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
-        let mut faces: std::collections::HashMap<(usize, traj::Along), (Vec<f64>, f64)> = Default::default();
+        let mut active_mid: Vec<Vec<bool>> =
+            vec![vec![false; l.steps.saturating_sub(1) * (traj::BETWEEN - 1)]; n_obs];
+        let mut faces = Faces::default();
         // Obstacles only add constraints: a node whose obstacle-free
         // solution already fails its modes (or has no usable point) is
         // not worth the non-convex rounds.
@@ -459,8 +556,8 @@ impl Context<'_> {
                         }
                     }
                 }
-                for (t, a) in active_mid[o].iter_mut().enumerate().take(l.steps - 1) {
-                    if inside_at(obs, &sol.x, l.features, traj::Along::Midpoint(t)) {
+                for (i, a) in active_mid[o].iter_mut().enumerate() {
+                    if inside_at(obs, &sol.x, l.features, between(i)) {
                         added |= !*a;
                         *a = true;
                     }
@@ -469,32 +566,18 @@ impl Context<'_> {
             if !added {
                 break;
             }
-            p = base.clone();
-            for (o, obs) in self.problem.obstacles.iter().enumerate() {
-                for at in active_points(&active[o], &active_mid[o]) {
-                    match self.settings.obstacle_form {
-                        ObstacleForm::Nonconvex => {
-                            traj::add_obstacle_nonconvex_at(&mut p, &l, obs, at)?;
-                        }
-                        ObstacleForm::Disjunctive => {
-                            traj::add_obstacle_bigm_at(&mut p, &l, obs, at)?;
-                        }
-                        ObstacleForm::Faces => {
-                            let h = faces.entry((o, at)).or_insert_with(|| {
-                                let (features, _, _) = obs.axes();
-                                let q: Vec<f64> = (0..features.len())
-                                    .map(|j| {
-                                        obs.coordinate(j, |f| at.value(&sol.x, l.features, f))
-                                            .unwrap_or(0.0)
-                                    })
-                                    .collect();
-                                traj::separating_halfspace(obs, &q)
-                            });
-                            traj::add_obstacle_halfspace_at(&mut p, &l, obs, at, h)?;
-                        }
-                    }
-                }
-            }
+            let impose = |faces: &mut Faces, x: &[f64], runs: bool| {
+                with_obstacles(
+                    &base,
+                    &l,
+                    &self.problem.obstacles,
+                    self.settings.obstacle_form,
+                    (&active, &active_mid),
+                    faces,
+                    (x, runs),
+                )
+            };
+            p = impose(&mut faces, &sol.x, false)?;
             let warm =
                 (self.settings.obstacle_form == ObstacleForm::Nonconvex && !sol.x.is_empty()).then(|| {
                     let mut x = sol.x[..l.len()].to_vec();
@@ -508,12 +591,26 @@ impl Context<'_> {
                         duals: Default::default(),
                     }
                 });
+            let prev = std::mem::take(&mut sol.x);
             sol = solve(&p, warm.as_ref())?;
+            // Faces chosen one move at a time can put the two moves next to a
+            // step on opposite sides of an obstacle (a straight path through
+            // its middle); then every face is chosen again, one per pass
+            // through the obstacle, from the last trajectory.
+            if self.settings.obstacle_form == ObstacleForm::Faces
+                && sol.status == Status::PrimalInfeasible
+                && prev.len() >= l.len()
+            {
+                faces.clear();
+                p = impose(&mut faces, &prev, true)?;
+                sol = solve(&p, None)?;
+            }
         }
         let clear = sol.x.len() >= l.len()
             && self.problem.obstacles.iter().all(|obs| {
                 (1..l.steps).all(|t| !inside_at(obs, &sol.x, l.features, traj::Along::Step(t)))
-                    && (0..l.steps - 1).all(|t| !inside_at(obs, &sol.x, l.features, traj::Along::Midpoint(t)))
+                    && (0..(l.steps - 1) * (traj::BETWEEN - 1))
+                        .all(|i| !inside_at(obs, &sol.x, l.features, between(i)))
             });
         // A node is feasible when the solver returns a point that meets every
         // constraint: an optimum, or the incumbent / last iterate of a solve

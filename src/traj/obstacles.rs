@@ -11,9 +11,9 @@
 //!   bounding box (conservative near the corners).
 //!
 //! Each constraint holds at one point of the trajectory ([`Along`]): a step,
-//! or the midpoint of two consecutive steps (a straight move between two
+//! or a point between two consecutive steps (a straight move between two
 //! clear steps can still cut through an obstacle; the planner checks the
-//! midpoints too).
+//! quarter points of every move too).
 use thiserror::Error;
 
 use super::{Layout, TrajError};
@@ -90,16 +90,27 @@ fn shape(layout: &Layout, o: &Obstacle) -> Result<Shape, ObstacleError> {
 pub enum Along {
     /// The point of step `t`.
     Step(usize),
-    /// The midpoint of steps `t` and `t + 1` (a straight move between two
-    /// steps can cut through an obstacle both steps are clear of).
-    Midpoint(usize),
+    /// The point `q / BETWEEN` of the way from step `t` to step `t + 1`
+    /// (`0 < q < BETWEEN`): a straight move between two steps can cut
+    /// through an obstacle both steps are clear of.
+    Between(usize, usize),
 }
+
+/// [`Along::Between`] divides each move into this many parts.
+pub const BETWEEN: usize = 4;
 
 impl Along {
     fn check(self, layout: &Layout) -> Result<(), ObstacleError> {
         let end = match self {
             Along::Step(t) => t + 1,
-            Along::Midpoint(t) => t + 2,
+            Along::Between(t, q) => {
+                if q == 0 || q >= BETWEEN {
+                    return Err(ObstacleError::Shape(format!(
+                        "a point between two steps needs 0 < q < {BETWEEN}, got {q}"
+                    )));
+                }
+                t + 2
+            }
         };
         check_steps(layout, &(0..end))
     }
@@ -111,9 +122,10 @@ impl Along {
             Along::Step(t) => {
                 e.add_term(VarId(layout.index(t, f)), 1.0);
             }
-            Along::Midpoint(t) => {
-                e.add_term(VarId(layout.index(t, f)), 0.5);
-                e.add_term(VarId(layout.index(t + 1, f)), 0.5);
+            Along::Between(t, q) => {
+                let w = q as f64 / BETWEEN as f64;
+                e.add_term(VarId(layout.index(t, f)), 1.0 - w);
+                e.add_term(VarId(layout.index(t + 1, f)), w);
             }
         }
         e
@@ -134,7 +146,10 @@ impl Along {
     pub fn value(self, x: &[f64], k: usize, f: usize) -> Option<f64> {
         match self {
             Along::Step(t) => x.get(t * k + f).copied(),
-            Along::Midpoint(t) => Some(0.5 * (x.get(t * k + f)? + x.get((t + 1) * k + f)?)),
+            Along::Between(t, q) => {
+                let w = q as f64 / BETWEEN as f64;
+                Some((1.0 - w) * x.get(t * k + f)? + w * x.get((t + 1) * k + f)?)
+            }
         }
     }
 
@@ -210,26 +225,51 @@ fn nonconvex_point(p: &mut Problem, layout: &Layout, s: &Shape, at: Along) -> Re
 /// `(n, b)`, meaning `n' q >= b`. A convex restriction of the free space
 /// around `q`, exact on that face.
 pub fn separating_halfspace(o: &Obstacle, q: &[f64]) -> (Vec<f64>, f64) {
+    separating_halfspace_of(o, &[q])
+}
+
+/// As [`separating_halfspace`] for several points that must all be on the
+/// free side (the two ends of a straight move): for a box the face that
+/// needs the smallest largest shift of the points, for a sphere the tangent
+/// plane at the projection of their mean.
+pub fn separating_halfspace_of(o: &Obstacle, points: &[&[f64]]) -> (Vec<f64>, f64) {
     let (_, center, half) = o.axes();
-    let d: Vec<f64> = q.iter().zip(center).map(|(v, c)| v - c).collect();
-    let mut n = vec![0.0; d.len()];
+    let d = center.len();
+    let mut n = vec![0.0; d];
     match o {
         Obstacle::Box { .. } => {
-            let exit = |j: usize| half[j] - d[j].abs();
-            let j = (0..d.len())
-                .min_by(|&a, &b| exit(a).total_cmp(&exit(b)))
-                .unwrap_or(0);
+            // Face (j, side): side * (q_j - c_j) >= h_j.
+            let shift = |j: usize, side: f64| {
+                points
+                    .iter()
+                    .map(|q| (half[j] - side * (q.get(j).copied().unwrap_or(0.0) - center[j])).max(0.0))
+                    .fold(0.0, f64::max)
+            };
+            let faces = (0..d).flat_map(|j| [(j, -1.0), (j, 1.0)]);
+            let (j, side) = faces
+                .min_by(|a, b| shift(a.0, a.1).total_cmp(&shift(b.0, b.1)))
+                .unwrap_or((0, 1.0));
             if let Some(v) = n.get_mut(j) {
-                *v = if d[j] < 0.0 { -1.0 } else { 1.0 };
+                *v = side;
             }
-            let b =
-                n.iter().zip(center).map(|(a, c)| a * c).sum::<f64>() + half.get(j).copied().unwrap_or(0.0);
+            let b = side * center.get(j).copied().unwrap_or(0.0) + half.get(j).copied().unwrap_or(0.0);
             (n, b)
         }
         Obstacle::Sphere { radius, .. } => {
-            let len = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let m = points.len().max(1) as f64;
+            let dir: Vec<f64> = (0..d)
+                .map(|j| {
+                    points
+                        .iter()
+                        .map(|q| q.get(j).copied().unwrap_or(0.0))
+                        .sum::<f64>()
+                        / m
+                        - center[j]
+                })
+                .collect();
+            let len = dir.iter().map(|v| v * v).sum::<f64>().sqrt();
             if len > 1e-12 * radius.max(1e-300) {
-                n.iter_mut().zip(&d).for_each(|(a, v)| *a = v / len);
+                n.iter_mut().zip(&dir).for_each(|(a, v)| *a = v / len);
             } else if let Some(v) = n.first_mut() {
                 *v = 1.0;
             }
@@ -318,4 +358,63 @@ fn bigm_point(
         zs.push(hi);
     }
     Ok((zs, p.add_constraint(any.ge(1.0))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_box_point_leaves_through_its_nearest_face() {
+        let b = Obstacle::cuboid(vec![0, 1], vec![1.0, 0.0], vec![0.2, 0.5]);
+        // Nearer the left face than the others.
+        assert_eq!(separating_halfspace(&b, &[0.9, 0.1]), (vec![-1.0, 0.0], -0.8));
+        // Nearer the top.
+        assert_eq!(separating_halfspace(&b, &[1.0, 0.45]), (vec![0.0, 1.0], 0.5));
+    }
+
+    #[test]
+    fn a_move_gets_the_face_both_ends_need_least_shifting() {
+        let b = Obstacle::cuboid(vec![0, 1], vec![1.0, 0.0], vec![0.2, 0.5]);
+        // From left of the box to over its right part: going over the top
+        // costs 0.1 (the first end) against 0.25 and more for the sides.
+        let (n, c) = separating_halfspace_of(&b, &[&[0.75, 0.4], &[1.1, 0.45]]);
+        assert_eq!((n, c), (vec![0.0, 1.0], 0.5));
+        // Both ends already beyond the right face: that face, no shift.
+        let (n, c) = separating_halfspace_of(&b, &[&[1.3, 0.0], &[1.25, 0.3]]);
+        assert_eq!((n, c), (vec![1.0, 0.0], 1.2));
+    }
+
+    #[test]
+    fn a_sphere_gives_its_tangent_plane() {
+        let s = Obstacle::sphere(vec![0, 1], vec![0.0, 0.0], 1.0);
+        let (n, c) = separating_halfspace(&s, &[0.0, 0.5]);
+        assert_eq!((n, c), (vec![0.0, 1.0], 1.0));
+        // At the centre: the first axis.
+        let (n, c) = separating_halfspace(&s, &[0.0, 0.0]);
+        assert_eq!((n, c), (vec![1.0, 0.0], 1.0));
+    }
+
+    #[test]
+    fn relative_points_and_bad_shapes() {
+        let l = Layout::new(3, 4);
+        let o = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.1, 0.1]).relative(vec![2, 3]);
+        // The point of step 1 is x[0..2] - x[2..4].
+        let x = [0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0];
+        let q: Vec<f64> = (0..2)
+            .map(|j| o.coordinate(j, |f| Along::Step(1).value(&x, 4, f)).unwrap())
+            .collect();
+        assert_eq!(q, vec![0.5, 1.5]);
+        let mut p = l.new_problem();
+        assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(1), &(vec![1.0, 0.0], 0.1)).is_ok());
+        assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(1), &(vec![1.0], 0.1)).is_err());
+        assert!(
+            add_obstacle_halfspace_at(&mut p, &l, &o, Along::Between(1, 4), &(vec![1.0, 0.0], 0.1)).is_err()
+        );
+        assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(3), &(vec![1.0, 0.0], 0.1)).is_err());
+        let short = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.1, 0.1]).relative(vec![2]);
+        assert!(
+            add_obstacle_halfspace_at(&mut p, &l, &short, Along::Step(1), &(vec![1.0, 0.0], 0.1)).is_err()
+        );
+    }
 }
