@@ -256,7 +256,7 @@ fn block2d(
         items.push(square((g[0], g[1] + h), (h, h), MAT, false));
     }
     if let Some(first) = states.first() {
-        let gi = first.len().saturating_sub(1);
+        let gi = s.grasp_index();
         let grip_box = |st: &Vec<f64>| {
             (
                 (st[0] - GRIPPER[0], st[1]),
