@@ -3,8 +3,8 @@
 //! segmented once outside the timed loop: Reach (5 demos, one mode), Pick
 //! (5 demos, 5 segments, `experiments::pick_train_settings` as `reproduce`
 //! trains it) and the 2-D pick and push models of Pick+Push
-//! (4 demos each, continuity as a fixed constraint; both models per
-//! iteration). Each iteration is one `experiments::train` per model.
+//! (4 demos each, `experiments::block2d_train_settings` as `reproduce`
+//! trains them; both models per iteration). Each iteration is one `experiments::train` per model.
 //!
 //! Before timing, each case prints (outside the measurement) the
 //! segments per demo, the epochs run, and the initial and best loss.
@@ -12,7 +12,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use modeplan::experiments::{self, continuity};
+use modeplan::experiments;
 use modeplan::io::demos::DemoSet;
 use modeplan::learn::TrainSettings;
 
@@ -54,10 +54,7 @@ fn bench(c: &mut Criterion) {
     let pick2d = experiments::demos("block2d-pick", 4, 0, None).expect("block2d-pick demos");
     let push2d = experiments::demos("block2d-push", 4, 0, None).expect("block2d-push demos");
     let default = TrainSettings::default();
-    let s2d = TrainSettings {
-        fixed: vec![continuity(&pick2d.features)],
-        ..TrainSettings::default()
-    };
+    let s2d = experiments::block2d_train_settings(&pick2d.features);
     report("reach", &reach, &default);
     let pick_settings = experiments::pick_train_settings();
     report("pick", &pick, &pick_settings);

@@ -2,8 +2,8 @@
 //! exactly as `modeplan reproduce` trains them (`experiments::train_all(0)`)
 //! and prepared for each task by `experiments::prepare_models` with
 //! `experiments::plan_settings`: Multireach with 8 goals, Pick with an
-//! obstacle (SQP per node) and Pick+Push stacking (lifted models,
-//! breadth-first search with branch and bound per node, 800-node budget).
+//! obstacle (SQP per node) and Pick+Push stacking (lifted models, the fixed
+//! six-mode sequence, obstacles in the face form: convex QPs).
 //! Each iteration is one `plan::plan` on a fixed trial, whether it
 //! succeeds or not (a failed search is the search's real cost).
 //!

@@ -288,6 +288,7 @@ fn face_form_keeps_whole_moves_out_of_boxes_also_relative_ones() {
     m.validate().unwrap();
     let settings = PlanSettings {
         obstacle_form: ObstacleForm::Faces,
+        checks_per_move: 3,
         ..PlanSettings::default()
     };
     // A wall 0.4 thick at x = 1 crossed in 4 moves of about 0.5 (a move

@@ -221,6 +221,9 @@ pub fn plan_settings(task: Task) -> PlanSettings {
         // non-convex form reach under the overhang, where the push happens).
         s.obstacle_form = ObstacleForm::Faces;
         s.segment_lengths = SegmentLengths::Demonstrated;
+        // The quarter points of every move: with the midpoints only, fast
+        // carrying moves cut the pink block's corner (0.65 on 20 seeds).
+        s.checks_per_move = 3;
     }
     s
 }

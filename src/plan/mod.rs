@@ -141,6 +141,11 @@ pub struct PlanSettings {
     pub backend: Option<BackendId>,
     /// Obstacle formulation.
     pub obstacle_form: ObstacleForm,
+    /// Points checked against the obstacles on every move between two
+    /// steps, evenly spaced (1: the midpoint; 3: the quarter points). A
+    /// move more than `checks_per_move + 1` times longer than an obstacle
+    /// is thick can still pass it with every checked point outside.
+    pub checks_per_move: usize,
     /// Smoothness regulariser weight (as in training).
     pub regularization: f64,
     /// Solver settings for each node.
@@ -164,6 +169,7 @@ impl Default for PlanSettings {
             node_budget: None,
             backend: None,
             obstacle_form: ObstacleForm::Nonconvex,
+            checks_per_move: 1,
             regularization: 1e-4,
             solver: Settings {
                 eps_abs: 1e-6,
@@ -283,7 +289,7 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
 
 /// Which obstacle points are imposed: per obstacle, the steps and the
 /// points between steps.
-type Active<'a> = (&'a [Vec<bool>], &'a [Vec<bool>]);
+type Active<'a> = (&'a [Vec<bool>], &'a [Vec<bool>], usize);
 
 /// Faces of the face form already chosen, per obstacle and point.
 type Faces = std::collections::HashMap<(usize, traj::Along), (Vec<f64>, f64)>;
@@ -296,13 +302,13 @@ fn with_obstacles(
     l: &traj::Layout,
     obstacles: &[Obstacle],
     form: ObstacleForm,
-    (active, active_mid): Active<'_>,
+    (active, active_mid, per_move): Active<'_>,
     faces: &mut Faces,
     (x, runs): (&[f64], bool),
 ) -> Result<crate::ir::Problem, PlanError> {
     let mut p = base.clone();
     for (o, obs) in obstacles.iter().enumerate() {
-        for at in active_points(&active[o], &active_mid[o]) {
+        for at in active_points(&active[o], &active_mid[o], per_move) {
             match form {
                 ObstacleForm::Nonconvex => {
                     traj::add_obstacle_nonconvex_at(&mut p, l, obs, at)?;
@@ -315,8 +321,8 @@ fn with_obstacles(
                     // free side: the face is imposed at both of its ends (the
                     // initial state only when it is already there).
                     let ends = match at {
-                        traj::Along::Between(0, _) => vec![at, traj::Along::Step(1)],
-                        traj::Along::Between(t, _) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
+                        traj::Along::Between(0, ..) => vec![at, traj::Along::Step(1)],
+                        traj::Along::Between(t, ..) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
                         traj::Along::Step(_) => vec![at],
                     };
                     let h = faces.entry((o, at)).or_insert_with(|| {
@@ -357,10 +363,14 @@ fn face_of(obs: &Obstacle, x: &[f64], k: usize, at: &[traj::Along]) -> (Vec<f64>
 /// of: the run of consecutive steps and moves around it inside `obs`.
 fn run(obs: &Obstacle, x: &[f64], k: usize, steps: usize, at: traj::Along) -> Vec<traj::Along> {
     let step_inside = |t: usize| inside_at(obs, x, k, traj::Along::Step(t));
-    let move_inside = |t: usize| (1..traj::BETWEEN).any(|q| inside_at(obs, x, k, traj::Along::Between(t, q)));
+    let n = match at {
+        traj::Along::Between(_, _, n) => n,
+        traj::Along::Step(_) => 2,
+    };
+    let move_inside = |t: usize| (1..n).any(|q| inside_at(obs, x, k, traj::Along::Between(t, q, n)));
     let (mut a, mut b) = match at {
         traj::Along::Step(t) => (t, t),
-        traj::Along::Between(t, _) => (t, t + 1),
+        traj::Along::Between(t, ..) => (t, t + 1),
     };
     while a > 0 && (step_inside(a - 1) || move_inside(a - 1)) {
         a -= 1;
@@ -371,22 +381,24 @@ fn run(obs: &Obstacle, x: &[f64], k: usize, steps: usize, at: traj::Along) -> Ve
     (a..=b).map(traj::Along::Step).collect()
 }
 
-/// The `i`-th point between steps (`BETWEEN - 1` per move).
-fn between(i: usize) -> traj::Along {
-    traj::Along::Between(i / (traj::BETWEEN - 1), i % (traj::BETWEEN - 1) + 1)
+/// The `i`-th point between steps, `per_move` of them evenly spaced on
+/// every move.
+fn between(i: usize, per_move: usize) -> traj::Along {
+    let m = per_move.max(1);
+    traj::Along::Between(i / m, i % m + 1, m + 1)
 }
 
 /// The points an obstacle is imposed at: the active steps (never step 0,
 /// the fixed initial state), then the active points between steps.
-fn active_points(steps: &[bool], midpoints: &[bool]) -> Vec<traj::Along> {
+fn active_points(steps: &[bool], midpoints: &[bool], per_move: usize) -> Vec<traj::Along> {
     let n = steps.len();
     (1..n)
         .filter(|&t| steps[t])
         .map(traj::Along::Step)
         .chain(
-            (0..n.saturating_sub(1) * (traj::BETWEEN - 1))
+            (0..midpoints.len())
                 .filter(|&i| midpoints[i])
-                .map(between),
+                .map(|i| between(i, per_move)),
         )
         .collect()
 }
@@ -414,7 +426,7 @@ fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
         let side = if p[j] < center[j] { -1.0 } else { 1.0 };
         let steps = match at {
             traj::Along::Step(t) => t..t + 1,
-            traj::Along::Between(t, _) => t..t + 2,
+            traj::Along::Between(t, ..) => t..t + 2,
         };
         for t in steps {
             if let Some(v) = x.get_mut(t * k + features[j]) {
@@ -524,16 +536,17 @@ impl Context<'_> {
         };
         // Obstacles are added lazily: solve without them, then impose each
         // obstacle at the steps (and their neighbours) whose point lies inside
-        // it, and at the points a quarter, half and three quarters of the way between consecutive steps that lie inside it (a
-        // straight move between two clear steps can cut through an obstacle),
+        // it, and at the points between consecutive steps
+        // (`checks_per_move` per move) that lie inside it (a straight move
+        // between two clear steps can cut through an obstacle),
         // warm-starting from the last trajectory, until no point is inside
         // any obstacle (at most `MAX_OBSTACLE_ROUNDS` rounds).
         let base = p.clone();
         let mut sol = solve(&p, None)?;
         let n_obs = self.problem.obstacles.len();
+        let per_move = self.settings.checks_per_move.max(1);
         let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
-        let mut active_mid: Vec<Vec<bool>> =
-            vec![vec![false; l.steps.saturating_sub(1) * (traj::BETWEEN - 1)]; n_obs];
+        let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps.saturating_sub(1) * per_move]; n_obs];
         let mut faces = Faces::default();
         // Obstacles only add constraints: a node whose obstacle-free
         // solution already fails its modes (or has no usable point) is
@@ -557,7 +570,7 @@ impl Context<'_> {
                     }
                 }
                 for (i, a) in active_mid[o].iter_mut().enumerate() {
-                    if inside_at(obs, &sol.x, l.features, between(i)) {
+                    if inside_at(obs, &sol.x, l.features, between(i, per_move)) {
                         added |= !*a;
                         *a = true;
                     }
@@ -572,7 +585,7 @@ impl Context<'_> {
                     &l,
                     &self.problem.obstacles,
                     self.settings.obstacle_form,
-                    (&active, &active_mid),
+                    (&active, &active_mid, per_move),
                     faces,
                     (x, runs),
                 )
@@ -582,7 +595,7 @@ impl Context<'_> {
                 (self.settings.obstacle_form == ObstacleForm::Nonconvex && !sol.x.is_empty()).then(|| {
                     let mut x = sol.x[..l.len()].to_vec();
                     for (o, obs) in self.problem.obstacles.iter().enumerate() {
-                        for at in active_points(&active[o], &active_mid[o]) {
+                        for at in active_points(&active[o], &active_mid[o], per_move) {
                             nudge_off_centre(&mut x, l.features, obs, at);
                         }
                     }
@@ -609,8 +622,8 @@ impl Context<'_> {
         let clear = sol.x.len() >= l.len()
             && self.problem.obstacles.iter().all(|obs| {
                 (1..l.steps).all(|t| !inside_at(obs, &sol.x, l.features, traj::Along::Step(t)))
-                    && (0..(l.steps - 1) * (traj::BETWEEN - 1))
-                        .all(|i| !inside_at(obs, &sol.x, l.features, between(i)))
+                    && (0..(l.steps - 1) * per_move)
+                        .all(|i| !inside_at(obs, &sol.x, l.features, between(i, per_move)))
             });
         // A node is feasible when the solver returns a point that meets every
         // constraint: an optimum, or the incumbent / last iterate of a solve

@@ -15,7 +15,7 @@ use crate::ir::{LinId, Problem};
 mod obstacles;
 pub use obstacles::{
     add_obstacle_bigm, add_obstacle_bigm_at, add_obstacle_halfspace_at, add_obstacle_nonconvex,
-    add_obstacle_nonconvex_at, separating_halfspace, separating_halfspace_of, Along, ObstacleError, BETWEEN,
+    add_obstacle_nonconvex_at, separating_halfspace, separating_halfspace_of, Along, ObstacleError,
 };
 
 /// Why a trajectory term could not be added.

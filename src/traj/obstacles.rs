@@ -90,23 +90,20 @@ fn shape(layout: &Layout, o: &Obstacle) -> Result<Shape, ObstacleError> {
 pub enum Along {
     /// The point of step `t`.
     Step(usize),
-    /// The point `q / BETWEEN` of the way from step `t` to step `t + 1`
-    /// (`0 < q < BETWEEN`): a straight move between two steps can cut
-    /// through an obstacle both steps are clear of.
-    Between(usize, usize),
+    /// `Between(t, q, n)`: the point `q / n` of the way from step `t` to
+    /// step `t + 1` (`0 < q < n`): a straight move between two steps can
+    /// cut through an obstacle both steps are clear of.
+    Between(usize, usize, usize),
 }
-
-/// [`Along::Between`] divides each move into this many parts.
-pub const BETWEEN: usize = 4;
 
 impl Along {
     fn check(self, layout: &Layout) -> Result<(), ObstacleError> {
         let end = match self {
             Along::Step(t) => t + 1,
-            Along::Between(t, q) => {
-                if q == 0 || q >= BETWEEN {
+            Along::Between(t, q, n) => {
+                if q == 0 || q >= n {
                     return Err(ObstacleError::Shape(format!(
-                        "a point between two steps needs 0 < q < {BETWEEN}, got {q}"
+                        "a point between two steps needs 0 < q < n, got q = {q}, n = {n}"
                     )));
                 }
                 t + 2
@@ -122,8 +119,8 @@ impl Along {
             Along::Step(t) => {
                 e.add_term(VarId(layout.index(t, f)), 1.0);
             }
-            Along::Between(t, q) => {
-                let w = q as f64 / BETWEEN as f64;
+            Along::Between(t, q, n) => {
+                let w = q as f64 / n as f64;
                 e.add_term(VarId(layout.index(t, f)), 1.0 - w);
                 e.add_term(VarId(layout.index(t + 1, f)), w);
             }
@@ -146,8 +143,8 @@ impl Along {
     pub fn value(self, x: &[f64], k: usize, f: usize) -> Option<f64> {
         match self {
             Along::Step(t) => x.get(t * k + f).copied(),
-            Along::Between(t, q) => {
-                let w = q as f64 / BETWEEN as f64;
+            Along::Between(t, q, n) => {
+                let w = q as f64 / n as f64;
                 Some((1.0 - w) * x.get(t * k + f)? + w * x.get((t + 1) * k + f)?)
             }
         }
@@ -409,7 +406,8 @@ mod tests {
         assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(1), &(vec![1.0, 0.0], 0.1)).is_ok());
         assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(1), &(vec![1.0], 0.1)).is_err());
         assert!(
-            add_obstacle_halfspace_at(&mut p, &l, &o, Along::Between(1, 4), &(vec![1.0, 0.0], 0.1)).is_err()
+            add_obstacle_halfspace_at(&mut p, &l, &o, Along::Between(1, 4, 4), &(vec![1.0, 0.0], 0.1))
+                .is_err()
         );
         assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(3), &(vec![1.0, 0.0], 0.1)).is_err());
         let short = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.1, 0.1]).relative(vec![2]);

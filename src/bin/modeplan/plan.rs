@@ -20,8 +20,12 @@ pub struct Args {
     #[arg(long)]
     backend: Option<String>,
     /// Model obstacles with binaries (branch and bound) instead of non-convex constraints (SQP).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "face_obstacles")]
     disjunctive_obstacles: bool,
+    /// Model obstacles by the face each point is nearest to leaving through
+    /// (one convex QP per round; the stacking experiment's form).
+    #[arg(long)]
+    face_obstacles: bool,
     /// Total time budget in seconds.
     #[arg(long)]
     time_budget: Option<f64>,
@@ -59,6 +63,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         segment_lengths: args.segment_lengths.into(),
         obstacle_form: if args.disjunctive_obstacles {
             ObstacleForm::Disjunctive
+        } else if args.face_obstacles {
+            ObstacleForm::Faces
         } else {
             ObstacleForm::Nonconvex
         },
