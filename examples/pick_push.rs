@@ -1,13 +1,14 @@
 //! Experiment VI-C: train separately on 4 pick and 4 push demonstrations of
-//! the 2-D world (continuity given as a fixed constraint), lift both models
-//! to two blocks, and test on stacking under an overhang with breadth-first
-//! mode search and branch and bound, 100 seeded trials executed in the
-//! simulator.
+//! the 2-D world (continuity given as a fixed constraint,
+//! `experiments::block2d_train_settings`), lift both models to two blocks,
+//! and test on stacking under an overhang: the fixed six-mode sequence of
+//! `envs::block2d::STACK_SEQUENCE`, obstacles in the face form (convex QPs),
+//! 100 seeded trials executed in the simulator (see the README for why not
+//! breadth-first search).
 //!
 //! `cargo run --release --example pick_push [-- TRIALS]`
 use modeplan::envs::Task;
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
-use modeplan::learn::TrainSettings;
 
 fn main() {
     let trials: usize = std::env::args()
@@ -17,10 +18,7 @@ fn main() {
     let run = || -> Result<Results, experiments::ExperimentError> {
         let pick = experiments::demos("block2d-pick", 4, 0, None)?;
         let push = experiments::demos("block2d-push", 4, 0, None)?;
-        let settings = TrainSettings {
-            fixed: vec![experiments::continuity(&pick.features)],
-            ..TrainSettings::default()
-        };
+        let settings = experiments::block2d_train_settings(&pick.features);
         let models = vec![
             experiments::train(&pick, &settings)?.model,
             experiments::train(&push, &settings)?.model,
