@@ -145,8 +145,9 @@ fn finite(what: &'static str, v: &[f64]) -> Result<(), TrajError> {
     }
 }
 
-/// Adds `x_0 = x0`, except for the features in `free` (one row each,
-/// unbounded for a free feature).
+/// Adds `x_0 = x0`, except for the features in `free`: one row per fixed
+/// feature, in feature order (a free feature gets none, so an
+/// equality-only problem stays one).
 pub fn add_initial(
     p: &mut Problem,
     layout: &Layout,
@@ -162,14 +163,8 @@ pub fn add_initial(
     }
     finite("initial state", x0)?;
     Ok((0..layout.features)
-        .map(|i| {
-            let (lo, hi) = if free.contains(&i) {
-                (f64::NEG_INFINITY, f64::INFINITY)
-            } else {
-                (x0[i], x0[i])
-            };
-            p.add_linear_raw(vec![(layout.index(0, i), 1.0)], lo, hi)
-        })
+        .filter(|i| !free.contains(i))
+        .map(|i| p.add_linear_raw(vec![(layout.index(0, i), 1.0)], x0[i], x0[i]))
         .collect())
 }
 
