@@ -77,9 +77,10 @@ pub const OVERHANG: ([f64; 2], [f64; 2]) = ([0.4, 0.2], [0.2, 0.06]);
 /// push, a third leg up and back, the pick approach onto the block, and
 /// the carry onto the pink block. The approach modes move in a straight
 /// line at constant velocity, as their demonstrations do, so going around
-/// the overhang and the block takes separate legs; breadth-first search
-/// over the 8 lifted modes would reach this 6-mode sequence only after
-/// about 10^5 nodes (see the README).
+/// the overhang and the block takes separate legs. The planner's
+/// breadth-first search never repeats a mode back to back, so it cannot
+/// produce this sequence, and with repeats there are 8^6 = 262,144
+/// six-mode sequences over the lifted modes (see the README).
 pub const STACK_SEQUENCE: [usize; 6] = [4, 4, 5, 4, 0, 1];
 /// Safety margin added to the grown obstacle boxes of the problem (m).
 pub const MARGIN: f64 = 0.005;
