@@ -184,7 +184,7 @@ fn block2d_stack_pipeline_runs_in_simulation() {
         .all(|m| m.features == modeplan::envs::feature_names(task)));
     // Seeds 0-4 of the reproduction, each executed in the simulator: the
     // orange block is pushed out from under the overhang, picked and put on
-    // the pink one (91 of the first 100 seeds succeed, see the README).
+    // the pink one (97 of the first 100 seeds succeed, see the README).
     let r = experiments::evaluate(task, &lifted, 5, 0, &experiments::plan_settings(task), None).unwrap();
     assert_eq!(r.trials, 5);
     assert_eq!(r.success, 1.0, "{:?}", r.failures);

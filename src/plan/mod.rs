@@ -438,23 +438,31 @@ fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
 
 /// Whether the state `x` (one row of `k` features) lies inside `o`.
 fn inside(o: &Obstacle, x: &[f64]) -> bool {
-    inside_by(o, |f| x.get(f).copied())
+    inside_by(o, |f| x.get(f).copied(), 0.0)
 }
 
 /// Whether a point of the row-major trajectory `x` lies inside `o`.
 fn inside_at(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
-    inside_by(o, |f| at.value(x, k, f))
+    inside_by(o, |f| at.value(x, k, f), 0.0)
 }
 
-/// Whether the point whose feature `f` is `value(f)` lies inside `o` (a
-/// missing feature: outside).
-fn inside_by(o: &Obstacle, value: impl Fn(usize) -> Option<f64>) -> bool {
+/// Whether a point of `x` lies deeper inside `o` than the constraints'
+/// tolerance ([`FEASIBILITY_TOL`]): a point on a face (a gripper touching
+/// the block it pushes) is met to the solver's tolerance, not exactly.
+fn inside_beyond_tolerance(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
+    inside_by(o, |f| at.value(x, k, f), FEASIBILITY_TOL)
+}
+
+/// Whether the point whose feature `f` is `value(f)` lies more than `tol`
+/// inside `o` (a missing feature: outside).
+fn inside_by(o: &Obstacle, value: impl Fn(usize) -> Option<f64>, tol: f64) -> bool {
     let (features, center, half) = o.axes();
     let d = (0..features.len()).map(|j| o.coordinate(j, &value).map(|v| v - center[j]));
     match o {
-        Obstacle::Box { .. } => d.zip(&half).all(|(v, h)| v.is_some_and(|v| v.abs() < *h)),
+        Obstacle::Box { .. } => d.zip(&half).all(|(v, h)| v.is_some_and(|v| v.abs() < *h - tol)),
         Obstacle::Sphere { radius, .. } => {
-            d.map(|v| v.map_or(f64::INFINITY, |v| v * v)).sum::<f64>() < radius * radius
+            let r = (radius - tol).max(0.0);
+            d.map(|v| v.map_or(f64::INFINITY, |v| v * v)).sum::<f64>() < r * r
         }
     }
 }
@@ -621,9 +629,9 @@ impl Context<'_> {
         }
         let clear = sol.x.len() >= l.len()
             && self.problem.obstacles.iter().all(|obs| {
-                (1..l.steps).all(|t| !inside_at(obs, &sol.x, l.features, traj::Along::Step(t)))
+                (1..l.steps).all(|t| !inside_beyond_tolerance(obs, &sol.x, l.features, traj::Along::Step(t)))
                     && (0..(l.steps - 1) * per_move)
-                        .all(|i| !inside_at(obs, &sol.x, l.features, between(i, per_move)))
+                        .all(|i| !inside_beyond_tolerance(obs, &sol.x, l.features, between(i, per_move)))
             });
         // A node is feasible when the solver returns a point that meets every
         // constraint: an optimum, or the incumbent / last iterate of a solve
@@ -912,5 +920,21 @@ mod tests {
         assert_eq!(sequences(2, 3), vec![vec![0, 1, 0], vec![1, 0, 1]]);
         assert_eq!(sequences(3, 2).len(), 6);
         assert_eq!(sequences(3, 1).len(), 3);
+    }
+
+    #[test]
+    fn a_point_on_a_face_is_clear_within_the_tolerance() {
+        let b = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.08, 0.1]);
+        let s = Obstacle::sphere(vec![0, 1], vec![0.0, 0.0], 0.08);
+        // A contact met to the solver's tolerance (2e-12 inside) ...
+        let touching = [-0.08 + 2e-12, 0.0];
+        for o in [&b, &s] {
+            assert!(inside_by(o, |f| touching.get(f).copied(), 0.0));
+            assert!(!inside_at(o, &[0.0, 0.0, -0.2, 0.0], 2, traj::Along::Step(1)));
+            assert!(!inside_beyond_tolerance(o, &touching, 2, traj::Along::Step(0)));
+            // ... but not a point 1e-4 inside.
+            let deeper = [-0.08 + 1e-4, 0.0];
+            assert!(inside_beyond_tolerance(o, &deeper, 2, traj::Along::Step(0)));
+        }
     }
 }
