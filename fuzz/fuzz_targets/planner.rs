@@ -7,28 +7,15 @@
 use std::time::{Duration, Instant};
 
 use libfuzzer_sys::fuzz_target;
-use modeplan::io::demos::{CostSpec, Goal};
+use modeplan::io::demos::Goal;
 use modeplan::io::problem::{Obstacle, PlanningProblem, Search};
-use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanSettings};
 use modeplan_fuzz::{assert_finite, small_settings, Bytes};
 
-fn model() -> ModeModel {
-    ModeModel::from_rows(
-        vec!["p".into(), "v".into()],
-        vec![
-            (
-                "stay".into(),
-                vec![vec![1.0, 0.0, -1.0, 0.0], vec![0.0, 0.0, 0.0, 1.0]],
-            ),
-            ("move".into(), vec![vec![1.0, 1.0, -1.0, 0.0]]),
-        ],
-        Some(CostSpec {
-            squared: vec![1],
-            differences: vec![],
-        }),
-    )
-}
+/// The point mass of the integration tests (`tests/common`).
+#[path = "../../tests/common/mod.rs"]
+mod common;
+use common::point_mass as model;
 
 fn goal(b: &mut Bytes) -> Goal {
     let t = b.below(40) as i64 - 20;

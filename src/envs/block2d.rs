@@ -82,6 +82,9 @@ pub const OVERHANG: ([f64; 2], [f64; 2]) = ([0.4, 0.2], [0.2, 0.06]);
 /// produce this sequence, and with repeats there are 8^6 = 262,144
 /// six-mode sequences over the lifted modes (see the README).
 pub const STACK_SEQUENCE: [usize; 6] = [4, 4, 5, 4, 0, 1];
+/// How far below the floor a held block may go before the run counts as
+/// collided (m): contact softness, not a collision.
+const HELD_FLOOR_SLACK: f64 = 0.005;
 /// Safety margin added to the grown obstacle boxes of the problem (m).
 pub const MARGIN: f64 = 0.005;
 
@@ -497,9 +500,12 @@ impl Block2dWorld {
         forward_rows(obs, &pairs)
     }
 
-    fn hits_overhang(&self) -> bool {
+    /// Whether the gripper or the held block overlaps the overhang, or the
+    /// held block is below the floor (kinematic bodies pass through fixed
+    /// ones, so the simulator would not stop them).
+    fn collides(&self) -> bool {
         let held = self.held.map(|i| self.block(i));
-        if held.is_some_and(|b| b[1] < -0.005) {
+        if held.is_some_and(|b| b[1] < -HELD_FLOOR_SLACK) {
             return true;
         }
         let Some((c, h)) = self.overhang else {
@@ -590,7 +596,7 @@ impl World for Block2dWorld {
                 b.set_next_kinematic_translation(Self::held_centre(self.grip));
             }
             self.phys.step();
-            self.collided |= self.hits_overhang();
+            self.collided |= self.collides();
         }
         self.set_grasp(control[2] >= 0.5);
         Ok(())

@@ -301,13 +301,14 @@ pub fn pick_train_settings() -> TrainSettings {
 
 /// How the 2-D pick and push models are trained: continuity (and the
 /// constant feature) given as a fixed constraint, as the paper does; the
-/// rows read off the data-driven start (no gradient epochs: the simulated
-/// contacts are exact to `1e-5` of the data's scale and the epochs only
-/// trade the contact offsets for lower reconstruction loss), without the
-/// plan-compatibility pass and with one `W` per mode, not separate rows
-/// for its last pair (four demonstrations cannot pin those: with them the
-/// first carrying step was tied to where the demonstrations went).
-/// Demonstrated segment lengths, as [`plan_settings`] plans the stack with.
+/// rows read off the data-driven start, without gradient epochs or the
+/// plan-compatibility pass (with either, no stacking plan of 20 worked in
+/// the simulator), and with one `W` per mode, not separate rows for its
+/// last pair (four demonstrations cannot pin those: with them the first
+/// carrying step was tied to where the demonstrations went); feature
+/// scales floored at 1e-2 of the largest and the gap rule, which keep the
+/// contact rows (see the README). Demonstrated segment lengths, as
+/// [`plan_settings`] plans the stack with.
 pub fn block2d_train_settings(features: &[String]) -> TrainSettings {
     TrainSettings {
         fixed: vec![continuity(features)],

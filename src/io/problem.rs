@@ -163,6 +163,14 @@ impl Obstacle {
         }
     }
 
+    /// The point's coordinates, where feature `f` has value `value(f)`
+    /// (`None` when a feature is missing).
+    pub fn point(&self, value: impl Fn(usize) -> Option<f64>) -> Option<Vec<f64>> {
+        (0..self.axes().0.len())
+            .map(|j| self.coordinate(j, &value))
+            .collect()
+    }
+
     /// Coordinate `j` of the point, where feature `f` has value `value(f)`
     /// (`None` when a feature is missing).
     pub fn coordinate(&self, j: usize, value: impl Fn(usize) -> Option<f64>) -> Option<f64> {

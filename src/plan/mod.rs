@@ -113,13 +113,14 @@ pub enum ObstacleForm {
     Disjunctive,
     /// One linear half-space per point inside an obstacle: the face of a
     /// box (the tangent plane of a sphere) the point is nearest to leaving
-    /// through, chosen when the point first lands inside and kept after
-    /// (see [`traj::separating_halfspace`]); for a point between two steps
-    /// it holds at both steps, so the whole straight move stays outside. Every node stays a convex QP,
-    /// so it is fast, and exact on the chosen face (objects can touch a
-    /// face, as a pushing gripper touches a block); it is a local choice,
-    /// so a point that should pass on the far side of an obstacle is not
-    /// found.
+    /// through (see [`traj::separating_halfspace`]); for a point between
+    /// two steps it holds at both steps, so the whole straight move stays
+    /// outside. Faces are chosen when a point first lands inside and kept;
+    /// when that makes a round infeasible, all are chosen again, one per
+    /// pass through the obstacle. Every node stays a convex QP, so it is
+    /// fast, and exact on the chosen face (objects can touch a face, as a
+    /// pushing gripper touches a block); it is a local choice, so a point
+    /// that should pass on the far side of an obstacle is not found.
     Faces,
 }
 
@@ -327,7 +328,7 @@ fn with_obstacles(
                     };
                     let h = faces.entry((o, at)).or_insert_with(|| {
                         let span = if runs {
-                            run(obs, x, l.features, l.steps, at)
+                            run(obs, x, l.features, l.steps, per_move, at)
                         } else {
                             ends.clone()
                         };
@@ -346,28 +347,28 @@ fn with_obstacles(
 /// The face [`traj::separating_halfspace_of`] picks for the points `at` of
 /// the trajectory `x`.
 fn face_of(obs: &Obstacle, x: &[f64], k: usize, at: &[traj::Along]) -> (Vec<f64>, f64) {
-    let (features, _, _) = obs.axes();
     let points: Vec<Vec<f64>> = at
         .iter()
-        .map(|e| {
-            (0..features.len())
-                .map(|j| obs.coordinate(j, |f| e.value(x, k, f)).unwrap_or(0.0))
-                .collect()
-        })
+        .map(|e| obs.point(|f| e.value(x, k, f)).unwrap_or_default())
         .collect();
     let refs: Vec<&[f64]> = points.iter().map(|q| q.as_slice()).collect();
     traj::separating_halfspace_of(obs, &refs)
 }
 
 /// The steps of the pass through `obs` that the point `at` of `x` is part
-/// of: the run of consecutive steps and moves around it inside `obs`.
-fn run(obs: &Obstacle, x: &[f64], k: usize, steps: usize, at: traj::Along) -> Vec<traj::Along> {
+/// of: the run of consecutive steps and moves (checked at `per_move`
+/// points) around it inside `obs`.
+fn run(
+    obs: &Obstacle,
+    x: &[f64],
+    k: usize,
+    steps: usize,
+    per_move: usize,
+    at: traj::Along,
+) -> Vec<traj::Along> {
     let step_inside = |t: usize| inside_at(obs, x, k, traj::Along::Step(t));
-    let n = match at {
-        traj::Along::Between(_, _, n) => n,
-        traj::Along::Step(_) => 2,
-    };
-    let move_inside = |t: usize| (1..n).any(|q| inside_at(obs, x, k, traj::Along::Between(t, q, n)));
+    let move_inside =
+        |t: usize| (0..per_move).any(|q| inside_at(obs, x, k, between(t * per_move + q, per_move)));
     let (mut a, mut b) = match at {
         traj::Along::Step(t) => (t, t),
         traj::Along::Between(t, ..) => (t, t + 1),
@@ -382,10 +383,17 @@ fn run(obs: &Obstacle, x: &[f64], k: usize, steps: usize, at: traj::Along) -> Ve
 }
 
 /// The `i`-th point between steps, `per_move` of them evenly spaced on
-/// every move.
+/// every move (`per_move >= 1`).
 fn between(i: usize, per_move: usize) -> traj::Along {
-    let m = per_move.max(1);
-    traj::Along::Between(i / m, i % m + 1, m + 1)
+    traj::Along::Between(i / per_move, i % per_move + 1, per_move + 1)
+}
+
+/// Every point checked against obstacles: the steps after the fixed
+/// initial one, then the points between steps.
+fn checked_points(steps: usize, per_move: usize) -> impl Iterator<Item = traj::Along> {
+    (1..steps)
+        .map(traj::Along::Step)
+        .chain((0..steps.saturating_sub(1) * per_move).map(move |i| between(i, per_move)))
 }
 
 /// The points an obstacle is imposed at: the active steps (never step 0,
@@ -411,10 +419,7 @@ fn active_points(steps: &[bool], midpoints: &[bool], per_move: usize) -> Vec<tra
 /// leans to).
 fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
     let (features, center, half) = o.axes();
-    let Some(p) = (0..features.len())
-        .map(|j| o.coordinate(j, |f| at.value(x, k, f)))
-        .collect::<Option<Vec<f64>>>()
-    else {
+    let Some(p) = o.point(|f| at.value(x, k, f)) else {
         return;
     };
     let at_centre = p
@@ -629,9 +634,8 @@ impl Context<'_> {
         }
         let clear = sol.x.len() >= l.len()
             && self.problem.obstacles.iter().all(|obs| {
-                (1..l.steps).all(|t| !inside_beyond_tolerance(obs, &sol.x, l.features, traj::Along::Step(t)))
-                    && (0..(l.steps - 1) * per_move)
-                        .all(|i| !inside_beyond_tolerance(obs, &sol.x, l.features, between(i, per_move)))
+                checked_points(l.steps, per_move)
+                    .all(|at| !inside_beyond_tolerance(obs, &sol.x, l.features, at))
             });
         // A node is feasible when the solver returns a point that meets every
         // constraint: an optimum, or the incumbent / last iterate of a solve

@@ -12,8 +12,8 @@
 //!
 //! Each constraint holds at one point of the trajectory ([`Along`]): a step,
 //! or a point between two consecutive steps (a straight move between two
-//! clear steps can still cut through an obstacle; the planner checks the
-//! quarter points of every move too).
+//! clear steps can still cut through an obstacle; the planner checks
+//! `PlanSettings::checks_per_move` points of every move too).
 use thiserror::Error;
 
 use super::{Layout, TrajError};
@@ -148,11 +148,6 @@ impl Along {
                 Some((1.0 - w) * x.get(t * k + f)? + w * x.get((t + 1) * k + f)?)
             }
         }
-    }
-
-    /// The point's coordinates for `features` in a row-major trajectory.
-    pub fn point(self, x: &[f64], k: usize, features: &[usize]) -> Option<Vec<f64>> {
-        features.iter().map(|&f| self.value(x, k, f)).collect()
     }
 }
 
@@ -398,10 +393,7 @@ mod tests {
         let o = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.1, 0.1]).relative(vec![2, 3]);
         // The point of step 1 is x[0..2] - x[2..4].
         let x = [0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0];
-        let q: Vec<f64> = (0..2)
-            .map(|j| o.coordinate(j, |f| Along::Step(1).value(&x, 4, f)).unwrap())
-            .collect();
-        assert_eq!(q, vec![0.5, 1.5]);
+        assert_eq!(o.point(|f| Along::Step(1).value(&x, 4, f)), Some(vec![0.5, 1.5]));
         let mut p = l.new_problem();
         assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(1), &(vec![1.0, 0.0], 0.1)).is_ok());
         assert!(add_obstacle_halfspace_at(&mut p, &l, &o, Along::Step(1), &(vec![1.0], 0.1)).is_err());
