@@ -13,8 +13,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use modeplan::experiments;
-use modeplan::io::demos::DemoSet;
 use modeplan::learn::TrainSettings;
+use modeplan::task::DemoSet;
 
 fn segments(set: &DemoSet) -> Vec<usize> {
     set.demos

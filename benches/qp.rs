@@ -6,9 +6,9 @@
 //! The "boxed" variant adds bounds on ~10% of the velocity variables.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use modeplan::backends::{self, BackendId};
-use modeplan::io::demos::{CostSpec, Goal};
 use modeplan::ir::Problem;
 use modeplan::solver::Settings;
+use modeplan::task::{CostSpec, Goal};
 use modeplan::traj::{self, Layout};
 
 fn trajectory_qp(steps: usize, k: usize, boxed: bool) -> Problem {

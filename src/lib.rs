@@ -39,4 +39,5 @@ pub mod plan;
 pub mod plot;
 pub mod segment;
 pub mod solver;
+pub mod task;
 pub mod traj;

@@ -4,13 +4,14 @@
 //! panic or a silent default.
 mod common;
 use modeplan::backends::{self, BackendId};
-use modeplan::io::demos::{DemoSet, Goal};
-use modeplan::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::io::read_lp;
 use modeplan::ir::Problem;
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, Plan, PlanSettings};
+use modeplan::plan::{plan, PlanSettings};
 use modeplan::solver::Settings;
+use modeplan::task::Plan;
+use modeplan::task::{DemoSet, Goal};
+use modeplan::task::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use serde_json::{json, Value};
 
 // ------------------------------------------------------------------ inputs

@@ -5,12 +5,12 @@
 use std::time::{Duration, Instant};
 
 use modeplan::backends::{self, BackendId};
-use modeplan::io::demos::{CostSpec, Goal};
-use modeplan::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::ir::{LinExpr, Problem, QuadExpr};
 use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanError, PlanSettings};
 use modeplan::solver::{Settings, Solution, Status};
+use modeplan::task::{CostSpec, Goal};
+use modeplan::task::{PlanningProblem, Search, PROBLEM_FORMAT};
 
 /// A chain of `n` variables pulled towards a ramp, with equality links
 /// `x_{i+1} - x_i = 0.1` on every other pair (equalities only: `kkt`).

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-use modeplan::io::demos::{CostSpec, Demo, DemoSet, DEMOS_FORMAT};
 use modeplan::segment::synth::{piecewise_linear, SynthSpec};
+use modeplan::task::{CostSpec, Demo, DemoSet, DEMOS_FORMAT};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

@@ -298,7 +298,7 @@ fn renders_png() {
 
 #[test]
 fn expert_trajectories_satisfy_the_hand_coded_collision_constraints() {
-    use modeplan::io::problem::Obstacle;
+    use modeplan::task::Obstacle;
     for task in [Task::PickObstacle, Task::Block2dStack] {
         for seed in 0..20 {
             let trial = sample_trial(task, seed).unwrap();

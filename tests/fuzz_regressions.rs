@@ -2,13 +2,13 @@
 //! Robustness section): each input reproduces a finding, now answered
 //! correctly.
 use modeplan::backends::{self, BackendId};
-use modeplan::io::demos::{CostSpec, Goal};
-use modeplan::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::io::read_lp;
 use modeplan::ir::{Attribute, Problem};
 use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
 use modeplan::plan::{plan, PlanError, PlanSettings};
 use modeplan::solver::{Settings, SolveError, Status};
+use modeplan::task::{CostSpec, Goal};
+use modeplan::task::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 
 /// Fuzz target `planner`: an obstacle naming feature 2 of a 2-feature model
 /// was silently ignored (its points read as "outside") and a plan returned.

@@ -4,8 +4,8 @@
 //! descent, on every task.
 #![cfg(feature = "sim")]
 use modeplan::experiments;
-use modeplan::io::demos::DemoSet;
 use modeplan::learn::{reconstruct, Init, TrainSettings};
+use modeplan::task::DemoSet;
 
 /// Mean per-step distance over the given features; a demonstration the
 /// model cannot reproduce (infeasible) counts as infinitely far.

@@ -64,7 +64,7 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
 #[test]
 fn one_long_demonstration_generalises_worse_than_five_short_ones() {
     use modeplan::envs::reach::{ReachScene, STEPS_PER_GOAL};
-    use modeplan::io::demos::{Demo, DemoSet};
+    use modeplan::task::{Demo, DemoSet};
     let five = experiments::demos("reach", 5, 0, Some(1)).unwrap();
     let steps: usize = five.demos.iter().map(|d| d.states.len()).sum();
     assert_eq!(steps, 5 * STEPS_PER_GOAL);
@@ -90,7 +90,7 @@ fn one_long_demonstration_generalises_worse_than_five_short_ones() {
     };
     let held = experiments::demos("reach", 20, 1000, Some(1)).unwrap();
     let settings = TrainSettings::default();
-    let evaluate = |set: &modeplan::io::demos::DemoSet| -> (f64, usize) {
+    let evaluate = |set: &modeplan::task::DemoSet| -> (f64, usize) {
         let m = experiments::train(set, &settings).unwrap().model;
         let mut err = 0.0;
         for d in &held.demos {

@@ -1,10 +1,10 @@
 //! The planner on a hand-made two-mode model of a 1-D point mass
 //! (features: position p, velocity v).
 mod common;
-use modeplan::io::demos::{CostSpec, Goal};
-use modeplan::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths};
+use modeplan::task::{CostSpec, Goal};
+use modeplan::task::{PlanningProblem, Search, PROBLEM_FORMAT};
 
 /// Mode 0 "stay": p_{t+1} = p_t, v_{t+1} = 0. Mode 1 "move": p_{t+1} = p_t + v_t.
 fn model() -> ModeModel {
@@ -181,7 +181,7 @@ fn free_point() -> ModeModel {
 #[cfg(feature = "clarabel")]
 #[test]
 fn moves_between_steps_do_not_cut_through_obstacles() {
-    use modeplan::io::problem::Obstacle;
+    use modeplan::task::Obstacle;
     let m = free_point();
     // From (0, 0) to (2, 0) in 4 steps past a thin wall at x = 1: the
     // straight line puts no step inside the wall (x = 2/3, 4/3), but the
@@ -217,7 +217,7 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
 
 #[test]
 fn a_node_whose_modes_fail_without_obstacles_says_so() {
-    use modeplan::io::problem::Obstacle;
+    use modeplan::task::Obstacle;
     // The mode keeps the point still; the goal asks it to move, through a box.
     let mut stay = vec![0.0; 4];
     stay[0] = 1.0;
@@ -261,8 +261,8 @@ fn a_node_whose_modes_fail_without_obstacles_says_so() {
 #[cfg(feature = "clarabel")]
 #[test]
 fn face_form_keeps_whole_moves_out_of_boxes_also_relative_ones() {
-    use modeplan::io::problem::Obstacle;
     use modeplan::plan::ObstacleForm;
+    use modeplan::task::Obstacle;
     // A free point (x, y, vx, vy) and a block at rest (bx, by).
     let k = 6;
     let row = |terms: &[(usize, f64)]| {

@@ -3,7 +3,7 @@
 //! survives writing and reading back unchanged.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use modeplan::io::demos::DemoSet;
+use modeplan::task::DemoSet;
 use modeplan_fuzz::assert_finite;
 
 fuzz_target!(|data: &[u8]| {

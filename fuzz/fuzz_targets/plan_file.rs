@@ -3,7 +3,7 @@
 //! and round-trips.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use modeplan::plan::Plan;
+use modeplan::task::Plan;
 use modeplan_fuzz::assert_finite;
 
 fuzz_target!(|data: &[u8]| {

@@ -7,8 +7,8 @@
 use std::time::{Duration, Instant};
 
 use libfuzzer_sys::fuzz_target;
-use modeplan::io::demos::Goal;
-use modeplan::io::problem::{Obstacle, PlanningProblem, Search};
+use modeplan::task::Goal;
+use modeplan::task::{Obstacle, PlanningProblem, Search};
 use modeplan::plan::{plan, PlanSettings};
 use modeplan_fuzz::{assert_finite, small_settings, Bytes};
 

@@ -3,7 +3,7 @@
 //! inside it) and round-trips.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use modeplan::io::problem::PlanningProblem;
+use modeplan::task::PlanningProblem;
 use modeplan_fuzz::assert_finite;
 
 fuzz_target!(|data: &[u8]| {

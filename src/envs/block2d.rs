@@ -18,7 +18,7 @@
 //!   `12 grasp`, `13 one`.
 //!
 //! The paper's nine features plus `one`, which is 1 in every state
-//! ([`crate::learn::CONSTANT_FEATURE`]): learned rows are homogeneous, and
+//! ([`crate::task::features::CONSTANT_FEATURE`]): learned rows are homogeneous, and
 //! without a constant they cannot hold the contact offsets of pushing and
 //! carrying.
 //!
@@ -41,8 +41,8 @@
 //! would pass through the overhang and the floor, so any overlap of either
 //! with the overhang, or of a held block with the floor, marks the run as
 //! collided (score 0); a block that is not held collides physically.
-use crate::io::demos::Goal;
-use crate::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
+use crate::task::Goal;
+use crate::task::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use rand::Rng;
 use rapier2d::prelude::*;
 
@@ -116,7 +116,7 @@ pub fn feature_names(blocks: usize) -> Vec<String> {
         }
     }
     f.push("grasp".to_string());
-    f.push(crate::learn::CONSTANT_FEATURE.to_string());
+    f.push(crate::task::features::CONSTANT_FEATURE.to_string());
     f
 }
 

@@ -9,7 +9,7 @@
 //!
 //! Every world implements [`World`] (reset from a seed, step with a checked
 //! control, observe the feature vector). A [`Trial`] bundles a task's
-//! [`PlanningProblem`](crate::io::problem::PlanningProblem) with the
+//! [`PlanningProblem`](crate::task::PlanningProblem) with the
 //! [`Scene`] that rebuilds the world; [`execute`] drives the world with a
 //! planned trajectory's controls and returns the paper's score;
 //! [`expert_rollout`] runs the scripted expert on a trial;
@@ -38,7 +38,7 @@ pub use error::EnvError;
 pub use render::render_png;
 pub use trial::{Outcome, Scene, Task, Trial};
 
-use crate::io::demos::{CostSpec, Demo, DemoSet, DEMOS_FORMAT};
+use crate::task::{CostSpec, Demo, DemoSet, DEMOS_FORMAT};
 use block2d::{Block2dKind, Block2dScene};
 use pick::PickScene;
 use reach::ReachScene;

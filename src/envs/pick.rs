@@ -35,8 +35,8 @@
 //! The kinematic gripper would pass through the obstacle, so the gripper's
 //! boxes are checked against it after every substep: any overlap marks the
 //! run as collided (score 0). The carried block collides with it physically.
-use crate::io::demos::Goal;
-use crate::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
+use crate::task::Goal;
+use crate::task::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use rand::Rng;
 use rapier3d::prelude::*;
 

@@ -22,8 +22,8 @@
 //! `λ / (1 - λ)` times each velocity change: executing a plan is not exact.
 //! The scripted expert is a closed-loop (deadbeat) controller that knows the
 //! lag and moves at constant velocity.
-use crate::io::demos::Goal;
-use crate::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
+use crate::task::Goal;
+use crate::task::{PlanningProblem, Search, PROBLEM_FORMAT};
 use rand::Rng;
 
 use super::common::{check_control, check_rows, dist, forward_rows, rng, World};

@@ -1,6 +1,6 @@
 //! Tasks, trials (a test or training scene plus its planning problem) and
 //! the outcome of executing a trajectory.
-use crate::io::problem::PlanningProblem;
+use crate::task::PlanningProblem;
 
 use super::block2d::Block2dScene;
 use super::pick::PickScene;

@@ -10,10 +10,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::envs::{self, Task};
-use crate::io::demos::DemoSet;
 use crate::learn::{self, ModeModel, TrainOutcome, TrainSettings};
 use crate::plan::{self, ObstacleForm, PlanSettings, SegmentLengths};
 use crate::segment::{self, SegmentCount, SegmentSettings};
+use crate::task::DemoSet;
 
 pub mod figures;
 

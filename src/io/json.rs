@@ -22,19 +22,7 @@ pub fn kind(v: &Value) -> &'static str {
     }
 }
 
-/// `path.key`, or `key` at the top level.
-pub fn join(path: &str, key: &str) -> String {
-    if path.is_empty() {
-        key.to_string()
-    } else {
-        format!("{path}.{key}")
-    }
-}
-
-/// `path[i]`.
-pub fn index(path: &str, i: usize) -> String {
-    format!("{path}[{i}]")
-}
+pub use crate::task::error::{index, join};
 
 /// A JSON object together with its location, to read fields from.
 pub struct Obj<'a> {

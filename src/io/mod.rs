@@ -7,58 +7,21 @@
 #![warn(missing_docs)]
 pub mod demos;
 pub mod json;
+pub mod model;
 pub mod plan;
 pub mod problem;
 
 pub mod lp;
-mod lp_error;
-mod lp_parse;
-mod lp_solve;
-mod lp_stmt;
-mod lp_write;
 
 pub use lp::{read_lp, LpError, LpModel};
-pub use lp_solve::{solve_lp_text, LpSolveError};
+pub use lp::{solve_lp_text, LpSolveError};
 
-use std::path::PathBuf;
+pub use crate::task::FormatError;
 
-/// Why a file could not be read, parsed or validated.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum FormatError {
-    /// The file could not be read or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The operating-system error.
-        source: std::io::Error,
-    },
-    /// The text is not JSON (or a number does not fit in an `f64`).
-    #[error("not valid JSON: {0}")]
-    Json(String),
-    /// The JSON does not match the format: `field` locates the offending
-    /// value, e.g. `demos[2].states[5]`.
-    #[error("{field}: {reason}")]
-    Invalid {
-        /// Location of the offending value (`demos[2].states[5]`); empty for the top level.
-        field: String,
-        /// What is wrong with it.
-        reason: String,
-    },
-}
-
-impl FormatError {
-    /// An [`FormatError::Invalid`] error at `field`.
-    pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        let field = field.into();
-        FormatError::Invalid {
-            field: if field.is_empty() {
-                "(top level)".to_string()
-            } else {
-                field
-            },
-            reason: reason.into(),
-        }
-    }
+/// The text of the file at `path` (a read error names the file).
+pub fn read_text(path: &std::path::Path) -> Result<String, FormatError> {
+    std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }

@@ -1,22 +1,7 @@
-//! Reading a plan file, `modeplan.plan/1` (the type is [`crate::plan::Plan`]).
-use crate::plan::{Plan, PLAN_FORMAT};
-use crate::solver::Status;
-
-use super::demos::validate_switch_times;
-use super::json::{self, index};
+//! Reading a plan file, `modeplan.plan/1` (the type is [`crate::task::Plan`]).
+use super::json;
 use super::FormatError;
-
-/// Every status a plan may carry (as written by [`Status::as_str`]).
-const STATUSES: [Status; 8] = [
-    Status::Optimal,
-    Status::AlmostOptimal,
-    Status::PrimalInfeasible,
-    Status::DualInfeasible,
-    Status::IterationLimit,
-    Status::TimeLimit,
-    Status::NodeLimit,
-    Status::NumericalError,
-];
+use crate::task::Plan;
 
 impl Plan {
     /// Parses and validates a plan file (errors name the field and index).
@@ -29,86 +14,6 @@ impl Plan {
 
     /// Reads, parses and validates a plan file.
     pub fn from_path(path: impl AsRef<std::path::Path>) -> Result<Plan, FormatError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_json(&text)
-    }
-
-    /// Checks every field: the format tag, a known status, at least 2 state
-    /// rows of one length k >= 1 with finite numbers, one switch time fewer
-    /// than modes (strictly increasing inside `(0, T)`), a finite objective
-    /// and finite, non-negative times.
-    pub fn validate(&self) -> Result<(), FormatError> {
-        if self.format != PLAN_FORMAT {
-            return Err(FormatError::invalid(
-                "format",
-                format!("expected \"{PLAN_FORMAT}\", got \"{}\"", self.format),
-            ));
-        }
-        if !STATUSES.iter().any(|s| s.as_str() == self.status) {
-            return Err(FormatError::invalid(
-                "status",
-                format!("unknown status \"{}\"", self.status),
-            ));
-        }
-        let t_len = self.states.len();
-        if t_len < 2 {
-            return Err(FormatError::invalid(
-                "states",
-                format!("expected at least 2 rows, got {t_len}"),
-            ));
-        }
-        let k = self.states[0].len();
-        if k == 0 {
-            return Err(FormatError::invalid("states[0]", "must not be empty"));
-        }
-        for (t, row) in self.states.iter().enumerate() {
-            if row.len() != k {
-                return Err(FormatError::invalid(
-                    index("states", t),
-                    format!("expected {k} numbers, got {}", row.len()),
-                ));
-            }
-            if let Some(j) = row.iter().position(|x| !x.is_finite()) {
-                return Err(FormatError::invalid(
-                    index(&index("states", t), j),
-                    "number is not finite",
-                ));
-            }
-        }
-        if self.mode_sequence.is_empty() {
-            return Err(FormatError::invalid("mode_sequence", "must not be empty"));
-        }
-        if self.switch_times.len() + 1 != self.mode_sequence.len() {
-            return Err(FormatError::invalid(
-                "switch_times",
-                format!(
-                    "expected {} switch times (one fewer than modes), got {}",
-                    self.mode_sequence.len() - 1,
-                    self.switch_times.len()
-                ),
-            ));
-        }
-        validate_switch_times(&self.switch_times, t_len, "switch_times")?;
-        if !self.objective.is_finite() {
-            return Err(FormatError::invalid("objective", "number is not finite"));
-        }
-        let time_ok = |v: f64| v.is_finite() && v >= 0.0;
-        if !time_ok(self.stats.solve_ms) {
-            return Err(FormatError::invalid(
-                "stats.solve_ms",
-                "expected a finite number >= 0",
-            ));
-        }
-        if let Some(i) = self.stats.node_ms.iter().position(|&v| !time_ok(v)) {
-            return Err(FormatError::invalid(
-                index("stats.node_ms", i),
-                "expected a finite number >= 0",
-            ));
-        }
-        Ok(())
+        Self::from_json(&super::read_text(path.as_ref())?)
     }
 }

@@ -3,48 +3,39 @@
 //! each demonstration's trajectory QP.
 use thiserror::Error;
 
+use crate::task::features;
+
 pub mod init;
 pub mod model;
 pub mod qp;
+mod reconstruct;
+mod settings;
 mod train;
 
 pub use init::NullRule;
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
-pub use train::{reconstruct, reconstruct_with, train, Init, TrainOutcome, TrainSettings};
-
-/// Name of a feature that is 1 in every state (the 2-D block world has
-/// one): with it the homogeneous rows `W [x_t; x_{t+1}] = 0` can hold
-/// offsets (a pushing gripper 8 cm behind the block's centre, a carried
-/// block 10 cm under the gripper). [`continuity`] keeps it constant.
-pub const CONSTANT_FEATURE: &str = "one";
+pub use reconstruct::{reconstruct, reconstruct_with};
+pub use settings::{Init, TrainOutcome, TrainSettings};
+pub use train::train;
 
 /// Continuity `p_{t+1} - p_t - v_t = 0` for every feature pair named
 /// `{obj}_{axis}` / `{obj}_v{axis}` (forward velocities), as the fixed
 /// constraint the paper gives in Pick+Push, and `c_{t+1} = c_t` for the
-/// [`CONSTANT_FEATURE`].
+/// [`CONSTANT_FEATURE`](crate::task::features::CONSTANT_FEATURE).
 pub fn continuity(features: &[String]) -> ModeConstraints {
     let k = features.len();
     let mut w = Vec::new();
-    for (vi, name) in features.iter().enumerate() {
-        let Some((obj, axis)) = name.rsplit_once('_') else {
-            continue;
-        };
-        let Some(ax) = axis.strip_prefix('v') else {
-            continue;
-        };
-        let pos = format!("{obj}_{ax}");
-        if let Some(pi) = features.iter().position(|f| *f == pos) {
-            let mut row = vec![0.0; 2 * k];
-            row[pi] = 1.0;
-            row[vi] = 1.0;
-            row[k + pi] = -1.0;
-            let n = 3f64.sqrt();
-            row.iter_mut().for_each(|v| *v /= n);
-            w.push(row);
-        }
+    for (pi, vi) in features::position_velocity_pairs(features) {
+        let mut row = vec![0.0; 2 * k];
+        row[pi] = 1.0;
+        row[vi] = 1.0;
+        row[k + pi] = -1.0;
+        let n = 3f64.sqrt();
+        row.iter_mut().for_each(|v| *v /= n);
+        w.push(row);
     }
     // A constant feature stays constant.
-    if let Some(i) = features.iter().position(|f| f == CONSTANT_FEATURE) {
+    if let Some(i) = features::constant_feature(features) {
         let mut row = vec![0.0; 2 * k];
         row[i] = std::f64::consts::FRAC_1_SQRT_2;
         row[k + i] = -std::f64::consts::FRAC_1_SQRT_2;

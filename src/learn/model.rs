@@ -4,8 +4,8 @@ use std::collections::HashMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::io::demos::CostSpec;
-use crate::io::FormatError;
+use crate::task::CostSpec;
+use crate::task::FormatError;
 
 /// Format tag of a model file.
 pub const MODEL_FORMAT: &str = "modeplan.model/1";
@@ -200,26 +200,5 @@ impl ModeModel {
             }
         }
         Ok(())
-    }
-
-    /// Parses and validates a model file.
-    pub fn from_json(text: &str) -> Result<ModeModel, FormatError> {
-        let m: ModeModel = serde_json::from_str(text).map_err(|e| FormatError::Json(e.to_string()))?;
-        m.validate()?;
-        Ok(m)
-    }
-
-    /// Reads and validates a model file.
-    pub fn from_path(path: &std::path::Path) -> Result<ModeModel, FormatError> {
-        let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_json(&text)
-    }
-
-    /// Pretty JSON.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_default()
     }
 }

@@ -2,135 +2,14 @@
 //! constraint rows, rows kept at unit norm, best model kept, early stop.
 use rayon::prelude::*;
 
-use super::init::{choose_count, random_rows, spectrum, NullRule};
+use super::init::{choose_count, random_rows, spectrum};
 use super::model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
-use super::qp::{solve_equality, unit_scaled_rows, Segment, TrajectoryQp, CONSTRAINT_WEIGHT};
+use super::qp::solve_equality;
+use super::settings::{Init, TrainOutcome, TrainSettings};
 use super::LearnError;
-use crate::io::demos::{Demo, DemoSet};
+use crate::task::{Demo, DemoSet};
 use crate::traj::{segments_from_switches, Layout};
-
-/// How constraints start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Init {
-    /// Smallest right singular vectors of each mode's stacked scaled pairs.
-    DataDriven,
-    /// Random unit rows (seeded).
-    Random,
-}
-
-/// Trainer settings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainSettings {
-    /// Largest number of epochs.
-    pub epochs: usize,
-    /// Adam step size (on unit-norm rows in scaled feature space).
-    pub learning_rate: f64,
-    /// Constraints per mode; `None`: chosen from the singular-value gap.
-    pub constraints_per_mode: Option<usize>,
-    /// Weight of the smoothness regulariser ([`super::qp::add_smoothness`]).
-    pub regularization: f64,
-    /// Initialiser.
-    pub init: Init,
-    /// Seed (random initialiser).
-    pub seed: u64,
-    /// Stop after this many epochs without a relative improvement of `min_improvement`.
-    pub patience: usize,
-    /// Relative loss improvement that counts as progress.
-    pub min_improvement: f64,
-    /// Constraints given, holding at every step (e.g. continuity).
-    pub fixed: Vec<ModeConstraints>,
-    /// Show a progress bar on stderr (when it is a terminal).
-    pub progress: bool,
-    /// How mode rows enter the training QPs: `Some(weight)` as a stiff
-    /// penalty (default [`CONSTRAINT_WEIGHT`]), `None` as hard equalities
-    /// (see [`TrajectoryQp::weight`]).
-    pub constraint_weight: Option<f64>,
-    /// With the counts read off the spectra, remove the row directions that
-    /// keep a mode from re-planning its own demonstrated segments with the
-    /// segment lengths the planner will use ([`Self::segment_lengths`]).
-    pub plan_compatible: bool,
-    /// Groups of features the task is unchanged by shifting together (e.g.
-    /// the gripper's and the block's `x` on a flat table): no learned
-    /// relation may change when all features of a group move by the same
-    /// amount. With few demonstrations this removes the relations that
-    /// only tie each demonstration's start to its own goal (the paper's
-    /// footnote 2). Default: none.
-    pub invariances: Vec<Vec<usize>>,
-    /// How each mode's number of constraints is read off its spectrum.
-    pub null_rule: NullRule,
-    /// The planner's segment lengths the model is made compatible with
-    /// (default: equal, the planner's default).
-    pub segment_lengths: crate::traj::SegmentLengths,
-    /// Learn each mode's `W` from its interior pairs and, for a mode another
-    /// follows, separate boundary rows for its last pair (the rows every
-    /// pair of the mode obeys, that one included); see
-    /// `ModeConstraints::boundary`. Off: one `W` from all pairs.
-    pub boundary_rows: bool,
-    /// Smallest feature scale, as a fraction of the largest (0: none). A
-    /// feature that the data holds at a constant up to simulator noise (a
-    /// block resting on the floor at `0 +- 1e-7`) has an RMS scale of that
-    /// noise, which blows the noise up to unit size and hides the relations
-    /// the feature is in; a floor keeps them.
-    pub scale_floor: f64,
-}
-
-impl Default for TrainSettings {
-    fn default() -> Self {
-        TrainSettings {
-            epochs: 300,
-            learning_rate: 2e-3,
-            constraints_per_mode: None,
-            regularization: 1e-4,
-            init: Init::DataDriven,
-            seed: 0,
-            patience: 40,
-            min_improvement: 1e-4,
-            fixed: Vec::new(),
-            progress: false,
-            constraint_weight: Some(CONSTRAINT_WEIGHT),
-            plan_compatible: true,
-            segment_lengths: crate::traj::SegmentLengths::Equal,
-            invariances: Vec::new(),
-            null_rule: NullRule::Relative,
-            boundary_rows: true,
-            scale_floor: 0.0,
-        }
-    }
-}
-
-impl TrainSettings {
-    /// Checks the settings.
-    pub fn validate(&self) -> Result<(), LearnError> {
-        let bad = |m: &str| Err(LearnError::Invalid(m.to_string()));
-        if !(self.learning_rate.is_finite() && self.learning_rate >= 0.0) {
-            return bad("learning rate must be finite and >= 0");
-        }
-        if !(self.regularization.is_finite() && self.regularization > 0.0) {
-            return bad("regularization must be finite and > 0 (it keeps training QPs strictly convex)");
-        }
-        if self.constraints_per_mode == Some(0) {
-            return bad("constraints per mode must be >= 1");
-        }
-        if !(self.min_improvement.is_finite() && self.min_improvement >= 0.0) {
-            return bad("min_improvement must be finite and >= 0");
-        }
-        if let Some(w) = self.constraint_weight {
-            if !(w.is_finite() && w > 0.0) {
-                return bad("constraint weight must be finite and > 0");
-            }
-        }
-        Ok(())
-    }
-}
-
-/// A trained model and its loss curve.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainOutcome {
-    /// The model (best loss seen).
-    pub model: ModeModel,
-    /// Loss per epoch (`loss_curve[0]` is the initial model's).
-    pub loss_curve: Vec<f64>,
-}
+use crate::traj::{Segment, TrajectoryQp, CONSTRAINT_WEIGHT};
 
 /// RMS of each feature over all states (1 where a feature is identically 0).
 pub(crate) fn feature_scales(demos: &[Demo], k: usize) -> Vec<f64> {
@@ -199,20 +78,12 @@ impl Problem<'_> {
         let demo = &self.demos[d];
         let k = self.scales.len();
         let layout = Layout::new(demo.states.len(), k);
-        let qp = TrajectoryQp {
-            free_initial: &[],
-            layout,
-            x0: &demo.states[0],
-            goals: &demo.goals,
-            cost: &self.set.cost,
-            reg: self.reg,
-            scales: &self.scales,
-            modes,
-            fixed: &self.fixed,
-            segments: &self.segs[d],
-            weight: self.weight,
-            boundary: &self.boundary,
-        };
+        let qp = TrajectoryQp::new(layout, &demo.states[0], &demo.goals, &self.set.cost, &self.scales)
+            .with_regularization(self.reg)
+            .with_modes(modes, &self.segs[d])
+            .with_fixed(&self.fixed)
+            .with_boundary(&self.boundary)
+            .with_weight(self.weight);
         let (p, rows) = qp.build()?;
         let sol = solve_equality(&p)?;
         let target: Vec<f64> = demo.states.iter().flatten().copied().collect();
@@ -579,7 +450,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
 /// demonstration's own problem (initial state, goals) is solved on the
 /// segments the planner will use (equal, or the modes' mean demonstrated
 /// shares, as [`TrainSettings::segment_lengths`] says), and while some row
-/// is violated by more than [`super::qp::MODE_TOL`] the most violated row
+/// is violated by more than [`crate::traj::MODE_TOL`] the most violated row
 /// (over all demonstrations) is dropped, never a mode's last one.
 fn drop_timing_rows(
     prob: &Problem<'_>,
@@ -616,7 +487,7 @@ fn drop_timing_rows(
             }
         }
         match worst {
-            Some((r, j, c)) if r > super::qp::MODE_TOL => {
+            Some((r, j, c)) if r > crate::traj::MODE_TOL => {
                 w_s[j].remove(c);
             }
             _ => return Ok(()),
@@ -640,20 +511,13 @@ fn replanned_residuals(
         .enumerate()
         .map(|(mode, pairs)| Segment { mode, pairs })
         .collect();
-    let qp = TrajectoryQp {
-        free_initial: &[],
-        layout: Layout::new(t_len, scales.len()),
-        x0: &demo.states[0],
-        goals: &demo.goals,
-        cost: &prob.set.cost,
-        reg: prob.reg,
-        scales,
-        modes,
-        fixed: &prob.fixed,
-        segments: &segments,
-        weight,
-        boundary: &prob.boundary,
-    };
+    let layout = Layout::new(t_len, scales.len());
+    let qp = TrajectoryQp::new(layout, &demo.states[0], &demo.goals, &prob.set.cost, scales)
+        .with_regularization(prob.reg)
+        .with_modes(modes, &segments)
+        .with_fixed(&prob.fixed)
+        .with_boundary(&prob.boundary)
+        .with_weight(weight);
     let (p, _) = qp.build()?;
     let sol = solve_equality(&p)?;
     Ok(qp.row_residuals(&sol.z))
@@ -669,68 +533,6 @@ fn progress_bar(settings: &TrainSettings) -> Option<indicatif::ProgressBar> {
         b.set_style(style);
     }
     Some(b)
-}
-
-/// The model's reconstruction of a demonstration: the trajectory QP with
-/// the demo's initial state, goals and switch times (`None`: equal segments
-/// over the model's training sequence). Returns `T` rows of `k` numbers.
-pub fn reconstruct(
-    model: &ModeModel,
-    demo: &Demo,
-    cost: &crate::io::demos::CostSpec,
-    reg: f64,
-) -> Result<Vec<Vec<f64>>, LearnError> {
-    reconstruct_with(model, demo, cost, reg, Some(CONSTRAINT_WEIGHT))
-}
-
-/// [`reconstruct`] with the mode rows entering as `weight` says
-/// ([`TrajectoryQp::weight`]).
-pub fn reconstruct_with(
-    model: &ModeModel,
-    demo: &Demo,
-    cost: &crate::io::demos::CostSpec,
-    reg: f64,
-    weight: Option<f64>,
-) -> Result<Vec<Vec<f64>>, LearnError> {
-    let k = model.k();
-    let t_len = demo.states.len();
-    let scales = match &model.scales {
-        Some(s) => s.clone(),
-        None => feature_scales(std::slice::from_ref(demo), k),
-    };
-    let ranges = match &demo.switch_times {
-        Some(s) if s.len() + 1 == model.mode_sequence.len() => segments_from_switches(t_len, s),
-        _ => crate::traj::equal_segments(t_len, model.mode_sequence.len()),
-    };
-    let segments: Vec<Segment> = ranges
-        .into_iter()
-        .zip(&model.mode_sequence)
-        .map(|(pairs, &mode)| Segment { mode, pairs })
-        .collect();
-    let modes: Vec<Vec<Vec<f64>>> = model
-        .modes
-        .iter()
-        .map(|m| unit_scaled_rows(&m.w, &scales))
-        .collect();
-    let fixed: Vec<Vec<Vec<f64>>> = model.fixed.iter().map(|m| m.w.clone()).collect();
-    let boundary = super::qp::unit_scaled_boundaries(&model.modes, &scales);
-    let qp = TrajectoryQp {
-        free_initial: &[],
-        layout: Layout::new(t_len, k),
-        x0: &demo.states[0],
-        goals: &demo.goals,
-        cost,
-        reg,
-        scales: &scales,
-        modes: &modes,
-        fixed: &fixed,
-        segments: &segments,
-        weight,
-        boundary: &boundary,
-    };
-    let (p, _) = qp.build()?;
-    let sol = solve_equality(&p)?;
-    Ok(Layout::new(t_len, k).to_rows(&sol.z))
 }
 
 #[cfg(test)]

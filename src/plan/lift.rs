@@ -144,10 +144,10 @@ fn lift_scales(scales: &[f64], from: &[String], target: &[String], pre: &str, ob
 }
 
 fn remap_cost(
-    c: &crate::io::demos::CostSpec,
+    c: &crate::task::CostSpec,
     from: &[String],
     to: &[String],
-) -> Result<crate::io::demos::CostSpec, PlanError> {
+) -> Result<crate::task::CostSpec, PlanError> {
     let map = |v: &[usize]| -> Result<Vec<usize>, PlanError> {
         v.iter()
             .map(|&i| {
@@ -160,7 +160,7 @@ fn remap_cost(
             })
             .collect()
     };
-    Ok(crate::io::demos::CostSpec {
+    Ok(crate::task::CostSpec {
         squared: map(&c.squared)?,
         differences: map(&c.differences)?,
     })

@@ -9,13 +9,18 @@ use std::ops::Range;
 
 use thiserror::Error;
 
-use crate::io::demos::{CostSpec, Goal};
 use crate::ir::{LinId, Problem};
+use crate::task::{CostSpec, Goal};
 
 mod obstacles;
+mod qp;
 pub use obstacles::{
     add_obstacle_bigm, add_obstacle_bigm_at, add_obstacle_halfspace_at, add_obstacle_nonconvex,
-    add_obstacle_nonconvex_at, separating_halfspace, separating_halfspace_of, Along, ObstacleError,
+    add_obstacle_nonconvex_at, Along, ObstacleError,
+};
+pub use qp::{
+    add_smoothness, unit_scaled_boundaries, unit_scaled_rows, BoundaryPair, ModeRows, Segment, TrajectoryQp,
+    CONSTRAINT_WEIGHT, DEFAULT_REGULARIZATION, MODE_TOL,
 };
 
 /// Why a trajectory term could not be added.
@@ -57,6 +62,14 @@ pub enum TrajError {
     NonFinite {
         /// Which term.
         what: &'static str,
+    },
+    /// A segment names a mode that is not among the modes given.
+    #[error("segment uses mode {mode} of {modes}")]
+    UnknownMode {
+        /// The mode index.
+        mode: usize,
+        /// How many modes there are.
+        modes: usize,
     },
     /// A goal with neither `equals` nor a bound.
     #[error("goal at step {t}: a linear goal needs `equals`, `lower` or `upper`")]

@@ -17,8 +17,8 @@
 use thiserror::Error;
 
 use super::{Layout, TrajError};
-use crate::io::problem::Obstacle;
 use crate::ir::{LinExpr, LinId, Problem, QuadExpr, QuadId, VarId};
+use crate::task::Obstacle;
 
 /// Why an obstacle could not be added.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -210,67 +210,6 @@ fn nonconvex_point(p: &mut Problem, layout: &Layout, s: &Shape, at: Along) -> Re
     Ok(p.add_quadratic_constraint(&e, -rhs))
 }
 
-/// The half-space of the free space that the point `q` (the obstacle's
-/// coordinates, relative ones already subtracted) leaves `o` through most
-/// directly: for a box the nearest face, for a sphere the tangent plane at
-/// the projection of `q` (the `+` first axis at the centre). Returned as
-/// `(n, b)`, meaning `n' q >= b`. A convex restriction of the free space
-/// around `q`, exact on that face.
-pub fn separating_halfspace(o: &Obstacle, q: &[f64]) -> (Vec<f64>, f64) {
-    separating_halfspace_of(o, &[q])
-}
-
-/// As [`separating_halfspace`] for several points that must all be on the
-/// free side (the two ends of a straight move): for a box the face that
-/// needs the smallest largest shift of the points, for a sphere the tangent
-/// plane at the projection of their mean.
-pub fn separating_halfspace_of(o: &Obstacle, points: &[&[f64]]) -> (Vec<f64>, f64) {
-    let (_, center, half) = o.axes();
-    let d = center.len();
-    let mut n = vec![0.0; d];
-    match o {
-        Obstacle::Box { .. } => {
-            // Face (j, side): side * (q_j - c_j) >= h_j.
-            let shift = |j: usize, side: f64| {
-                points
-                    .iter()
-                    .map(|q| (half[j] - side * (q.get(j).copied().unwrap_or(0.0) - center[j])).max(0.0))
-                    .fold(0.0, f64::max)
-            };
-            let faces = (0..d).flat_map(|j| [(j, -1.0), (j, 1.0)]);
-            let (j, side) = faces
-                .min_by(|a, b| shift(a.0, a.1).total_cmp(&shift(b.0, b.1)))
-                .unwrap_or((0, 1.0));
-            if let Some(v) = n.get_mut(j) {
-                *v = side;
-            }
-            let b = side * center.get(j).copied().unwrap_or(0.0) + half.get(j).copied().unwrap_or(0.0);
-            (n, b)
-        }
-        Obstacle::Sphere { radius, .. } => {
-            let m = points.len().max(1) as f64;
-            let dir: Vec<f64> = (0..d)
-                .map(|j| {
-                    points
-                        .iter()
-                        .map(|q| q.get(j).copied().unwrap_or(0.0))
-                        .sum::<f64>()
-                        / m
-                        - center[j]
-                })
-                .collect();
-            let len = dir.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if len > 1e-12 * radius.max(1e-300) {
-                n.iter_mut().zip(&dir).for_each(|(a, v)| *a = v / len);
-            } else if let Some(v) = n.first_mut() {
-                *v = 1.0;
-            }
-            let b = n.iter().zip(center).map(|(a, c)| a * c).sum::<f64>() + radius;
-            (n, b)
-        }
-    }
-}
-
 /// Adds `n' q >= b` for the obstacle's point `q` at `at` (see
 /// [`separating_halfspace`]).
 pub fn add_obstacle_halfspace_at(
@@ -355,37 +294,6 @@ fn bigm_point(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_box_point_leaves_through_its_nearest_face() {
-        let b = Obstacle::cuboid(vec![0, 1], vec![1.0, 0.0], vec![0.2, 0.5]);
-        // Nearer the left face than the others.
-        assert_eq!(separating_halfspace(&b, &[0.9, 0.1]), (vec![-1.0, 0.0], -0.8));
-        // Nearer the top.
-        assert_eq!(separating_halfspace(&b, &[1.0, 0.45]), (vec![0.0, 1.0], 0.5));
-    }
-
-    #[test]
-    fn a_move_gets_the_face_both_ends_need_least_shifting() {
-        let b = Obstacle::cuboid(vec![0, 1], vec![1.0, 0.0], vec![0.2, 0.5]);
-        // From left of the box to over its right part: going over the top
-        // costs 0.1 (the first end) against 0.25 and more for the sides.
-        let (n, c) = separating_halfspace_of(&b, &[&[0.75, 0.4], &[1.1, 0.45]]);
-        assert_eq!((n, c), (vec![0.0, 1.0], 0.5));
-        // Both ends already beyond the right face: that face, no shift.
-        let (n, c) = separating_halfspace_of(&b, &[&[1.3, 0.0], &[1.25, 0.3]]);
-        assert_eq!((n, c), (vec![1.0, 0.0], 1.2));
-    }
-
-    #[test]
-    fn a_sphere_gives_its_tangent_plane() {
-        let s = Obstacle::sphere(vec![0, 1], vec![0.0, 0.0], 1.0);
-        let (n, c) = separating_halfspace(&s, &[0.0, 0.5]);
-        assert_eq!((n, c), (vec![0.0, 1.0], 1.0));
-        // At the centre: the first axis.
-        let (n, c) = separating_halfspace(&s, &[0.0, 0.0]);
-        assert_eq!((n, c), (vec![1.0, 0.0], 1.0));
-    }
 
     #[test]
     fn relative_points_and_bad_shapes() {

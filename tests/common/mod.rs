@@ -1,6 +1,6 @@
 //! Fixtures shared by the integration tests.
-use modeplan::io::demos::CostSpec;
 use modeplan::learn::ModeModel;
+use modeplan::task::CostSpec;
 
 /// A 1-D point mass (features `p`, `v`) with mode 0 "stay" (`p' = p`,
 /// `v' = 0`) and mode 1 "move" (`p' = p + v`), cost `sum v^2`.

@@ -2,8 +2,8 @@
 use std::path::PathBuf;
 
 use modeplan::backends::BackendId;
-use modeplan::io::problem::PlanningProblem;
 use modeplan::plan::{self, ObstacleForm, PlanSettings};
+use modeplan::task::PlanningProblem;
 
 use crate::common::{load_models, write_output, CliError, SegmentLengthsArg};
 

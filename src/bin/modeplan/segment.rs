@@ -2,8 +2,8 @@
 use std::path::PathBuf;
 
 use clap::ValueEnum;
-use modeplan::io::demos::DemoSet;
 use modeplan::segment::{segment_set, Method, SegmentCount, SegmentSettings};
+use modeplan::task::DemoSet;
 
 use crate::common::{write_output, CliError};
 

@@ -1,9 +1,9 @@
 //! `modeplan train FILE [--constraints-per-mode C] [--epochs E] -o MODEL`.
 use std::path::PathBuf;
 
-use modeplan::io::demos::DemoSet;
 use modeplan::learn::{self, Init, TrainSettings};
 use modeplan::segment::{segment_set, SegmentCount, SegmentSettings};
+use modeplan::task::DemoSet;
 
 use crate::common::{write_output, CliError, SegmentLengthsArg};
 

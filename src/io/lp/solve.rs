@@ -3,7 +3,7 @@
 use serde_json::{json, Map, Value};
 use thiserror::Error;
 
-use super::lp::{read_lp, LpError};
+use super::{read_lp, LpError};
 use crate::backends::{self, BackendId};
 use crate::solver::{Settings, SolveError, Status};
 

@@ -10,10 +10,17 @@
 //! equalities) and malformed input are typed errors with the line number.
 //! Variable names may hold letters, digits and `_ . ! " # $ % & ( ) , ; ? @ ' { } | ~`
 //! and must not start with a digit or `.`; `/` is not accepted in names.
-pub use super::lp_error::LpError;
-use super::lp_parse::{lex, parse_expr, Expr, Tok};
-use super::lp_stmt::{bound, complete, constraint, syntax, take_name, Builder, Stmt};
+mod error;
+mod parse;
+mod solve;
+mod stmt;
+mod write;
+
 use crate::ir::{LinExpr, LinearConstraint, Problem, QuadExpr};
+pub use error::LpError;
+use parse::{lex, parse_expr, Expr, Tok};
+pub use solve::{solve_lp_text, LpSolveError};
+use stmt::{bound, complete, constraint, syntax, take_name, Builder, Stmt};
 
 /// Largest LP text accepted (bytes).
 pub const MAX_LP_BYTES: usize = 256 << 20;

@@ -2,8 +2,8 @@
 //! `Bounds`, collected into a [`Builder`].
 use std::collections::HashMap;
 
-use super::lp_error::LpError;
-use super::lp_parse::{parse_expr, Expr, RawExpr, Tok, Token};
+use super::error::LpError;
+use super::parse::{parse_expr, Expr, RawExpr, Tok, Token};
 
 /// A linear row: name, coefficients, lower, upper.
 pub(crate) type LinRow = (String, Vec<(usize, f64)>, f64, f64);

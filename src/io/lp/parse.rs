@@ -1,5 +1,5 @@
-//! Tokens and expressions of the CPLEX LP format (used by [`super::lp`]).
-use super::lp::LpError;
+//! Tokens and expressions of the CPLEX LP format (used by [`super`]).
+use super::LpError;
 
 /// A token.
 #[derive(Debug, Clone, PartialEq)]

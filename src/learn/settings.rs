@@ -1,0 +1,128 @@
+//! Training settings and outcomes.
+use super::init::NullRule;
+use super::model::{ModeConstraints, ModeModel};
+use super::LearnError;
+use crate::traj::CONSTRAINT_WEIGHT;
+
+/// How constraints start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Init {
+    /// Smallest right singular vectors of each mode's stacked scaled pairs.
+    DataDriven,
+    /// Random unit rows (seeded).
+    Random,
+}
+
+/// Trainer settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainSettings {
+    /// Largest number of epochs.
+    pub epochs: usize,
+    /// Adam step size (on unit-norm rows in scaled feature space).
+    pub learning_rate: f64,
+    /// Constraints per mode; `None`: chosen from the singular-value gap.
+    pub constraints_per_mode: Option<usize>,
+    /// Weight of the smoothness regulariser ([`super::qp::add_smoothness`]).
+    pub regularization: f64,
+    /// Initialiser.
+    pub init: Init,
+    /// Seed (random initialiser).
+    pub seed: u64,
+    /// Stop after this many epochs without a relative improvement of `min_improvement`.
+    pub patience: usize,
+    /// Relative loss improvement that counts as progress.
+    pub min_improvement: f64,
+    /// Constraints given, holding at every step (e.g. continuity).
+    pub fixed: Vec<ModeConstraints>,
+    /// Show a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+    /// How mode rows enter the training QPs: `Some(weight)` as a stiff
+    /// penalty (default [`CONSTRAINT_WEIGHT`]), `None` as hard equalities
+    /// (see [`TrajectoryQp::weight`]).
+    pub constraint_weight: Option<f64>,
+    /// With the counts read off the spectra, remove the row directions that
+    /// keep a mode from re-planning its own demonstrated segments with the
+    /// segment lengths the planner will use ([`Self::segment_lengths`]).
+    pub plan_compatible: bool,
+    /// Groups of features the task is unchanged by shifting together (e.g.
+    /// the gripper's and the block's `x` on a flat table): no learned
+    /// relation may change when all features of a group move by the same
+    /// amount. With few demonstrations this removes the relations that
+    /// only tie each demonstration's start to its own goal (the paper's
+    /// footnote 2). Default: none.
+    pub invariances: Vec<Vec<usize>>,
+    /// How each mode's number of constraints is read off its spectrum.
+    pub null_rule: NullRule,
+    /// The planner's segment lengths the model is made compatible with
+    /// (default: equal, the planner's default).
+    pub segment_lengths: crate::traj::SegmentLengths,
+    /// Learn each mode's `W` from its interior pairs and, for a mode another
+    /// follows, separate boundary rows for its last pair (the rows every
+    /// pair of the mode obeys, that one included); see
+    /// `ModeConstraints::boundary`. Off: one `W` from all pairs.
+    pub boundary_rows: bool,
+    /// Smallest feature scale, as a fraction of the largest (0: none). A
+    /// feature that the data holds at a constant up to simulator noise (a
+    /// block resting on the floor at `0 +- 1e-7`) has an RMS scale of that
+    /// noise, which blows the noise up to unit size and hides the relations
+    /// the feature is in; a floor keeps them.
+    pub scale_floor: f64,
+}
+
+impl Default for TrainSettings {
+    fn default() -> Self {
+        TrainSettings {
+            epochs: 300,
+            learning_rate: 2e-3,
+            constraints_per_mode: None,
+            regularization: crate::traj::DEFAULT_REGULARIZATION,
+            init: Init::DataDriven,
+            seed: 0,
+            patience: 40,
+            min_improvement: 1e-4,
+            fixed: Vec::new(),
+            progress: false,
+            constraint_weight: Some(CONSTRAINT_WEIGHT),
+            plan_compatible: true,
+            segment_lengths: crate::traj::SegmentLengths::Equal,
+            invariances: Vec::new(),
+            null_rule: NullRule::Relative,
+            boundary_rows: true,
+            scale_floor: 0.0,
+        }
+    }
+}
+
+impl TrainSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |m: &str| Err(LearnError::Invalid(m.to_string()));
+        if !(self.learning_rate.is_finite() && self.learning_rate >= 0.0) {
+            return bad("learning rate must be finite and >= 0");
+        }
+        if !(self.regularization.is_finite() && self.regularization > 0.0) {
+            return bad("regularization must be finite and > 0 (it keeps training QPs strictly convex)");
+        }
+        if self.constraints_per_mode == Some(0) {
+            return bad("constraints per mode must be >= 1");
+        }
+        if !(self.min_improvement.is_finite() && self.min_improvement >= 0.0) {
+            return bad("min_improvement must be finite and >= 0");
+        }
+        if let Some(w) = self.constraint_weight {
+            if !(w.is_finite() && w > 0.0) {
+                return bad("constraint weight must be finite and > 0");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A trained model and its loss curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainOutcome {
+    /// The model (best loss seen).
+    pub model: ModeModel,
+    /// Loss per epoch (`loss_curve[0]` is the initial model's).
+    pub loss_curve: Vec<f64>,
+}

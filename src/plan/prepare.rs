@@ -1,0 +1,146 @@
+//! Model preparation: the models' rows, scales, durations, fixed rows and
+//! cost as the inputs of every node's trajectory problem.
+use super::PlanError;
+use crate::learn::ModeModel;
+use crate::task::{CostSpec, PlanningProblem};
+use crate::traj::{self, SegmentLengths};
+
+/// The union of the models' modes (mode `i` of model 1 is mode
+/// `modes(model 0) + i`, and so on), ready for node problems.
+pub(super) struct Prepared {
+    /// Number of features.
+    pub k: usize,
+    /// Each mode's rows, unit in scaled feature space.
+    pub modes: Vec<Vec<Vec<f64>>>,
+    /// Each mode's boundary rows, scaled as `modes`.
+    pub boundary: Vec<Option<Vec<Vec<f64>>>>,
+    /// Each mode's demonstrated share (for [`SegmentLengths::Demonstrated`]).
+    pub durations: Vec<Option<f64>>,
+    /// The fixed rows, each once.
+    pub fixed: Vec<Vec<Vec<f64>>>,
+    /// The problem's cost, else the first model's.
+    pub cost: CostSpec,
+    /// Feature scales (the first model's that records them, else 1).
+    pub scales: Vec<f64>,
+}
+
+impl Prepared {
+    /// Checks the models against each other and the problem, then gathers their rows.
+    pub fn new(
+        models: &[ModeModel],
+        problem: &PlanningProblem,
+        lengths: SegmentLengths,
+    ) -> Result<Prepared, PlanError> {
+        let k = check_inputs(models, problem)?;
+        let scales = models
+            .iter()
+            .find_map(|m| m.scales.clone())
+            .unwrap_or_else(|| vec![1.0; k]);
+        let modes: Vec<Vec<Vec<f64>>> = models
+            .iter()
+            .flat_map(|m| m.modes.iter().map(|c| traj::unit_scaled_rows(&c.w, &scales)))
+            .collect();
+        let boundary = traj::unit_scaled_boundaries(
+            models
+                .iter()
+                .flat_map(|m| m.modes.iter().map(|c| c.boundary.as_ref())),
+            &scales,
+        );
+        let durations: Vec<Option<f64>> = models
+            .iter()
+            .flat_map(|m| m.modes.iter().map(|c| c.duration))
+            .collect();
+        check_segment_lengths(models, lengths)?;
+        // Fixed rows, each once (lifted models repeat the gripper's rows for
+        // every object; duplicated hard rows only make the KKT system singular).
+        let mut fixed_rows: Vec<Vec<f64>> = Vec::new();
+        for row in models
+            .iter()
+            .flat_map(|m| m.fixed.iter())
+            .flat_map(|f| f.w.iter())
+        {
+            if !fixed_rows.contains(row) {
+                fixed_rows.push(row.clone());
+            }
+        }
+        let fixed: Vec<Vec<Vec<f64>>> = if fixed_rows.is_empty() {
+            Vec::new()
+        } else {
+            vec![fixed_rows]
+        };
+        let cost = problem
+            .cost
+            .clone()
+            .or_else(|| models[0].cost.clone())
+            .ok_or_else(|| PlanError::Invalid("neither the problem nor the model gives a cost".into()))?;
+        Ok(Prepared {
+            k,
+            modes,
+            boundary,
+            durations,
+            fixed,
+            cost,
+            scales,
+        })
+    }
+}
+
+fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize, PlanError> {
+    if models.is_empty() {
+        return Err(PlanError::Invalid("at least one model is needed".into()));
+    }
+    for (i, m) in models.iter().enumerate() {
+        m.validate()
+            .map_err(|e| PlanError::Invalid(format!("model {i}: {e}")))?;
+    }
+    let k = models[0].k();
+    if let Some((i, m)) = models.iter().enumerate().find(|(_, m)| m.k() != k) {
+        return Err(PlanError::Invalid(format!(
+            "model {i} has {} features, model 0 has {k}",
+            m.k()
+        )));
+    }
+    if problem.initial.len() != k {
+        return Err(PlanError::Invalid(format!(
+            "problem initial state has {} numbers, the model has {k} features",
+            problem.initial.len()
+        )));
+    }
+    if problem.horizon < 2 {
+        return Err(PlanError::Invalid(format!(
+            "horizon must be at least 2 steps, got {}",
+            problem.horizon
+        )));
+    }
+    if problem.initial.iter().any(|v| !v.is_finite()) {
+        return Err(PlanError::Invalid(
+            "problem initial state has a non-finite number".into(),
+        ));
+    }
+    problem
+        .validate()
+        .map_err(|e| PlanError::Invalid(format!("problem: {e}")))?;
+    for (i, o) in problem.obstacles.iter().enumerate() {
+        if o.contains_state(&problem.initial) {
+            return Err(PlanError::Invalid(format!(
+                "obstacles[{i}] contains the initial state"
+            )));
+        }
+    }
+    Ok(k)
+}
+
+/// Whether the models can be planned with `lengths`: demonstrated segment
+/// lengths need every mode's duration.
+pub fn check_segment_lengths(models: &[ModeModel], lengths: SegmentLengths) -> Result<(), PlanError> {
+    if lengths == SegmentLengths::Demonstrated {
+        let modes = models.iter().flat_map(|m| m.modes.iter());
+        if let Some((i, _)) = modes.enumerate().find(|(_, c)| c.duration.is_none()) {
+            return Err(PlanError::Invalid(format!(
+                "demonstrated segment lengths need every mode's duration; mode {i} has none \
+                 (train the model again, or plan with equal segments)"
+            )));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,284 @@
+//! The lazy obstacle rounds of a node: obstacles imposed only where the
+//! last trajectory entered them, in the node's obstacle form.
+use super::{ObstacleForm, PlanError, FEASIBILITY_TOL, MAX_OBSTACLE_ROUNDS};
+use crate::ir::Problem;
+use crate::solver::{Solution, Status, WarmStart};
+use crate::task::Obstacle;
+use crate::traj;
+
+/// Which obstacle points are imposed: per obstacle, the steps and the
+/// points between steps.
+type Active<'a> = (&'a [Vec<bool>], &'a [Vec<bool>], usize);
+
+/// Faces of the face form already chosen, per obstacle and point.
+type Faces = std::collections::HashMap<(usize, traj::Along), (Vec<f64>, f64)>;
+
+/// `base` with the obstacles imposed at the active points. The face form
+/// uses the faces already chosen and chooses the missing ones from the
+/// trajectory `x`: per move, or per pass through the obstacle when `runs`.
+fn with_obstacles(
+    base: &Problem,
+    l: &traj::Layout,
+    obstacles: &[Obstacle],
+    form: ObstacleForm,
+    (active, active_mid, per_move): Active<'_>,
+    faces: &mut Faces,
+    (x, runs): (&[f64], bool),
+) -> Result<Problem, PlanError> {
+    let mut p = base.clone();
+    for (o, obs) in obstacles.iter().enumerate() {
+        for at in active_points(&active[o], &active_mid[o], per_move) {
+            match form {
+                ObstacleForm::Nonconvex => {
+                    traj::add_obstacle_nonconvex_at(&mut p, l, obs, at)?;
+                }
+                ObstacleForm::Disjunctive => {
+                    traj::add_obstacle_bigm_at(&mut p, l, obs, at)?;
+                }
+                ObstacleForm::Faces => {
+                    // A point between two steps puts the whole move on the
+                    // free side: the face is imposed at both of its ends (the
+                    // initial state only when it is already there).
+                    let ends = match at {
+                        traj::Along::Between(0, ..) => vec![at, traj::Along::Step(1)],
+                        traj::Along::Between(t, ..) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
+                        traj::Along::Step(_) => vec![at],
+                    };
+                    let h = faces.entry((o, at)).or_insert_with(|| {
+                        let span = if runs {
+                            run(obs, x, l.features, l.steps, per_move, at)
+                        } else {
+                            ends.clone()
+                        };
+                        face_of(obs, x, l.features, &span)
+                    });
+                    for end in ends {
+                        traj::add_obstacle_halfspace_at(&mut p, l, obs, end, h)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(p)
+}
+
+/// The face [`Obstacle::separating_halfspace_of`] picks for the points `at` of
+/// the trajectory `x`.
+fn face_of(obs: &Obstacle, x: &[f64], k: usize, at: &[traj::Along]) -> (Vec<f64>, f64) {
+    let points: Vec<Vec<f64>> = at
+        .iter()
+        .map(|e| obs.point(|f| e.value(x, k, f)).unwrap_or_default())
+        .collect();
+    let refs: Vec<&[f64]> = points.iter().map(|q| q.as_slice()).collect();
+    obs.separating_halfspace_of(&refs)
+}
+
+/// The steps of the pass through `obs` that the point `at` of `x` is part
+/// of: the run of consecutive steps and moves (checked at `per_move`
+/// points) around it inside `obs`.
+fn run(
+    obs: &Obstacle,
+    x: &[f64],
+    k: usize,
+    steps: usize,
+    per_move: usize,
+    at: traj::Along,
+) -> Vec<traj::Along> {
+    let step_inside = |t: usize| inside_at(obs, x, k, traj::Along::Step(t));
+    let move_inside =
+        |t: usize| (0..per_move).any(|q| inside_at(obs, x, k, between(t * per_move + q, per_move)));
+    let (mut a, mut b) = match at {
+        traj::Along::Step(t) => (t, t),
+        traj::Along::Between(t, ..) => (t, t + 1),
+    };
+    while a > 0 && (step_inside(a - 1) || move_inside(a - 1)) {
+        a -= 1;
+    }
+    while b + 1 < steps && (step_inside(b + 1) || move_inside(b)) {
+        b += 1;
+    }
+    (a..=b).map(traj::Along::Step).collect()
+}
+
+/// The `i`-th point between steps, `per_move` of them evenly spaced on
+/// every move (`per_move >= 1`).
+fn between(i: usize, per_move: usize) -> traj::Along {
+    traj::Along::Between(i / per_move, i % per_move + 1, per_move + 1)
+}
+
+/// Every point checked against obstacles: the steps after the fixed
+/// initial one, then the points between steps.
+fn checked_points(steps: usize, per_move: usize) -> impl Iterator<Item = traj::Along> {
+    (1..steps)
+        .map(traj::Along::Step)
+        .chain((0..steps.saturating_sub(1) * per_move).map(move |i| between(i, per_move)))
+}
+
+/// The points an obstacle is imposed at: the active steps (never step 0,
+/// the fixed initial state), then the active points between steps.
+fn active_points(steps: &[bool], midpoints: &[bool], per_move: usize) -> Vec<traj::Along> {
+    let n = steps.len();
+    (1..n)
+        .filter(|&t| steps[t])
+        .map(traj::Along::Step)
+        .chain(
+            (0..midpoints.len())
+                .filter(|&i| midpoints[i])
+                .map(|i| between(i, per_move)),
+        )
+        .collect()
+}
+
+/// Moves a warm-start point at an obstacle's centre (where its non-convex
+/// constraint has no gradient) off it, as [`Obstacle::off_centre_shift`]
+/// says, at both ends of a move for a point between steps.
+fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
+    let Some((feature, shift)) = o.off_centre_shift(|f| at.value(x, k, f)) else {
+        return;
+    };
+    let steps = match at {
+        traj::Along::Step(t) => t..t + 1,
+        traj::Along::Between(t, ..) => t..t + 2,
+    };
+    for t in steps {
+        if let Some(v) = x.get_mut(t * k + feature) {
+            *v += shift;
+        }
+    }
+}
+
+/// Whether a point of the row-major trajectory `x` lies inside `o`.
+fn inside_at(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
+    o.contains_by(|f| at.value(x, k, f), 0.0)
+}
+
+/// Whether a point of `x` lies deeper inside `o` than the constraints'
+/// tolerance ([`FEASIBILITY_TOL`]): a point on a face (a gripper touching
+/// the block it pushes) is met to the solver's tolerance, not exactly.
+fn inside_beyond_tolerance(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
+    o.contains_by(|f| at.value(x, k, f), FEASIBILITY_TOL)
+}
+
+/// How a node solves one of its problems (warm-started or not).
+pub(super) type SolveFn<'a> = dyn Fn(&Problem, Option<&WarmStart>) -> Result<Solution, PlanError> + 'a;
+
+/// The lazy obstacle rounds of a node: from the obstacle-free solution
+/// `sol` of `base`, impose each obstacle at the steps (and their
+/// neighbours) whose point lies inside it, and at the points between
+/// consecutive steps (`per_move` per move) that lie inside it (a straight
+/// move between two clear steps can cut through an obstacle), and solve
+/// again, warm-starting from the last trajectory, until no point is inside
+/// any obstacle (at most [`MAX_OBSTACLE_ROUNDS`] rounds). Returns the last
+/// problem and its solution.
+pub(super) fn impose_lazily(
+    base: &Problem,
+    mut sol: Solution,
+    l: &traj::Layout,
+    obstacles: &[Obstacle],
+    (form, per_move): (ObstacleForm, usize),
+    solve: &SolveFn<'_>,
+) -> Result<(Problem, Solution), PlanError> {
+    let mut p = base.clone();
+    // Obstacles are added lazily: solve without them, then impose each
+    // obstacle at the steps (and their neighbours) whose point lies inside
+    // it, and at the points between consecutive steps
+    // (`checks_per_move` per move) that lie inside it (a straight move
+    // between two clear steps can cut through an obstacle),
+    // warm-starting from the last trajectory, until no point is inside
+    // any obstacle (at most `MAX_OBSTACLE_ROUNDS` rounds).
+    let n_obs = obstacles.len();
+    let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
+    let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps.saturating_sub(1) * per_move]; n_obs];
+    let mut faces = Faces::default();
+    for _round in 0..MAX_OBSTACLE_ROUNDS {
+        if sol.x.len() < l.len() {
+            break;
+        }
+        let mut added = false;
+        for (o, obs) in obstacles.iter().enumerate() {
+            for t in 1..l.steps {
+                if inside_at(obs, &sol.x, l.features, traj::Along::Step(t)) {
+                    let (lo, hi) = (t.saturating_sub(1).max(1), (t + 2).min(l.steps));
+                    for a in &mut active[o][lo..hi] {
+                        added |= !*a;
+                        *a = true;
+                    }
+                }
+            }
+            for (i, a) in active_mid[o].iter_mut().enumerate() {
+                if inside_at(obs, &sol.x, l.features, between(i, per_move)) {
+                    added |= !*a;
+                    *a = true;
+                }
+            }
+        }
+        if !added {
+            break;
+        }
+        let impose = |faces: &mut Faces, x: &[f64], runs: bool| {
+            with_obstacles(
+                base,
+                l,
+                obstacles,
+                form,
+                (&active, &active_mid, per_move),
+                faces,
+                (x, runs),
+            )
+        };
+        p = impose(&mut faces, &sol.x, false)?;
+        let warm = (form == ObstacleForm::Nonconvex && !sol.x.is_empty()).then(|| {
+            let mut x = sol.x[..l.len()].to_vec();
+            for (o, obs) in obstacles.iter().enumerate() {
+                for at in active_points(&active[o], &active_mid[o], per_move) {
+                    nudge_off_centre(&mut x, l.features, obs, at);
+                }
+            }
+            WarmStart {
+                x,
+                duals: Default::default(),
+            }
+        });
+        let prev = std::mem::take(&mut sol.x);
+        sol = solve(&p, warm.as_ref())?;
+        // Faces chosen one move at a time can put the two moves next to a
+        // step on opposite sides of an obstacle (a straight path through
+        // its middle); then every face is chosen again, one per pass
+        // through the obstacle, from the last trajectory.
+        if form == ObstacleForm::Faces && sol.status == Status::PrimalInfeasible && prev.len() >= l.len() {
+            faces.clear();
+            p = impose(&mut faces, &prev, true)?;
+            sol = solve(&p, None)?;
+        }
+    }
+    Ok((p, sol))
+}
+
+/// Whether no checked point of the trajectory `x` lies deeper inside an
+/// obstacle than the constraints' tolerance.
+pub(super) fn clear(obstacles: &[Obstacle], x: &[f64], l: &traj::Layout, per_move: usize) -> bool {
+    obstacles.iter().all(|obs| {
+        checked_points(l.steps, per_move).all(|at| !inside_beyond_tolerance(obs, x, l.features, at))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_on_a_face_is_clear_within_the_tolerance() {
+        let b = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.08, 0.1]);
+        let s = Obstacle::sphere(vec![0, 1], vec![0.0, 0.0], 0.08);
+        // A contact met to the solver's tolerance (2e-12 inside) ...
+        let touching = [-0.08 + 2e-12, 0.0];
+        for o in [&b, &s] {
+            assert!(o.contains_by(|f| touching.get(f).copied(), 0.0));
+            assert!(!inside_at(o, &[0.0, 0.0, -0.2, 0.0], 2, traj::Along::Step(1)));
+            assert!(!inside_beyond_tolerance(o, &touching, 2, traj::Along::Step(0)));
+            // ... but not a point 1e-4 inside.
+            let deeper = [-0.08 + 1e-4, 0.0];
+            assert!(inside_beyond_tolerance(o, &deeper, 2, traj::Along::Step(0)));
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! The search over mode sequences: breadth-first by depth (the paper), or
+//! a fixed sequence; the first feasible node in breadth-first order wins.
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::node::{Context, NodeResult};
+use super::prepare::Prepared;
+use super::{PlanError, PlanSettings, MAX_SEQUENCES_PER_DEPTH};
+use crate::learn::ModeModel;
+use crate::task::{Plan, PlanStats, PlanningProblem, Search, PLAN_FORMAT};
+use crate::traj::Layout;
+
+/// Mode sequences of length `d` over `m` modes, no mode twice in a row, in lexicographic order.
+pub fn sequences(m: usize, d: usize) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = vec![Vec::new()];
+    for _ in 0..d {
+        let mut next = Vec::with_capacity(out.len() * m);
+        for s in &out {
+            for j in 0..m {
+                if s.last() != Some(&j) {
+                    let mut t = s.clone();
+                    t.push(j);
+                    next.push(t);
+                }
+            }
+        }
+        out = next;
+    }
+    out
+}
+
+/// Plans for `problem` with the union of the models' modes (mode `i` of
+/// model 1 is mode `modes(model 0) + i`, and so on).
+pub fn plan(
+    models: &[ModeModel],
+    problem: &PlanningProblem,
+    settings: &PlanSettings,
+) -> Result<Plan, PlanError> {
+    settings.validate()?;
+    let prep = Prepared::new(models, problem, settings.segment_lengths)?;
+    // No single solve may outlast the whole budget.
+    let mut node_settings = settings.clone();
+    if let Some(b) = settings.time_budget {
+        node_settings.solver.time_limit = Some(settings.solver.time_limit.map_or(b, |t| t.min(b)));
+    }
+    let layout = Layout::new(problem.horizon, prep.k);
+    let ctx = Context {
+        problem,
+        prep,
+        settings: &node_settings,
+        layout,
+        deadline: settings.time_budget.map(|b| Instant::now() + b),
+    };
+    let start = Instant::now();
+    let (depths, fixed_seq): (Vec<usize>, Option<Vec<usize>>) = match &problem.search {
+        Search::Sequence { sequence } => {
+            if sequence.is_empty() {
+                return Err(PlanError::Invalid("search.sequence is empty".into()));
+            }
+            if let Some(&bad) = sequence.iter().find(|&&m| m >= ctx.prep.modes.len()) {
+                return Err(PlanError::Invalid(format!(
+                    "search.sequence names mode {bad}, the models have {}",
+                    ctx.prep.modes.len()
+                )));
+            }
+            if sequence.len() >= problem.horizon {
+                return Err(PlanError::Invalid(format!(
+                    "search.sequence has {} modes, a horizon of {} steps allows at most {}",
+                    sequence.len(),
+                    problem.horizon,
+                    problem.horizon - 1
+                )));
+            }
+            (vec![sequence.len()], Some(sequence.clone()))
+        }
+        Search::Bfs { max_depth } => {
+            let d = settings.max_depth.unwrap_or(*max_depth);
+            if d == 0 {
+                return Err(PlanError::Invalid("max_depth must be at least 1".into()));
+            }
+            // A segment needs at least one step pair: deeper is never searched.
+            let d = d.min(problem.horizon - 1);
+            let (m, mut count) = (ctx.prep.modes.len(), ctx.prep.modes.len());
+            for depth in 1..=d {
+                if depth > 1 {
+                    count = count.saturating_mul(m - 1);
+                }
+                if count > MAX_SEQUENCES_PER_DEPTH {
+                    return Err(PlanError::SearchTooLarge {
+                        depth,
+                        sequences: count,
+                        limit: MAX_SEQUENCES_PER_DEPTH,
+                    });
+                }
+            }
+            ((1..=d).collect(), None)
+        }
+    };
+    let max_depth = *depths.last().unwrap_or(&1);
+    let mut node_ms = Vec::new();
+    let mut last = String::from("none (horizon too short)");
+    for d in depths {
+        if d + 1 > problem.horizon {
+            break; // a segment needs at least one step pair
+        }
+        let mut seqs = match &fixed_seq {
+            Some(s) => vec![s.clone()],
+            None => sequences(ctx.prep.modes.len(), d),
+        };
+        let capped = settings.node_budget.is_some_and(|b| {
+            let left = b.saturating_sub(node_ms.len());
+            let cut = seqs.len() > left;
+            seqs.truncate(left);
+            cut
+        });
+        // Nodes are not started once the budget is spent; only the nodes
+        // before the first unstarted one count (breadth-first order).
+        let over = || settings.time_budget.is_some_and(|b| start.elapsed() > b);
+        let results: Vec<Result<NodeResult, PlanError>> = if settings.parallel {
+            let all: Vec<Option<Result<NodeResult, PlanError>>> =
+                seqs.par_iter().map(|s| (!over()).then(|| ctx.eval(s))).collect();
+            all.into_iter().map_while(|r| r).collect()
+        } else {
+            let mut v = Vec::new();
+            for s in &seqs {
+                if over() {
+                    break;
+                }
+                let r = ctx.eval(s);
+                let stop = matches!(&r, Ok(n) if n.verdict.is_feasible());
+                v.push(r);
+                if stop {
+                    break;
+                }
+            }
+            v
+        };
+        for (s, r) in seqs.iter().zip(results) {
+            let r = r?;
+            node_ms.push(r.ms);
+            last = format!("{s:?}: {}", r.verdict);
+            if r.verdict.is_feasible() {
+                let switch_times = ctx.ranges(s).iter().skip(1).map(|r| r.start).collect();
+                return Ok(Plan {
+                    format: PLAN_FORMAT.to_string(),
+                    status: r.status.as_str().to_string(),
+                    mode_sequence: s.clone(),
+                    switch_times,
+                    states: ctx.layout.to_rows(&r.states),
+                    objective: r.objective,
+                    stats: PlanStats {
+                        nodes_expanded: node_ms.len(),
+                        solve_ms: node_ms.iter().sum(),
+                        backend: r.backend.to_string(),
+                        node_ms,
+                    },
+                });
+            }
+        }
+        if capped {
+            return Err(PlanError::NodeBudget {
+                budget: settings.node_budget.unwrap_or(0),
+                depth: d,
+            });
+        }
+        if let Some(b) = settings.time_budget {
+            if over() {
+                return Err(PlanError::TimeBudget {
+                    budget_ms: b.as_millis(),
+                    nodes: node_ms.len(),
+                    depth: d,
+                });
+            }
+        }
+    }
+    Err(PlanError::NoFeasiblePlan {
+        depth: max_depth,
+        nodes: node_ms.len(),
+        last,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sequences_skip_repeats() {
+        assert_eq!(sequences(2, 3), vec![vec![0, 1, 0], vec![1, 0, 1]]);
+        assert_eq!(sequences(3, 2).len(), 6);
+        assert_eq!(sequences(3, 1).len(), 3);
+    }
+}

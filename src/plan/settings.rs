@@ -1,0 +1,167 @@
+//! Planner settings and the obstacle formulations.
+use std::time::Duration;
+
+use super::PlanError;
+use crate::backends::BackendId;
+use crate::solver::Settings;
+use crate::traj::{self, SegmentLengths};
+
+/// How obstacles enter a node's problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObstacleForm {
+    /// Non-convex quadratic constraints (solved by SQP, warm-started from the obstacle-free solution).
+    Nonconvex,
+    /// Big-M disjunctions with binaries (solved by branch and bound).
+    Disjunctive,
+    /// One linear half-space per point inside an obstacle: the face of a
+    /// box (the tangent plane of a sphere) the point is nearest to leaving
+    /// through (see [`crate::task::Obstacle::separating_halfspace`]); for a point between
+    /// two steps it holds at both steps, so the whole straight move stays
+    /// outside. Faces are chosen when a point first lands inside and kept;
+    /// when that makes a round infeasible, all are chosen again, one per
+    /// pass through the obstacle. Every node stays a convex QP, so it is
+    /// fast, and exact on the chosen face (objects can touch a face, as a
+    /// pushing gripper touches a block); it is a local choice, so a point
+    /// that should pass on the far side of an obstacle is not found.
+    Faces,
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanSettings {
+    /// Overrides the problem's `max_depth` when set.
+    pub max_depth: Option<usize>,
+    /// Total time budget for the search: no node starts once it is spent
+    /// (the search then fails with [`PlanError::TimeBudget`]), and no single
+    /// solve gets a longer time limit, so only the nodes already started
+    /// can overrun it.
+    pub time_budget: Option<Duration>,
+    /// Largest number of nodes the search solves, in breadth-first order
+    /// (unlike the time budget, the same on every machine; the search then
+    /// fails with [`PlanError::NodeBudget`]).
+    pub node_budget: Option<usize>,
+    /// Backend for every node; `None`: chosen from each node's attributes.
+    pub backend: Option<BackendId>,
+    /// Obstacle formulation.
+    pub obstacle_form: ObstacleForm,
+    /// Points checked against the obstacles on every move between two
+    /// steps, evenly spaced (1: the midpoint; 3: the quarter points). A
+    /// move more than `checks_per_move + 1` times longer than an obstacle
+    /// is thick can still pass it with every checked point outside.
+    pub checks_per_move: usize,
+    /// Smoothness regulariser weight (as in training).
+    pub regularization: f64,
+    /// Solver settings for each node.
+    pub solver: Settings,
+    /// Evaluate the nodes of one depth in parallel (same result as sequential).
+    pub parallel: bool,
+    /// How mode rows enter a node's problem: `Some(weight)` as a stiff
+    /// penalty (default, as in training), `None` as hard equalities; a node
+    /// is feasible only if every mode row is met to
+    /// [`crate::traj::MODE_TOL`] either way.
+    pub constraint_weight: Option<f64>,
+    /// How long each mode's segment is (default: equal, as FORMATS.md says).
+    pub segment_lengths: SegmentLengths,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        PlanSettings {
+            max_depth: None,
+            time_budget: None,
+            node_budget: None,
+            backend: None,
+            obstacle_form: ObstacleForm::Nonconvex,
+            checks_per_move: 1,
+            regularization: traj::DEFAULT_REGULARIZATION,
+            solver: Settings {
+                eps_abs: 1e-6,
+                eps_rel: 1e-6,
+                ..Settings::default()
+            },
+            parallel: true,
+            constraint_weight: Some(traj::CONSTRAINT_WEIGHT),
+            segment_lengths: SegmentLengths::Equal,
+        }
+    }
+}
+
+impl PlanSettings {
+    /// Checks every setting: the solver settings, a depth override of at
+    /// least 1, a node budget of at least 1, at least one point checked per
+    /// move, a finite non-negative regulariser and a finite positive
+    /// constraint weight.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |m: &str| Err(PlanError::Invalid(m.to_string()));
+        self.solver.validate()?;
+        if self.max_depth == Some(0) {
+            return bad("max_depth must be at least 1");
+        }
+        if self.node_budget == Some(0) {
+            return bad("node_budget must be at least 1");
+        }
+        if self.checks_per_move == 0 {
+            return bad("checks_per_move must be at least 1");
+        }
+        if !(self.regularization.is_finite() && self.regularization >= 0.0) {
+            return bad("regularization must be finite and >= 0");
+        }
+        if let Some(w) = self.constraint_weight {
+            if !(w.is_finite() && w > 0.0) {
+                return bad("constraint_weight must be finite and > 0");
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        assert!(PlanSettings::default().validate().is_ok());
+        let cases: [(PlanSettings, &str); 5] = [
+            (
+                PlanSettings {
+                    max_depth: Some(0),
+                    ..Default::default()
+                },
+                "max_depth",
+            ),
+            (
+                PlanSettings {
+                    node_budget: Some(0),
+                    ..Default::default()
+                },
+                "node_budget",
+            ),
+            (
+                PlanSettings {
+                    checks_per_move: 0,
+                    ..Default::default()
+                },
+                "checks_per_move",
+            ),
+            (
+                PlanSettings {
+                    regularization: f64::NAN,
+                    ..Default::default()
+                },
+                "regularization",
+            ),
+            (
+                PlanSettings {
+                    constraint_weight: Some(-1.0),
+                    ..Default::default()
+                },
+                "constraint_weight",
+            ),
+        ];
+        for (s, field) in cases {
+            let e = s.validate().unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
+    }
+}

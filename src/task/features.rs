@@ -1,0 +1,53 @@
+//! The feature schema: what a feature's name says about it, shared by the
+//! simulators that name their features and the learner that reads them.
+//!
+//! - `<obj>_<axis>` is a position (`grip_x`, `block_y`), `<obj>_v<axis>` its
+//!   forward velocity (`grip_vx`: `<obj>_<axis>` at `t + 1` is the position
+//!   at `t` plus it);
+//! - [`CONSTANT_FEATURE`] is 1 in every state.
+
+/// Name of a feature that is 1 in every state (the 2-D block world has
+/// one): with it the homogeneous rows `W [x_t; x_{t+1}] = 0` can hold
+/// offsets (a pushing gripper 8 cm behind the block's centre, a carried
+/// block 10 cm under the gripper).
+pub const CONSTANT_FEATURE: &str = "one";
+
+/// Every `(position, velocity)` pair of feature indices, by the naming
+/// rule above, in the order of the velocity features.
+pub fn position_velocity_pairs(features: &[String]) -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    for (vi, name) in features.iter().enumerate() {
+        let Some((obj, axis)) = name.rsplit_once('_') else {
+            continue;
+        };
+        let Some(ax) = axis.strip_prefix('v') else {
+            continue;
+        };
+        let pos = format!("{obj}_{ax}");
+        if let Some(pi) = features.iter().position(|f| *f == pos) {
+            pairs.push((pi, vi));
+        }
+    }
+    pairs
+}
+
+/// Index of the [`CONSTANT_FEATURE`], if the features have one.
+pub fn constant_feature(features: &[String]) -> Option<usize> {
+    features.iter().position(|f| f == CONSTANT_FEATURE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_follow_the_naming_rule() {
+        let names: Vec<String> = ["grip_x", "grip_vx", "block_vy", "block_y", "one", "gripx_v"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        assert_eq!(position_velocity_pairs(&names), vec![(0, 1), (3, 2)]);
+        assert_eq!(constant_feature(&names), Some(4));
+        assert_eq!(constant_feature(&names[..4]), None);
+    }
+}

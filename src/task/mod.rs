@@ -1,0 +1,20 @@
+//! The domain types every layer shares: demonstrations, goals and costs,
+//! obstacles and their geometry, planning problems and search specs, plans,
+//! and the feature schema.
+//!
+//! They sit under the learning, planning and simulation layers and import
+//! none of them (only [`crate::solver::Status`], the status a plan carries).
+//! Each type validates itself and names the offending field on error;
+//! reading and writing them as files is [`crate::io`]'s job.
+pub mod demos;
+pub mod error;
+pub mod features;
+pub mod obstacle;
+pub mod plan;
+pub mod problem;
+
+pub use demos::{CostSpec, Demo, DemoSet, Goal, DEMOS_FORMAT};
+pub use error::FormatError;
+pub use obstacle::Obstacle;
+pub use plan::{Plan, PlanStats, PLAN_FORMAT};
+pub use problem::{PlanningProblem, Search, MAX_PLAN_VALUES, PROBLEM_FORMAT};
