@@ -25,7 +25,6 @@
 #![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 #[path = "../backends/mod.rs"]
 pub mod backends;
-pub mod dense;
 pub mod diff;
 #[cfg(feature = "sim")]
 pub mod envs;

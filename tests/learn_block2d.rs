@@ -60,12 +60,12 @@ fn distance_from_span(features: &[String], rows: &[Vec<f64>], terms: &[(&str, f6
         let i = features.iter().position(|f| f == base).unwrap();
         v[i + next] += c;
     }
-    let norm = modeplan::dense::norm(&v);
-    for q in modeplan::dense::orthonormal_basis(rows) {
+    let norm = modeplan::linalg::small::norm(&v);
+    for q in modeplan::linalg::small::orthonormal_basis(rows) {
         let d: f64 = v.iter().zip(&q).map(|(a, b)| a * b).sum();
         v.iter_mut().zip(&q).for_each(|(a, b)| *a -= d * b);
     }
-    modeplan::dense::norm(&v) / norm
+    modeplan::linalg::small::norm(&v) / norm
 }
 
 /// The models the stacking experiment plans with hold the contacts: the

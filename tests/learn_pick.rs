@@ -1,9 +1,9 @@
 //! Learning on Pick demonstrations from the built-in expert: five modes,
 //! held-out reconstructions, and the grasp constraint of the carry mode.
 #![cfg(feature = "sim")]
-use modeplan::dense::principal_angles;
 use modeplan::experiments;
 use modeplan::learn::{reconstruct, TrainSettings};
+use modeplan::linalg::small::principal_angles;
 
 /// `(b_{t+1} - b_t) - (g_{t+1} - g_t) = 0` on each axis: the carried block
 /// moves with the gripper.

@@ -1,8 +1,8 @@
 //! Learning on Reach demonstrations from the built-in expert.
 #![cfg(feature = "sim")]
-use modeplan::dense::principal_angles;
 use modeplan::experiments;
 use modeplan::learn::{reconstruct, Init, TrainSettings};
+use modeplan::linalg::small::principal_angles;
 
 fn per_step_error(a: &[Vec<f64>], b: &[Vec<f64>], feats: &[usize]) -> f64 {
     let e: f64 = a

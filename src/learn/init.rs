@@ -23,7 +23,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::dense::{norm, svd_right};
+use crate::linalg::small::{norm, svd_right};
 
 /// Relative size below which a singular value counts as zero.
 pub const NULL_REL: f64 = 1e-5;

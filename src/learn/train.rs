@@ -50,7 +50,7 @@ fn scale_rows(w: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
 
 fn normalise(w: &mut [Vec<f64>]) {
     for r in w {
-        let n = crate::dense::norm(r);
+        let n = crate::linalg::small::norm(r);
         if n > 0.0 {
             r.iter_mut().for_each(|v| *v /= n);
         }
@@ -88,7 +88,7 @@ impl Problem<'_> {
         let sol = solve_equality(&p)?;
         let target: Vec<f64> = demo.states.iter().flatten().copied().collect();
         let diff: Vec<f64> = sol.z.iter().zip(&target).map(|(a, b)| a - b).collect();
-        let loss = crate::dense::norm(&diff);
+        let loss = crate::linalg::small::norm(&diff);
         let mut g: Vec<Vec<Vec<f64>>> = modes.iter().map(|w| vec![vec![0.0; 2 * k]; w.len()]).collect();
         if grad && loss > 0.0 {
             let dl: Vec<f64> = diff.iter().map(|v| v / loss).collect();

@@ -52,10 +52,7 @@ pub struct Eqp {
     pub steps: usize,
 }
 
-/// `‖v‖∞`.
-pub fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, a| m.max(a.abs()))
-}
+pub use super::small::inf_norm;
 
 /// The status of a refined equality-QP solve (see the module docs).
 pub fn classify(settings: &Settings, res_p: f64, res_d: f64, b_norm: f64, q_norm: f64) -> Status {

@@ -77,10 +77,7 @@ pub struct KktSolve {
     pub steps: usize,
 }
 
-/// Largest absolute entry.
-pub(super) fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, a| m.max(a.abs()))
-}
+pub(super) use super::small::inf_norm;
 
 /// Iterative refinement of `K [x; y] = [rx; ry]`, shared by the sparse and
 /// the dense systems: `solve` applies the (regularised) factorisation,

@@ -1,7 +1,8 @@
 //! Linear algebra shared by the direct backends and the differentiation
 //! layer: a sparse `LDL'`, the regularised, refined KKT system of an
 //! equality-constrained QP, and a dense block-elimination KKT system with
-//! cheap row updates for small dense QPs ([`DenseKkt`]).
+//! cheap row updates for small dense QPs ([`DenseKkt`]), and small dense
+//! vector algebra ([`small`]: SVD right vectors, norms, principal angles).
 //!
 //! Layering: above [`crate::ir`] and [`crate::solver`], below the backends
 //! and [`crate::diff`].
@@ -9,10 +10,12 @@ mod dense;
 pub mod eqp;
 mod kkt;
 mod ldl;
+pub mod small;
 
 pub use dense::{Base, DenseKkt, DEPENDENT_TOL, REFINE_TOL};
 pub use kkt::{KktSettings, KktSolve, KktSystem};
 pub use ldl::{Ldl, Symbolic};
+pub use small::inf_norm;
 
 use thiserror::Error;
 

@@ -1,8 +1,16 @@
-//! Small dense linear algebra: one-sided Jacobi SVD (accurate small
-//! singular values, as the data-driven initialiser needs).
+//! Small dense vector algebra: right singular vectors, norms, orthonormal
+//! bases and principal angles between spans.
 
 /// Singular values (descending) and right singular vectors (`v[j]` is the
-/// vector of `s[j]`) of an `m x n` row-major matrix.
+/// vector of `s[j]`) of an `m x n` row-major matrix, by one-sided Jacobi.
+///
+/// Kept beside faer rather than replaced by its SVD: the data-driven
+/// initialiser takes a basis of each mode's (near-)null space from here,
+/// and within a repeated singular value any rotation of that basis is an
+/// equally valid answer. faer's SVD returns another rotation, which changes
+/// the learned rows (same span) and, through the rows training drops one at
+/// a time, one stacking trial of 100 (0.97 to 0.98), so the switch belongs
+/// with a change of the learner, where results are measured anew.
 #[allow(clippy::needless_range_loop)]
 pub fn svd_right(rows: &[Vec<f64>], n: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
     // Work on columns: a[j] is column j of the data matrix.
@@ -58,6 +66,12 @@ pub fn svd_right(rows: &[Vec<f64>], n: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
         .map(|&(_, j)| (0..n).map(|i| v[i][j]).collect())
         .collect();
     (s, vecs)
+}
+
+/// Largest absolute entry (0 for an empty vector; NaN entries are skipped
+/// by `max`, so check finiteness separately where it matters).
+pub fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
 /// Euclidean norm.
