@@ -7,7 +7,10 @@ use modeplan::envs::Task;
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::TrainSettings;
 
-fn main() {
+#[path = "common/mod.rs"]
+mod common;
+
+fn main() -> std::process::ExitCode {
     let trials: usize = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
@@ -32,5 +35,5 @@ fn main() {
             conditions,
         })
     };
-    std::process::exit(experiments::report(run(), "multireach_results.json"));
+    common::report(run(), "multireach_results.json")
 }

@@ -10,7 +10,10 @@
 use modeplan::envs::Task;
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 
-fn main() {
+#[path = "common/mod.rs"]
+mod common;
+
+fn main() -> std::process::ExitCode {
     let trials: usize = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
@@ -31,5 +34,5 @@ fn main() {
             conditions: vec![c],
         })
     };
-    std::process::exit(experiments::report(run(), "pick_push_results.json"));
+    common::report(run(), "pick_push_results.json")
 }

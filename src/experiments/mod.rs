@@ -381,23 +381,11 @@ pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionRes
     }
 }
 
-/// For the example binaries: prints the table and writes the results JSON
-/// to `path`, or prints the error; returns the exit code (0, or 2 on error).
-pub fn report(results: Result<Results, ExperimentError>, path: &str) -> i32 {
-    match results {
-        Ok(r) => {
-            print!("{}", table(&r));
-            match serde_json::to_string_pretty(&r).map(|s| std::fs::write(path, s + "\n")) {
-                Ok(Ok(())) => println!("wrote {path}"),
-                _ => eprintln!("could not write {path}"),
-            }
-            0
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            2
-        }
-    }
+/// Writes `results` as `modeplan.results/1` JSON to `path`.
+pub fn write_results(results: &Results, path: &std::path::Path) -> Result<(), ExperimentError> {
+    let text = serde_json::to_string_pretty(results)
+        .map_err(|e| ExperimentError::Invalid(format!("results cannot be written: {e}")))?;
+    std::fs::write(path, text + "\n").map_err(|e| ExperimentError::Invalid(format!("{}: {e}", path.display())))
 }
 
 /// Formats results as the table `reproduce` prints.

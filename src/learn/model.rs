@@ -48,9 +48,9 @@ pub struct TrainingInfo {
     pub final_loss: f64,
     /// Seed.
     pub seed: u64,
-    /// Initialiser name.
-    #[serde(default)]
-    pub init: String,
+    /// The initialiser (absent in files that do not say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init: Option<super::Init>,
     /// Loss per epoch.
     #[serde(default)]
     pub loss_curve: Vec<f64>,

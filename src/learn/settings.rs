@@ -4,8 +4,9 @@ use super::model::{ModeConstraints, ModeModel};
 use super::LearnError;
 use crate::traj::CONSTRAINT_WEIGHT;
 
-/// How constraints start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How constraints start (written in model files as `data-driven` or `random`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Init {
     /// Smallest right singular vectors of each mode's stacked scaled pairs.
     DataDriven,

@@ -428,10 +428,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             epochs: curve.len().saturating_sub(1),
             final_loss: best.0,
             seed: settings.seed,
-            init: match settings.init {
-                Init::DataDriven => "data-driven".into(),
-                Init::Random => "random".into(),
-            },
+            init: Some(settings.init),
             loss_curve: curve.clone(),
         }),
     };
