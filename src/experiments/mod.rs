@@ -385,7 +385,8 @@ pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionRes
 pub fn write_results(results: &Results, path: &std::path::Path) -> Result<(), ExperimentError> {
     let text = serde_json::to_string_pretty(results)
         .map_err(|e| ExperimentError::Invalid(format!("results cannot be written: {e}")))?;
-    std::fs::write(path, text + "\n").map_err(|e| ExperimentError::Invalid(format!("{}: {e}", path.display())))
+    std::fs::write(path, text + "\n")
+        .map_err(|e| ExperimentError::Invalid(format!("{}: {e}", path.display())))
 }
 
 /// Formats results as the table `reproduce` prints.

@@ -2,7 +2,7 @@
 //! message or status it gets. Every reader, the planner, the solvers and
 //! the LP reader answer bad data with a typed error or a status, never a
 //! panic or a silent default.
-mod common;
+use crate::common;
 use modeplan::backends::{self, BackendId};
 use modeplan::io::read_lp;
 use modeplan::ir::Problem;

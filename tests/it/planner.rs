@@ -1,6 +1,6 @@
 //! The planner on a hand-made two-mode model of a 1-D point mass
 //! (features: position p, velocity v).
-mod common;
+use crate::common;
 use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths};
 use modeplan::task::{CostSpec, Goal};
