@@ -9,7 +9,7 @@
 /// and within a repeated singular value any rotation of that basis is an
 /// equally valid answer. faer's SVD returns another rotation, which changes
 /// the learned rows (same span) and, through the rows training drops one at
-/// a time, one stacking trial of 100 (0.97 to 0.98), so the switch belongs
+/// a time, the experiments' results (docs/RESULTS.md), so the switch belongs
 /// with a change of the learner, where results are measured anew.
 #[allow(clippy::needless_range_loop)]
 pub fn svd_right(rows: &[Vec<f64>], n: usize) -> (Vec<f64>, Vec<Vec<f64>>) {

@@ -22,21 +22,19 @@ pub const DEFAULT_REGULARIZATION: f64 = 1e-4;
 /// that are dependent in exact arithmetic but disagree slightly. Imposed as
 /// hard equalities those directions have tiny singular values and force the
 /// trajectory arbitrarily far from the data (held-out Pick reconstructions
-/// metres off); as a stiff penalty they cost only their disagreement. An
-/// independent row is met to about the cost's gradient over the weight. On
-/// 5 Pick demonstrations the initial training loss is 0.0026 at `1e6`
-/// (0.0011 at `1e4`) against 0.25 with hard rows; the KKT factorisation
-/// needs its primal regularisation far below the smallest curvature for
-/// such weights (`linalg::KktSettings::rho_rel`).
+/// metres off); as a stiff penalty they cost only their disagreement, and
+/// the training loss is two orders of magnitude lower than with hard rows.
+/// An independent row is met to about the cost's gradient over the weight;
+/// the KKT factorisation needs its primal regularisation far below the
+/// smallest curvature for such weights (`linalg::KktSettings::rho_rel`).
 pub const CONSTRAINT_WEIGHT: f64 = 1e6;
 
 /// Largest mode-constraint residual (unit rows in scaled feature space, so
 /// relative to each feature's RMS) of a trajectory that satisfies its modes.
 ///
-/// Learned rows hold on new scenes only approximately: on Pick problems the
-/// best plan on equal segments leaves residuals of `2.5e-3` (0.5 mm on
-/// 0.2 m features) whatever the weight, because the rows combine into
-/// slightly inconsistent relations; a sequence whose modes cannot be
+/// Learned rows hold on new scenes only approximately: the best plan can
+/// leave residuals of a few thousandths whatever the weight, because the
+/// rows combine into slightly inconsistent relations; a sequence whose modes cannot be
 /// chained leaves residuals orders of magnitude larger. The simulator, not
 /// this tolerance, decides whether a plan works.
 pub const MODE_TOL: f64 = 1e-2;
