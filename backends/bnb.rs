@@ -20,14 +20,19 @@
 //!   branched, its preferred child is processed next and the other child
 //!   queued, until the dive is pruned, infeasible or integral.
 //! - **Pruning and gap.** A node is pruned when its bound is
-//!   `>= incumbent - max(mip_gap_abs, mip_gap_rel |incumbent|)`.
+//!   `>= incumbent - max(mip_gap_abs, mip_gap_rel |incumbent|)`
+//!   ([`BnbOptions`]).
+//! - **Limits.** At most [`BnbOptions::node_limit`] relaxations; the
+//!   shared `Settings::max_iter` is not used by the tree (relaxations run
+//!   with their backend's own iteration limit).
 //! - **Result.** `Optimal` only when the tree is exhausted (the incumbent is
 //!   proven within the gap); `NodeLimit` / `TimeLimit` with the incumbent
 //!   (empty `x` when there is none) otherwise; `PrimalInfeasible` when the
 //!   tree is exhausted without an incumbent; `DualInfeasible` when a fully
-//!   branched relaxation is unbounded. [`Solution::bound`] is the smallest
-//!   bound of the open and pruned nodes and the incumbent; `iterations` is
-//!   the number of relaxations solved. No duals are returned. If a
+//!   branched relaxation is unbounded. [`Solution::bound`] (in
+//!   [`SolutionDetails::BranchAndBound`]) is the smallest bound of the open
+//!   and pruned nodes and the incumbent; `iterations` is the number of
+//!   relaxations solved. No duals are returned. If a
 //!   relaxation fails numerically, the result is at best `AlmostOptimal`.
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -36,7 +41,8 @@ use std::time::Instant;
 
 use crate::ir::{Attribute, Attributes, Problem, VarKind};
 use crate::solver::{
-    check_problem, Capabilities, Duals, Settings, Solution, SolveError, Solver, Status, WarmStart,
+    check_problem, Capabilities, Duals, Settings, Solution, SolutionDetails, SolveError, Solver, Status,
+    WarmStart,
 };
 
 const NAME: &str = "bnb";
@@ -48,6 +54,12 @@ pub struct BnbOptions {
     pub int_tol: f64,
     /// Feasibility tolerance for complementarity, indicators and incumbents.
     pub feas_tol: f64,
+    /// Largest number of relaxations solved (status `NodeLimit` beyond).
+    pub node_limit: usize,
+    /// Absolute optimality gap.
+    pub mip_gap_abs: f64,
+    /// Relative optimality gap.
+    pub mip_gap_rel: f64,
 }
 
 impl Default for BnbOptions {
@@ -55,7 +67,60 @@ impl Default for BnbOptions {
         BnbOptions {
             int_tol: 1e-6,
             feas_tol: 1e-6,
+            node_limit: 100_000,
+            mip_gap_abs: 1e-6,
+            mip_gap_rel: 1e-6,
         }
+    }
+}
+
+impl BnbOptions {
+    /// Checks that every option is in range.
+    pub fn validate(&self) -> Result<(), SolveError> {
+        let bad = |m: &str| Err(SolveError::InvalidSettings(format!("bnb: {m}")));
+        if !(self.int_tol.is_finite()
+            && self.int_tol > 0.0
+            && self.int_tol < 0.5
+            && self.feas_tol.is_finite()
+            && self.feas_tol > 0.0)
+        {
+            return bad("int_tol must be in (0, 0.5), feas_tol > 0");
+        }
+        if self.node_limit == 0 {
+            return bad("node_limit must be >= 1");
+        }
+        let gap_ok = |g: f64| g.is_finite() && g >= 0.0;
+        if !gap_ok(self.mip_gap_abs) || !gap_ok(self.mip_gap_rel) {
+            return bad("MIP gaps must be finite and >= 0");
+        }
+        Ok(())
+    }
+}
+
+/// What branch and bound accepts over a convex backend that accepts
+/// `inner`: the inner attributes plus binaries, complementarity and
+/// indicators, when the inner backend takes linear equalities,
+/// inequalities and bounds (which the relaxations need); nothing otherwise.
+pub(crate) fn capabilities_over(inner: Capabilities) -> Capabilities {
+    let needed = [
+        Attribute::LinearEqualities,
+        Attribute::LinearInequalities,
+        Attribute::VariableBounds,
+    ];
+    let mut supported = Attributes::empty();
+    if needed.iter().all(|a| inner.supported.contains(*a)) {
+        supported = inner.supported;
+        for a in [
+            Attribute::BinaryVariables,
+            Attribute::Complementarity,
+            Attribute::Indicators,
+        ] {
+            supported.insert(a);
+        }
+    }
+    Capabilities {
+        supported,
+        needs_convex_cost: inner.needs_convex_cost,
     }
 }
 
@@ -84,6 +149,12 @@ impl<S: Solver> BranchAndBound<S> {
     pub fn options(&self) -> &BnbOptions {
         &self.options
     }
+}
+
+/// The registry's constructor: over the convex backend, with its options.
+pub(super) fn build(options: &super::BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
+    let inner = super::convex_inner(super::BackendId::Bnb, options)?;
+    Ok(Box::new(BranchAndBound::with_options(inner, options.bnb.clone())))
 }
 
 /// One branching decision.
@@ -329,27 +400,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
     }
 
     fn capabilities(&self) -> Capabilities {
-        let inner = self.inner.capabilities();
-        let needed = [
-            Attribute::LinearEqualities,
-            Attribute::LinearInequalities,
-            Attribute::VariableBounds,
-        ];
-        let mut supported = Attributes::empty();
-        if needed.iter().all(|a| inner.supported.contains(*a)) {
-            supported = inner.supported;
-            for a in [
-                Attribute::BinaryVariables,
-                Attribute::Complementarity,
-                Attribute::Indicators,
-            ] {
-                supported.insert(a);
-            }
-        }
-        Capabilities {
-            supported,
-            needs_convex_cost: inner.needs_convex_cost,
-        }
+        capabilities_over(self.inner.capabilities())
     }
 
     fn solve(
@@ -360,16 +411,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
     ) -> Result<Solution, SolveError> {
         check_problem(self, problem, settings, warm)?;
         let o = &self.options;
-        if !(o.int_tol.is_finite()
-            && o.int_tol > 0.0
-            && o.int_tol < 0.5
-            && o.feas_tol.is_finite()
-            && o.feas_tol > 0.0)
-        {
-            return Err(SolveError::InvalidSettings(
-                "bnb: int_tol must be in (0, 0.5), feas_tol > 0".into(),
-            ));
-        }
+        o.validate()?;
         if let Some(v) = problem
             .vars()
             .iter()
@@ -393,7 +435,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
         let mut inner_settings = settings.clone();
         inner_settings.max_iter = Settings::default().max_iter;
         inner_settings.verbose = false;
-        let gap = |inc: f64| settings.mip_gap_abs.max(settings.mip_gap_rel * inc.abs());
+        let gap = |inc: f64| o.mip_gap_abs.max(o.mip_gap_rel * inc.abs());
 
         let mut incumbent: Option<(Vec<f64>, f64)> = None;
         if let Some(w) = warm {
@@ -420,7 +462,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
                     continue;
                 }
             }
-            if nodes >= settings.node_limit {
+            if nodes >= o.node_limit {
                 stop = Some(Status::NodeLimit);
                 heap.push(node);
                 break;
@@ -528,6 +570,11 @@ impl<S: Solver> Solver for BranchAndBound<S> {
             (Some((x, v)), _) => (x.clone(), *v),
             (None, _) => (Vec::new(), f64::NAN),
         };
+        let bound = (bound.is_finite() && status != Status::DualInfeasible).then_some(bound);
+        let gap = match bound {
+            Some(b) if objective.is_finite() => Some(objective - b),
+            _ => None,
+        };
         Ok(Solution {
             status,
             x,
@@ -536,8 +583,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
             iterations: nodes,
             solve_time: start.elapsed(),
             backend: NAME,
-            bound: (bound.is_finite() && status != Status::DualInfeasible).then_some(bound),
-            equality_rank: None,
+            details: SolutionDetails::BranchAndBound { bound, nodes, gap },
         })
     }
 }

@@ -14,14 +14,24 @@ use ::clarabel::solver::{
     SupportedConeT, ZeroConeT,
 };
 
-use crate::ir::{Attribute, Attributes, Problem, QuadRow};
+use super::{BackendId, BackendOptions, ClarabelOptions};
+use crate::ir::{Problem, QuadRow};
 use crate::solver::{
     check_problem, Capabilities, Duals, Settings, Solution, SolveError, Solver, Status, WarmStart,
 };
 
 /// The Clarabel backend.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ClarabelSolver;
+#[derive(Debug, Clone, Default)]
+pub struct ClarabelSolver {
+    options: ClarabelOptions,
+}
+
+/// The registry's constructor.
+pub(super) fn build(options: &BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
+    Ok(Box::new(ClarabelSolver {
+        options: options.clarabel.clone(),
+    }))
+}
 
 const NAME: &str = "clarabel";
 
@@ -144,16 +154,7 @@ impl Solver for ClarabelSolver {
     }
 
     fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            supported: Attributes::of(&[
-                Attribute::QuadraticCost,
-                Attribute::LinearEqualities,
-                Attribute::LinearInequalities,
-                Attribute::VariableBounds,
-                Attribute::ConvexQuadraticConstraints,
-            ]),
-            needs_convex_cost: true,
-        }
+        BackendId::Clarabel.capabilities()
     }
 
     fn solve(
@@ -163,6 +164,7 @@ impl Solver for ClarabelSolver {
         warm: Option<&WarmStart>,
     ) -> Result<Solution, SolveError> {
         check_problem(self, problem, settings, warm)?;
+        self.options.validate()?;
         let start = Instant::now();
         let n = problem.num_vars();
         let mut rows = Rows {
@@ -244,6 +246,8 @@ impl Solver for ClarabelSolver {
         let pc = ClCsc::new(n, n, p.colptr, p.rowind, p.values);
         let a = crate::ir::CscMatrix::from_triplets(m, n, &rows.triplets);
         let ac = ClCsc::new(m, n, a.colptr, a.rowind, a.values);
+        let defaults = DefaultSettings::default();
+        let o = &self.options;
         let cl_settings = DefaultSettings {
             max_iter: settings.max_iter_or(200).min(u32::MAX as usize) as u32,
             time_limit: settings.time_limit.map_or(f64::INFINITY, |d| d.as_secs_f64()),
@@ -251,7 +255,13 @@ impl Solver for ClarabelSolver {
             tol_gap_abs: settings.eps_abs.max(1e-14),
             tol_gap_rel: settings.eps_rel.max(1e-14),
             tol_feas: settings.eps_abs.max(1e-14),
-            ..DefaultSettings::default()
+            equilibrate_enable: o.equilibrate,
+            presolve_enable: o.presolve,
+            max_step_fraction: o.max_step_fraction.unwrap_or(defaults.max_step_fraction),
+            static_regularization_constant: o
+                .static_regularization
+                .unwrap_or(defaults.static_regularization_constant),
+            ..defaults
         };
         let mut solver = DefaultSolver::new(&pc, &problem.objective().q, &ac, &rows.b, &cones, cl_settings)
             .map_err(|e| SolveError::Setup {

@@ -6,8 +6,9 @@
 //! Statuses follow [`crate::linalg::eqp`]: optimal, almost optimal,
 //! primal infeasible (inconsistent rows), dual infeasible (a direction free
 //! of cost and constraints along which `q` pulls); a free direction without
-//! load gives the minimum-norm optimum. `Solution::equality_rank` holds the
-//! rank found.
+//! load gives the minimum-norm optimum. `Solution::equality_rank()`
+//! ([`SolutionDetails::Kkt`]) holds the rank found. Options:
+//! [`KktSettings`] (`BackendOptions::kkt`).
 //!
 //! Limits: `Settings::max_iter` caps the solves with the factor (one plus
 //! the refinement steps); a solve that has not converged when the cap
@@ -16,11 +17,13 @@
 //! factorisation: when validation alone used it up, the status is `TimeLimit`.
 use std::time::Instant;
 
-use crate::ir::{Attribute, Attributes, Problem};
+use super::{BackendId, BackendOptions};
+use crate::ir::Problem;
 use crate::linalg::eqp::solve_eqp;
 use crate::linalg::{KktSettings, LinalgError};
 use crate::solver::{
-    check_problem, Capabilities, Duals, Settings, Solution, SolveError, Solver, Status, WarmStart,
+    check_problem, Capabilities, Duals, Settings, Solution, SolutionDetails, SolveError, Solver, Status,
+    WarmStart,
 };
 
 const NAME: &str = "kkt";
@@ -32,16 +35,20 @@ pub struct KktSolver {
     pub kkt: KktSettings,
 }
 
+/// The registry's constructor.
+pub(super) fn build(options: &BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
+    Ok(Box::new(KktSolver {
+        kkt: options.kkt.clone(),
+    }))
+}
+
 impl Solver for KktSolver {
     fn name(&self) -> &'static str {
         NAME
     }
 
     fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            supported: Attributes::of(&[Attribute::QuadraticCost, Attribute::LinearEqualities]),
-            needs_convex_cost: true,
-        }
+        BackendId::Kkt.capabilities()
     }
 
     fn solve(
@@ -52,6 +59,7 @@ impl Solver for KktSolver {
     ) -> Result<Solution, SolveError> {
         let start = Instant::now();
         check_problem(self, problem, settings, warm)?;
+        self.kkt.validate()?;
         // A direct method: the time limit is checked once, before the
         // factorisation (the only long step); `max_iter` counts the solves
         // with the factor (1 + refinement steps).
@@ -90,7 +98,9 @@ impl Solver for KktSolver {
         };
         let mut out = Solution::empty(status, NAME);
         out.iterations = 1 + e.steps;
-        out.equality_rank = Some(e.system.rank());
+        out.details = SolutionDetails::Kkt {
+            equality_rank: e.system.rank(),
+        };
         if status.is_solved() || status == Status::IterationLimit {
             out.objective = problem.objective_value(&e.x);
             out.x = e.x;
@@ -108,7 +118,7 @@ impl Solver for KktSolver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ir::LinExpr;
+    use crate::ir::{Attribute, LinExpr};
     use crate::linalg::KktSystem;
 
     fn solve(p: &Problem) -> Solution {
@@ -129,7 +139,7 @@ mod tests {
         assert!((s.x[0]).abs() < 1e-12 && (s.x[1] - 1.0).abs() < 1e-12);
         assert!((s.objective - 2.0).abs() < 1e-12);
         assert!((s.duals.linear[0] - 2.0).abs() < 1e-12);
-        assert_eq!(s.equality_rank, Some(1));
+        assert_eq!(s.equality_rank(), Some(1));
     }
 
     #[test]
@@ -146,7 +156,7 @@ mod tests {
         p.add_constraint((3.0 * v[0] + 3.0 * v[1]).eq(3.0));
         let s = solve(&p);
         assert_eq!(s.status, Status::Optimal);
-        assert_eq!(s.equality_rank, Some(2));
+        assert_eq!(s.equality_rank(), Some(2));
         assert!(p.max_violation(&s.x) < 1e-10);
         // stationarity holds with the returned duals
         let a = p.linear_csc();
@@ -206,7 +216,7 @@ mod tests {
             "{:?}",
             s.x
         );
-        assert_eq!(s.equality_rank, Some(2));
+        assert_eq!(s.equality_rank(), Some(2));
     }
 
     #[test]
@@ -257,7 +267,7 @@ mod tests {
     #[cfg(feature = "clarabel")]
     mod against_clarabel {
         use super::*;
-        use crate::backends::{solve_with, BackendId};
+        use crate::backends::{BackendId, SolveRequest};
         use proptest::prelude::*;
 
         /// Strictly convex `P = M'M + I`, `m` random rows through a known
@@ -303,12 +313,11 @@ mod tests {
             ) {
                 let m = ((n as f64 - 1.0) * mfrac) as usize;
                 let p = random_eq_qp(&vals, n, m, dup);
-                let s = Settings::default();
-                let k = solve_with(BackendId::Kkt, &p, &s, None).unwrap();
-                let c = solve_with(BackendId::Clarabel, &p, &s, None).unwrap();
+                let k = SolveRequest::new(&p).backend(BackendId::Kkt).solve().unwrap();
+                let c = SolveRequest::new(&p).backend(BackendId::Clarabel).solve().unwrap();
                 prop_assert_eq!(k.status, Status::Optimal);
                 prop_assert!(c.is_solved());
-                prop_assert_eq!(k.equality_rank, Some(m));
+                prop_assert_eq!(k.equality_rank(), Some(m));
                 for i in 0..n {
                     prop_assert!((k.x[i] - c.x[i]).abs() <= 1e-6 * (1.0 + c.x[i].abs()), "x {:?} vs {:?}", k.x, c.x);
                 }

@@ -5,7 +5,7 @@
 //! crate's sign convention. Polishing is on: a polished solution is
 //! reported `Optimal`; when polishing fails the ADMM solution (accurate to
 //! about `eps`) is reported `AlmostOptimal`, and OSQP's own "inaccurate"
-//! answers likewise.
+//! answers likewise. Options: [`OsqpOptions`] (`BackendOptions::osqp`).
 use std::borrow::Cow;
 use std::time::Instant;
 
@@ -13,14 +13,24 @@ use ::osqp::{
     CscMatrix as OCsc, PolishStatus, Problem as OProblem, Settings as OSettings, Status as OStatus,
 };
 
-use crate::ir::{Attribute, Attributes, CscMatrix, Problem};
+use super::{BackendId, BackendOptions, OsqpOptions};
+use crate::ir::{CscMatrix, Problem};
 use crate::solver::{
     check_problem, Capabilities, Duals, Settings, Solution, SolveError, Solver, Status, WarmStart,
 };
 
 /// The OSQP backend.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct OsqpSolver;
+#[derive(Debug, Clone, Default)]
+pub struct OsqpSolver {
+    options: OsqpOptions,
+}
+
+/// The registry's constructor.
+pub(super) fn build(options: &BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
+    Ok(Box::new(OsqpSolver {
+        options: options.osqp.clone(),
+    }))
+}
 
 const NAME: &str = "osqp";
 
@@ -43,15 +53,7 @@ impl Solver for OsqpSolver {
     }
 
     fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            supported: Attributes::of(&[
-                Attribute::QuadraticCost,
-                Attribute::LinearEqualities,
-                Attribute::LinearInequalities,
-                Attribute::VariableBounds,
-            ]),
-            needs_convex_cost: true,
-        }
+        BackendId::Osqp.capabilities()
     }
 
     fn solve(
@@ -61,6 +63,7 @@ impl Solver for OsqpSolver {
         warm: Option<&WarmStart>,
     ) -> Result<Solution, SolveError> {
         check_problem(self, problem, settings, warm)?;
+        self.options.validate()?;
         let start = Instant::now();
         let n = problem.num_vars();
         let nl = problem.linear().len();
@@ -89,10 +92,16 @@ impl Solver for OsqpSolver {
             .eps_abs(settings.eps_abs)
             .eps_rel(settings.eps_rel)
             .max_iter(settings.max_iter_or(DEFAULT_MAX_ITER).min(u32::MAX as usize) as u32)
-            .polish(true)
+            .polish(self.options.polish)
             .verbose(settings.verbose);
         if let Some(d) = settings.time_limit {
             os = os.time_limit(Some(d));
+        }
+        if let Some(rho) = self.options.rho {
+            os = os.rho(rho);
+        }
+        if let Some(alpha) = self.options.alpha {
+            os = os.alpha(alpha);
         }
         let mut prob = OProblem::new(ocsc(p), &problem.objective().q, ocsc(a), &l, &u, &os).map_err(|e| {
             SolveError::Setup {

@@ -55,7 +55,8 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::ir::{Attribute, Attributes, Problem};
 use crate::solver::{
-    check_problem, Capabilities, Duals, Settings, Solution, SolveError, Solver, Status, WarmStart,
+    check_problem, Capabilities, Duals, Settings, Solution, SolutionDetails, SolveError, Solver, Status,
+    WarmStart,
 };
 
 mod model;
@@ -99,6 +100,27 @@ pub struct SqpOptions {
     pub start_spread: f64,
 }
 
+impl SqpOptions {
+    /// Checks that every option is in range.
+    pub fn validate(&self) -> Result<(), SolveError> {
+        let bad = |m: &str| Err(SolveError::InvalidSettings(format!("sqp: {m}")));
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.feas_tol) || !positive(self.opt_tol) {
+            return bad("tolerances must be finite and > 0");
+        }
+        if !positive(self.initial_radius)
+            || !positive(self.initial_penalty)
+            || !positive(self.start_spread + 1.0)
+        {
+            return bad("radius and penalty must be finite and > 0, spread finite and >= 0");
+        }
+        if self.starts == 0 || self.starts > 1000 {
+            return bad("starts must be in 1..=1000");
+        }
+        Ok(())
+    }
+}
+
 impl Default for SqpOptions {
     fn default() -> Self {
         SqpOptions {
@@ -138,6 +160,12 @@ impl<S: Solver> Sqp<S> {
     pub fn options(&self) -> &SqpOptions {
         &self.options
     }
+}
+
+/// The registry's constructor: over the convex backend, with its options.
+pub(super) fn build(options: &super::BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
+    let inner = super::convex_inner(super::BackendId::Sqp, options)?;
+    Ok(Box::new(Sqp::with_options(inner, options.sqp.clone())))
 }
 
 /// Default limit on SQP (outer) iterations.
@@ -325,6 +353,37 @@ impl<S: Solver> Sqp<S> {
     }
 }
 
+/// What SQP accepts over a convex backend that accepts `inner`: the inner
+/// attributes but the discrete ones, plus convex and non-convex quadratic
+/// constraints (linearised in the subproblems), when the inner backend
+/// takes a quadratic cost, linear inequalities and bounds (which the
+/// subproblems need); nothing otherwise. The cost need not be convex.
+pub(crate) fn capabilities_over(inner: Capabilities) -> Capabilities {
+    let inner = inner.supported;
+    let needed = [
+        Attribute::QuadraticCost,
+        Attribute::LinearInequalities,
+        Attribute::VariableBounds,
+    ];
+    let mut supported = Attributes::empty();
+    if needed.iter().all(|a| inner.contains(*a)) {
+        for a in inner.iter() {
+            if !matches!(
+                a,
+                Attribute::BinaryVariables | Attribute::Complementarity | Attribute::Indicators
+            ) {
+                supported.insert(a);
+            }
+        }
+        supported.insert(Attribute::ConvexQuadraticConstraints);
+        supported.insert(Attribute::NonconvexQuadraticConstraints);
+    }
+    Capabilities {
+        supported,
+        needs_convex_cost: false,
+    }
+}
+
 fn rank(s: Status) -> u8 {
     match s {
         Status::Optimal => 0,
@@ -339,29 +398,7 @@ impl<S: Solver> Solver for Sqp<S> {
     }
 
     fn capabilities(&self) -> Capabilities {
-        let inner = self.inner.capabilities().supported;
-        let needed = [
-            Attribute::QuadraticCost,
-            Attribute::LinearInequalities,
-            Attribute::VariableBounds,
-        ];
-        let mut supported = Attributes::empty();
-        if needed.iter().all(|a| inner.contains(*a)) {
-            for a in inner.iter() {
-                if !matches!(
-                    a,
-                    Attribute::BinaryVariables | Attribute::Complementarity | Attribute::Indicators
-                ) {
-                    supported.insert(a);
-                }
-            }
-            supported.insert(Attribute::ConvexQuadraticConstraints);
-            supported.insert(Attribute::NonconvexQuadraticConstraints);
-        }
-        Capabilities {
-            supported,
-            needs_convex_cost: false,
-        }
+        capabilities_over(self.inner.capabilities())
     }
 
     fn solve(
@@ -372,20 +409,7 @@ impl<S: Solver> Solver for Sqp<S> {
     ) -> Result<Solution, SolveError> {
         check_problem(self, problem, settings, warm)?;
         let opts = &self.options;
-        let bad = |m: &str| Err(SolveError::InvalidSettings(format!("sqp: {m}")));
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !positive(opts.feas_tol) || !positive(opts.opt_tol) {
-            return bad("tolerances must be finite and > 0");
-        }
-        if !positive(opts.initial_radius)
-            || !positive(opts.initial_penalty)
-            || !positive(opts.start_spread + 1.0)
-        {
-            return bad("radius and penalty must be finite and > 0, spread finite and >= 0");
-        }
-        if opts.starts == 0 || opts.starts > 1000 {
-            return bad("starts must be in 1..=1000");
-        }
+        opts.validate()?;
         let start = Instant::now();
         let deadline = settings.time_limit.map(|t| start + t);
         let n = problem.num_vars();
@@ -456,8 +480,7 @@ impl<S: Solver> Solver for Sqp<S> {
             iterations,
             solve_time: start.elapsed(),
             backend: NAME,
-            bound: None,
-            equality_rank: None,
+            details: SolutionDetails::None,
         })
     }
 }

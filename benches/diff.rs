@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use modeplan::diff::{self, DenseMode, DiffQp, DiffSettings};
-use modeplan::ir::Problem;
+use modeplan::ir::{LinExpr, Problem};
 use serde_json::json;
 
 struct Rng(u64);
@@ -78,18 +78,21 @@ impl Dense {
     fn problem(&self) -> Problem {
         let n = self.q.len();
         let mut p = Problem::new();
-        p.add_free_vars(n);
+        let v = p.add_free_vars(n);
+        let dot = |row: &[f64]| LinExpr::from_terms(v.iter().copied().zip(row.iter().copied()));
         for i in 0..n {
             for j in i..n {
-                p.add_objective_p(i, j, self.q_mat[i][j]);
+                // 1/2 x'Qx: Q_ii / 2 x_i^2, Q_ij x_i x_j above the diagonal.
+                let c = if i == j { 0.5 } else { 1.0 } * self.q_mat[i][j];
+                p.add_objective(c * (v[i] * v[j]));
             }
-            p.add_objective_q(i, self.q[i]);
+            p.add_linear_objective(self.q[i] * v[i]);
         }
         for (row, &bi) in self.a.iter().zip(&self.b) {
-            p.add_linear_raw(row.iter().copied().enumerate().collect(), bi, bi);
+            p.add_constraint(dot(row).eq(bi));
         }
         for (row, &hi) in self.g.iter().zip(&self.h) {
-            p.add_linear_raw(row.iter().copied().enumerate().collect(), f64::NEG_INFINITY, hi);
+            p.add_constraint(dot(row).le(hi));
         }
         p
     }

@@ -2,7 +2,7 @@
 //! backend, printing status, objective and time.
 //!
 //! `cargo run --release --example qp_backends`
-use modeplan::backends::{self, BackendId};
+use modeplan::backends::{BackendId, SolveRequest};
 use modeplan::ir::{LinExpr, Problem, VarId};
 use modeplan::solver::Settings;
 
@@ -42,7 +42,7 @@ fn main() {
     for (name, bounded) in [("equality", false), ("bounded", true)] {
         let p = build(bounded);
         for id in BackendId::ALL {
-            match backends::solve_with(id, &p, &settings, None) {
+            match SolveRequest::new(&p).backend(id).settings(&settings).solve() {
                 Ok(s) => println!(
                     "{:<10} {:<10} {:<18} {:>14.8} {:>8.1}us",
                     name,

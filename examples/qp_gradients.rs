@@ -12,7 +12,7 @@
 use std::error::Error;
 
 use modeplan::diff::{DiffQp, DiffSettings, Gradients};
-use modeplan::ir::Problem;
+use modeplan::ir::{LinExpr, Problem, VarId};
 use serde_json::{json, Value};
 
 type Res<T> = Result<T, Box<dyn Error>>;
@@ -47,8 +47,8 @@ fn matrix(v: &Value, key: &str, ncols: usize) -> Res<Vec<Vec<f64>>> {
     Ok(out)
 }
 
-fn dense_row(row: &[f64]) -> Vec<(usize, f64)> {
-    row.iter().copied().enumerate().collect()
+fn dense_row(x: &[VarId], row: &[f64]) -> LinExpr {
+    LinExpr::from_terms(x.iter().copied().zip(row.iter().copied()))
 }
 
 fn general(case: &mut Value) -> Res<()> {
@@ -64,18 +64,20 @@ fn general(case: &mut Value) -> Res<()> {
         return Err("inconsistent dimensions".into());
     }
     let mut p = Problem::new();
-    p.add_free_vars(n);
+    let x = p.add_free_vars(n);
     for (i, row) in qm.iter().enumerate() {
         for (j, &v) in row.iter().enumerate().skip(i) {
-            p.add_objective_p(i, j, v);
+            // 1/2 x'Qx: Q_ii / 2 x_i^2, Q_ij x_i x_j above the diagonal.
+            let c = if i == j { 0.5 } else { 1.0 } * v;
+            p.add_objective(c * (x[i] * x[j]));
         }
-        p.add_objective_q(i, q[i]);
+        p.add_linear_objective(q[i] * x[i]);
     }
     for (row, &bi) in a.iter().zip(&b) {
-        p.add_linear_raw(dense_row(row), bi, bi);
+        p.add_constraint(dense_row(&x, row).eq(bi));
     }
     for (row, &hi) in g.iter().zip(&h) {
-        p.add_linear_raw(dense_row(row), f64::NEG_INFINITY, hi);
+        p.add_constraint(dense_row(&x, row).le(hi));
     }
     let qp = DiffQp::solve(&p, &DiffSettings::default())?;
     let gr = qp.backward(&dl_dz)?;
@@ -113,27 +115,28 @@ fn trajectory_qp(
     goal: &[f64],
 ) -> (Problem, Vec<Vec<usize>>) {
     let mut p = Problem::new();
-    p.add_free_vars(t_len * k);
+    let x = p.add_free_vars(t_len * k);
     for t in 0..t_len {
         for i in 0..k {
-            let v = t * k + i;
+            let v = x[t * k + i];
             let vel = if i == 2 || i == 3 { 1.0 } else { 0.0 };
-            p.add_objective_p(v, v, 2.0 * vel + reg);
+            // Q_vv = 2 vel + reg in 1/2 x'Qx.
+            p.add_objective((0.5 * (2.0 * vel + reg)) * (v * v));
         }
     }
     for (i, &v) in x0.iter().enumerate() {
-        p.add_linear_raw(vec![(i, 1.0)], v, v);
+        p.add_constraint(LinExpr::from(x[i]).eq(v));
     }
     for (i, &g) in goal.iter().enumerate() {
-        p.add_linear_raw(vec![((t_len - 1) * k + i, 1.0)], g, g);
+        p.add_constraint(LinExpr::from(x[(t_len - 1) * k + i]).eq(g));
     }
     let mut ids = Vec::new();
     for t in 0..t_len - 1 {
         let step: Vec<usize> = w
             .iter()
             .map(|row| {
-                let coeffs = row.iter().enumerate().map(|(j, &c)| (t * k + j, c)).collect();
-                p.add_linear_raw(coeffs, 0.0, 0.0).index()
+                let e = LinExpr::from_terms(row.iter().enumerate().map(|(j, &c)| (x[t * k + j], c)));
+                p.add_constraint(e.eq(0.0)).index()
             })
             .collect();
         ids.push(step);

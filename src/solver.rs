@@ -14,9 +14,10 @@
 //! This is the convention of OSQP; Clarabel's cone duals are mapped to it.
 use std::time::Duration;
 
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::ir::{Attribute, Attributes, IrError, Problem};
+use crate::ir::{Attribute, Attributes, Expression, IrError, Problem, VarId};
 
 /// Solver settings shared by every backend. Backend-specific settings live
 /// in the backend's own struct.
@@ -27,19 +28,13 @@ pub struct Settings {
     /// Relative tolerance.
     pub eps_rel: f64,
     /// Iteration limit (interior-point, ADMM or SQP iterations; B&B nodes
-    /// use `node_limit`). `None`: the backend's own default (see
+    /// use `BnbOptions::node_limit`). `None`: the backend's own default (see
     /// [`Settings::max_iter_or`]).
     pub max_iter: Option<usize>,
     /// Wall-clock limit for one solve.
     pub time_limit: Option<Duration>,
     /// Print backend progress to stderr.
     pub verbose: bool,
-    /// Branch and bound: node limit.
-    pub node_limit: usize,
-    /// Branch and bound: absolute optimality gap.
-    pub mip_gap_abs: f64,
-    /// Branch and bound: relative optimality gap.
-    pub mip_gap_rel: f64,
 }
 
 impl Default for Settings {
@@ -50,9 +45,6 @@ impl Default for Settings {
             max_iter: None,
             time_limit: None,
             verbose: false,
-            node_limit: 100_000,
-            mip_gap_abs: 1e-6,
-            mip_gap_rel: 1e-6,
         }
     }
 }
@@ -78,19 +70,22 @@ impl Settings {
         if self.max_iter == Some(0) {
             return bad("max_iter must be >= 1");
         }
-        if self.node_limit == 0 {
-            return bad("node_limit must be >= 1");
-        }
-        let gap_ok = |g: f64| g.is_finite() && g >= 0.0;
-        if !gap_ok(self.mip_gap_abs) || !gap_ok(self.mip_gap_rel) {
-            return bad("MIP gaps must be finite and >= 0");
-        }
         Ok(())
     }
 }
 
 /// The outcome of a solve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+///
+/// Serialised as the strings of [`Status::as_str`]:
+///
+/// ```
+/// use modeplan::solver::Status;
+/// assert_eq!(serde_json::to_string(&Status::AlmostOptimal).unwrap(), "\"almost_optimal\"");
+/// let s: Status = serde_json::from_str("\"node_limit\"").unwrap();
+/// assert_eq!(s, Status::NodeLimit);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum Status {
     /// Solved to the requested tolerance (for B&B: proven optimal within the gap).
@@ -168,10 +163,33 @@ pub struct Solution {
     pub solve_time: Duration,
     /// Name of the backend that produced it.
     pub backend: &'static str,
-    /// Best proven lower bound on the objective (B&B), when known.
-    pub bound: Option<f64>,
-    /// Rank found for the equality constraints (the `kkt` backend).
-    pub equality_rank: Option<usize>,
+    /// What only some backends report (see [`Solution::bound`],
+    /// [`Solution::equality_rank`]).
+    pub details: SolutionDetails,
+}
+
+/// Backend-specific results of a solve.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
+pub enum SolutionDetails {
+    /// Nothing beyond the common fields.
+    #[default]
+    None,
+    /// The direct KKT solve (`kkt`, and the active-set systems of [`crate::diff`]).
+    Kkt {
+        /// Rank found for the equality constraints.
+        equality_rank: usize,
+    },
+    /// Branch and bound (`bnb`).
+    BranchAndBound {
+        /// Best proven lower bound on the objective, when known.
+        bound: Option<f64>,
+        /// Relaxations solved (the same as `Solution::iterations`).
+        nodes: usize,
+        /// `objective - bound` when both are known (at most the gap
+        /// requested in `BnbOptions` for `Optimal`).
+        gap: Option<f64>,
+    },
 }
 
 impl Solution {
@@ -185,14 +203,55 @@ impl Solution {
             iterations: 0,
             solve_time: Duration::ZERO,
             backend,
-            bound: None,
-            equality_rank: None,
+            details: SolutionDetails::None,
         }
     }
 
     /// True when the solve reached (almost) optimality.
     pub fn is_solved(&self) -> bool {
         self.status.is_solved()
+    }
+
+    /// Best proven lower bound on the objective (branch and bound), when known.
+    pub fn bound(&self) -> Option<f64> {
+        match self.details {
+            SolutionDetails::BranchAndBound { bound, .. } => bound,
+            _ => None,
+        }
+    }
+
+    /// Rank found for the equality constraints (the `kkt` backend).
+    pub fn equality_rank(&self) -> Option<usize> {
+        match self.details {
+            SolutionDetails::Kkt { equality_rank } => Some(equality_rank),
+            _ => None,
+        }
+    }
+
+    /// The value of variable `v` in `x` (`NaN` when `x` has no such entry,
+    /// e.g. for an infeasible problem).
+    ///
+    /// ```
+    /// use modeplan::ir::Problem;
+    /// let mut p = Problem::new();
+    /// let x = p.add_free_var();
+    /// let y = p.add_free_var();
+    /// p.add_squared_cost(x - 1.0, 1.0);
+    /// p.add_squared_cost(y + 2.0, 1.0);
+    /// let s = modeplan::backends::solve(&p).unwrap();
+    /// assert!((s.value(x) - 1.0).abs() < 1e-9 && (s.value(y) + 2.0).abs() < 1e-9);
+    /// // expressions are evaluated at the solution with `eval`
+    /// assert!((s.eval(&(x + y)) + 1.0).abs() < 1e-9);
+    /// assert!((s.eval(&(x * y)) + 2.0).abs() < 1e-9);
+    /// ```
+    pub fn value(&self, v: VarId) -> f64 {
+        self.x.get(v.index()).copied().unwrap_or(f64::NAN)
+    }
+
+    /// The value of a variable, linear or quadratic expression at `x`
+    /// (`NaN` when `x` lacks one of its variables).
+    pub fn eval<E: Expression + ?Sized>(&self, e: &E) -> f64 {
+        e.eval_at(&self.x)
     }
 }
 

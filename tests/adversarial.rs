@@ -3,14 +3,13 @@
 //! the LP reader answer bad data with a typed error or a status, never a
 //! panic or a silent default.
 mod common;
-use modeplan::backends::{self, BackendId};
+use modeplan::backends::{self, BackendId, SolveRequest};
 use modeplan::io::demos::{DemoSet, Goal};
 use modeplan::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::io::read_lp;
-use modeplan::ir::Problem;
+use modeplan::ir::{LinExpr, Problem};
 use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, Plan, PlanSettings};
-use modeplan::solver::Settings;
 use serde_json::{json, Value};
 
 // ------------------------------------------------------------------ inputs
@@ -127,7 +126,7 @@ fn lp(text: &str) -> String {
 
 /// Solves with a named backend and reports the status or the error.
 fn solve(id: BackendId, p: &Problem) -> String {
-    match backends::solve_with(id, p, &Settings::default(), None) {
+    match SolveRequest::new(p).backend(id).solve() {
         Ok(s) => s.status.to_string(),
         Err(e) => e.to_string(),
     }
@@ -238,7 +237,7 @@ fn cases() -> Vec<Case> {
         ),
         (
             "IR: NaN cost coefficient",
-            Box::new(move || solve(BackendId::Kkt, &two_var_problem(|p| p.add_objective_q(0, nan)))),
+            Box::new(move || solve(BackendId::Kkt, &two_var_problem(|p| p.add_linear_objective(nan * p.var(0).unwrap())))),
             "invalid problem: objective q 0: non-finite number NaN",
         ),
         // Empty and too short.
@@ -408,8 +407,9 @@ fn cases() -> Vec<Case> {
                 solve(
                     BackendId::Kkt,
                     &two_var_problem(|p| {
-                        p.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 1.0, 1.0);
-                        p.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 2.0, 2.0);
+                        let (x, y) = (p.var(0).unwrap(), p.var(1).unwrap());
+                        p.add_constraint((x + y).eq(1.0));
+                        p.add_constraint((x + y).eq(2.0));
                     }),
                 )
             }),
@@ -419,8 +419,9 @@ fn cases() -> Vec<Case> {
             "chooser: contradictory inequalities",
             Box::new(|| {
                 let p = two_var_problem(|p| {
-                    p.add_linear_raw(vec![(0, 1.0)], 1.0, f64::INFINITY);
-                    p.add_linear_raw(vec![(0, 1.0)], f64::NEG_INFINITY, 0.0);
+                    let x = p.var(0).unwrap();
+                    p.add_constraint(LinExpr::from(x).ge(1.0));
+                    p.add_constraint(LinExpr::from(x).le(0.0));
                 });
                 match backends::choose(&p) {
                     Ok(id) => format!("{id}: {}", solve(id, &p)),

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use modeplan::backends::{self, BackendId};
+use modeplan::backends::{self, BackendId, BackendOptions, BnbOptions, SolveRequest};
 use modeplan::ir::{LinExpr, Problem, VarId};
 use modeplan::solver::{Settings, Solution, Status};
 use rand::{Rng, SeedableRng};
@@ -126,13 +126,11 @@ fn brute_force(d: &Data) -> Option<f64> {
     let mut best: Option<f64> = None;
     for bits in 0..(1u32 << d.nb) {
         for sides in 0..(1u32 << d.comps.len()) {
-            let sol = backends::solve_with(
-                BackendId::Clarabel,
-                &build(d, Some(bits), Some(sides)),
-                &settings(),
-                None,
-            )
-            .unwrap();
+            let sol = SolveRequest::new(&build(d, Some(bits), Some(sides)))
+                .backend(BackendId::Clarabel)
+                .settings(&settings())
+                .solve()
+                .unwrap();
             match sol.status {
                 Status::Optimal | Status::AlmostOptimal => {
                     best = Some(best.map_or(sol.objective, |b: f64| b.min(sol.objective)));
@@ -146,15 +144,32 @@ fn brute_force(d: &Data) -> Option<f64> {
 }
 
 fn settings() -> Settings {
-    Settings {
-        mip_gap_abs: 1e-7,
-        mip_gap_rel: 1e-7,
-        ..Settings::default()
+    Settings::default()
+}
+
+/// Gaps tighter than the defaults.
+fn options() -> BackendOptions {
+    BackendOptions {
+        bnb: BnbOptions {
+            mip_gap_abs: 1e-7,
+            mip_gap_rel: 1e-7,
+            ..BnbOptions::default()
+        },
+        ..BackendOptions::default()
     }
 }
 
 fn bnb(p: &Problem, s: &Settings) -> Solution {
-    backends::solve_with(BackendId::Bnb, p, s, None).unwrap()
+    bnb_with(p, s, &options())
+}
+
+fn bnb_with(p: &Problem, s: &Settings, o: &BackendOptions) -> Solution {
+    SolveRequest::new(p)
+        .backend(BackendId::Bnb)
+        .settings(s)
+        .options(o)
+        .solve()
+        .unwrap()
 }
 
 fn check_against_brute_force(d: &Data) -> usize {
@@ -174,7 +189,7 @@ fn check_against_brute_force(d: &Data) -> usize {
                 "violation {}",
                 p.max_violation(&sol.x)
             );
-            let bound = sol.bound.unwrap();
+            let bound = sol.bound().unwrap();
             assert!(
                 bound <= sol.objective + 1e-9 && bound >= best - tol,
                 "bound {bound}"
@@ -226,14 +241,12 @@ fn node_limit_returns_incumbent_and_bound() {
         "needs more than the limit: {}",
         full.iterations
     );
-    let s = Settings {
-        node_limit: 3,
-        ..settings()
-    };
-    let sol = bnb(&p, &s);
+    let mut o = options();
+    o.bnb.node_limit = 3;
+    let sol = bnb_with(&p, &settings(), &o);
     assert_eq!(sol.status, Status::NodeLimit);
     assert!(sol.iterations <= 3);
-    let bound = sol.bound.unwrap();
+    let bound = sol.bound().unwrap();
     assert!(bound <= best + 1e-6, "bound {bound} above the optimum {best}");
     if !sol.x.is_empty() {
         assert!(sol.objective >= best - 1e-6 && p.max_violation(&sol.x) <= 1e-6);

@@ -4,7 +4,7 @@
 //! and its total time budget and says which one stopped it.
 use std::time::{Duration, Instant};
 
-use modeplan::backends::{self, BackendId};
+use modeplan::backends::{BackendId, BackendOptions, BnbOptions, SolveRequest};
 use modeplan::io::demos::{CostSpec, Goal};
 use modeplan::io::problem::{PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::ir::{LinExpr, Problem, QuadExpr};
@@ -65,7 +65,26 @@ fn miqp() -> Problem {
 }
 
 fn run(id: BackendId, p: &Problem, s: &Settings) -> Solution {
-    backends::solve_with(id, p, s, None).unwrap_or_else(|e| panic!("{id}: {e}"))
+    run_with(id, p, s, &BackendOptions::default())
+}
+
+fn run_with(id: BackendId, p: &Problem, s: &Settings, o: &BackendOptions) -> Solution {
+    SolveRequest::new(p)
+        .backend(id)
+        .settings(s)
+        .options(o)
+        .solve()
+        .unwrap_or_else(|e| panic!("{id}: {e}"))
+}
+
+fn node_limit(n: usize) -> BackendOptions {
+    BackendOptions {
+        bnb: BnbOptions {
+            node_limit: n,
+            ..BnbOptions::default()
+        },
+        ..BackendOptions::default()
+    }
 }
 
 fn cases() -> Vec<(BackendId, Problem)> {
@@ -95,10 +114,9 @@ fn every_backend_honours_a_tiny_iteration_limit() {
         assert!(full.is_solved(), "{id}: {}", full.status);
         let s = Settings {
             max_iter: Some(1),
-            node_limit: 1,
             ..Settings::default()
         };
-        let sol = run(id, &p, &s);
+        let sol = run_with(id, &p, &s, &node_limit(1));
         match id {
             // A direct method: one solve with the factor, no refinement.
             BackendId::Kkt => {
@@ -146,17 +164,10 @@ fn branch_and_bound_honours_its_node_limit_with_bound_and_incumbent() {
     let full = run(BackendId::Bnb, &p, &Settings::default());
     assert_eq!(full.status, Status::Optimal);
     assert!(full.iterations > 10, "{} nodes", full.iterations);
-    let limited = run(
-        BackendId::Bnb,
-        &p,
-        &Settings {
-            node_limit: 10,
-            ..Settings::default()
-        },
-    );
+    let limited = run_with(BackendId::Bnb, &p, &Settings::default(), &node_limit(10));
     assert_eq!(limited.status, Status::NodeLimit);
     assert!(limited.iterations <= 10, "{} nodes", limited.iterations);
-    let bound = limited.bound.expect("a best bound is reported");
+    let bound = limited.bound().expect("a best bound is reported");
     assert!(
         bound <= full.objective + 1e-9,
         "bound {bound} above the optimum {}",

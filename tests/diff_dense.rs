@@ -3,7 +3,7 @@
 //! with active inequalities, ranges and bounds.
 #![cfg(feature = "clarabel")]
 use modeplan::diff::{DenseMode, DiffQp, DiffSettings};
-use modeplan::ir::Problem;
+use modeplan::ir::{LinExpr, Problem};
 use proptest::prelude::*;
 
 struct Rng(u64);
@@ -29,16 +29,18 @@ fn dense_qp(seed: u64, n: usize, m_eq: usize, m_in: usize, bounded: usize, sprea
     for i in 0..n {
         for j in i..n {
             let s = (0..n).map(|k| m[i][k] * m[j][k]).sum::<f64>() / n as f64;
-            p.add_objective_p(i, j, s + if i == j { 1.0 } else { 0.0 });
+            // 1/2 x'Px: P_ii / 2 x_i^2, P_ij x_i x_j above the diagonal.
+            let c = if i == j { 0.5 * (s + 1.0) } else { s };
+            p.add_objective(c * (v[i] * v[j]));
         }
-        p.add_objective_q(i, 2.0 * r.next());
+        p.add_linear_objective(2.0 * r.next() * v[i]);
     }
     let z0: Vec<f64> = (0..n).map(|_| 0.2 * r.next()).collect();
     let dot = |a: &[f64]| a.iter().zip(&z0).map(|(x, y)| x * y).sum::<f64>();
     for _ in 0..m_eq {
         let a: Vec<f64> = (0..n).map(|_| r.next()).collect();
         let b = dot(&a);
-        p.add_linear_raw(a.into_iter().enumerate().collect(), b, b);
+        p.add_constraint(LinExpr::from_terms(v.iter().copied().zip(a)).eq(b));
     }
     for k in 0..m_in {
         let a: Vec<f64> = (0..n).map(|_| r.next()).collect();
@@ -49,7 +51,7 @@ fn dense_qp(seed: u64, n: usize, m_eq: usize, m_in: usize, bounded: usize, sprea
         } else {
             f64::NEG_INFINITY
         };
-        p.add_linear_raw(a.into_iter().enumerate().collect(), lo, up);
+        p.add_constraint(LinExpr::from_terms(v.iter().copied().zip(a)).between(lo, up));
     }
     for &vi in v.iter().take(bounded) {
         p.set_bounds(vi, -0.3, 0.3);
@@ -136,9 +138,9 @@ fn duplicated_active_rows_are_solved() {
     // dense path refuses the dependent working row and the sparse paths
     // take over); either way the optimum and finite gradients come back.
     let mut p = dense_qp(5, 30, 5, 0, 0, 0.0);
-    let row: Vec<(usize, f64)> = (0..30).map(|j| (j, 1.0)).collect();
-    p.add_linear_raw(row.clone(), f64::NEG_INFINITY, -1.0);
-    p.add_linear_raw(row, f64::NEG_INFINITY, -1.0);
+    let row = LinExpr::from_terms((0..30).map(|j| (p.var(j).unwrap(), 1.0)));
+    p.add_constraint(row.clone().le(-1.0));
+    p.add_constraint(row.le(-1.0));
     let qp = DiffQp::solve(&p, &DiffSettings::default()).unwrap();
     let slow = DiffQp::solve(&p, &reference()).unwrap();
     for (a, b) in qp.x().iter().zip(slow.x()) {

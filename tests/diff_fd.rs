@@ -1,7 +1,7 @@
 //! Derivatives of QP solutions against central finite differences, the
 //! forward mode against the backward pass, degenerate cases and batches.
 use modeplan::diff::{self, DenseMode, DiffError, DiffQp, DiffSettings, Perturbation};
-use modeplan::ir::Problem;
+use modeplan::ir::{LinExpr, Problem};
 use proptest::prelude::*;
 
 /// A QP `min 1/2 z'Pz + q'z  s.t.  Az = b, Gz <= h` in dense form.
@@ -25,18 +25,21 @@ impl Qp {
     fn build(&self) -> Problem {
         let n = self.n();
         let mut pr = Problem::new();
-        pr.add_free_vars(n);
+        let v = pr.add_free_vars(n);
+        let dot = |row: &[f64]| LinExpr::from_terms(v.iter().copied().zip(row.iter().copied()));
         for i in 0..n {
             for j in i..n {
-                pr.add_objective_p(i, j, self.p[i][j]);
+                // 1/2 x'Px: P_ii / 2 x_i^2, P_ij x_i x_j above the diagonal.
+                let c = if i == j { 0.5 } else { 1.0 } * self.p[i][j];
+                pr.add_objective(c * (v[i] * v[j]));
             }
-            pr.add_objective_q(i, self.q[i]);
+            pr.add_linear_objective(self.q[i] * v[i]);
         }
         for (row, &bi) in self.a.iter().zip(&self.b) {
-            pr.add_linear_raw(row.iter().copied().enumerate().collect(), bi, bi);
+            pr.add_constraint(dot(row).eq(bi));
         }
         for (row, &hi) in self.g.iter().zip(&self.h) {
-            pr.add_linear_raw(row.iter().copied().enumerate().collect(), f64::NEG_INFINITY, hi);
+            pr.add_constraint(dot(row).le(hi));
         }
         pr
     }
@@ -305,7 +308,7 @@ fn dense_path_falls_back_on_degenerate_problems() {
     let mut p = Problem::new();
     let v = p.add_free_vars(2);
     p.add_squared_cost(&(v[0] - 1.0), 1.0);
-    p.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 3.0, 3.0);
+    p.add_constraint((v[0] + v[1]).eq(3.0));
     let s = DiffSettings {
         dense: DenseMode::Always,
         ..DiffSettings::default()
@@ -327,7 +330,7 @@ fn redundant_rows_give_finite_gradients_and_the_rank() {
     qp.b.push(qp.b[0] + qp.b[1]);
     let sol = qp.solve();
     assert_eq!(sol.rank(), 2);
-    assert_eq!(sol.solution().equality_rank, Some(2));
+    assert_eq!(sol.solution().equality_rank(), Some(2));
     let c: Vec<f64> = (0..6).map(|i| (i as f64 * 0.7).cos()).collect();
     let gr = sol.backward(&c).unwrap();
     assert!(gr.q().iter().all(|v| v.is_finite()));
@@ -436,17 +439,17 @@ fn mixed_problem(seed: u64) -> (Problem, Vec<f64>) {
     }
     for &vi in &v {
         p.add_squared_cost(&modeplan::ir::LinExpr::from(vi), 0.1);
-        p.add_objective_q(vi.index(), 3.0 * r.next());
+        p.add_linear_objective(3.0 * r.next() * vi);
     }
     for _ in 0..2 {
-        let row: Vec<(usize, f64)> = (0..n).map(|j| (j, r.next())).collect();
+        let row = LinExpr::from_terms(v.iter().map(|&vj| (vj, r.next())));
         let b = 0.3 * r.next();
-        p.add_linear_raw(row, b, b);
+        p.add_constraint(row.eq(b));
     }
     for _ in 0..4 {
-        let row: Vec<(usize, f64)> = (0..n).map(|j| (j, r.next())).collect();
+        let row = LinExpr::from_terms(v.iter().map(|&vj| (vj, r.next())));
         let l = -0.5 + 0.2 * r.next();
-        p.add_linear_raw(row, l, l + 0.6);
+        p.add_constraint(row.between(l, l + 0.6));
     }
     for &vi in &v[..4] {
         p.set_bounds(vi, -0.4, 0.4);

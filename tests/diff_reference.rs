@@ -3,7 +3,7 @@
 //! the IR, "trajectory" cases built as the trajectory QP they describe, and
 //! the `qp_gradients` example run on the file.
 use modeplan::diff::{DiffQp, DiffSettings};
-use modeplan::ir::Problem;
+use modeplan::ir::{LinExpr, Problem};
 use serde_json::Value;
 
 const TOL: f64 = 1e-6;
@@ -42,18 +42,21 @@ fn general_problem(c: &Value) -> (Problem, usize, usize) {
     let (qm, a, g) = (mat(&c["Q"]), mat(&c["A"]), mat(&c["G"]));
     let (b, h) = (flat(&c["b"]), flat(&c["h"]));
     let mut p = Problem::new();
-    p.add_free_vars(n);
+    let x = p.add_free_vars(n);
+    let dot = |row: &[f64]| LinExpr::from_terms(x.iter().copied().zip(row.iter().copied()));
     for (i, row) in qm.iter().enumerate() {
         for (j, &v) in row.iter().enumerate().skip(i) {
-            p.add_objective_p(i, j, v);
+            // 1/2 x'Qx: Q_ii / 2 x_i^2, Q_ij x_i x_j above the diagonal.
+            let c = if i == j { 0.5 } else { 1.0 } * v;
+            p.add_objective(c * (x[i] * x[j]));
         }
-        p.add_objective_q(i, q[i]);
+        p.add_linear_objective(q[i] * x[i]);
     }
     for (row, &bi) in a.iter().zip(&b) {
-        p.add_linear_raw(row.iter().copied().enumerate().collect(), bi, bi);
+        p.add_constraint(dot(row).eq(bi));
     }
     for (row, &hi) in g.iter().zip(&h) {
-        p.add_linear_raw(row.iter().copied().enumerate().collect(), f64::NEG_INFINITY, hi);
+        p.add_constraint(dot(row).le(hi));
     }
     (p, a.len(), g.len())
 }
@@ -150,8 +153,8 @@ fn trajectory_cases() {
             let step: Vec<usize> = w
                 .iter()
                 .map(|row| {
-                    let coeffs = row.iter().enumerate().map(|(j, &v)| (t * k + j, v)).collect();
-                    p.add_linear_raw(coeffs, 0.0, 0.0).index()
+                    let e = LinExpr::from_terms(row.iter().enumerate().map(|(j, &v)| (x[t * k + j], v)));
+                    p.add_constraint(e.eq(0.0)).index()
                 })
                 .collect();
             ids.push(step);

@@ -1,14 +1,14 @@
 //! Regression tests for what fuzzing found (`fuzz/`, see the README's
 //! Robustness section): each input reproduces a finding, now answered
 //! correctly.
-use modeplan::backends::{self, BackendId};
+use modeplan::backends::{self, BackendId, SolveRequest};
 use modeplan::io::demos::{CostSpec, Goal};
 use modeplan::io::problem::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
 use modeplan::io::read_lp;
 use modeplan::ir::{Attribute, Problem};
 use modeplan::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
 use modeplan::plan::{plan, PlanError, PlanSettings};
-use modeplan::solver::{Settings, SolveError, Status};
+use modeplan::solver::{SolveError, Status};
 
 /// Fuzz target `planner`: an obstacle naming feature 2 of a 2-feature model
 /// was silently ignored (its points read as "outside") and a plan returned.
@@ -61,12 +61,12 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
 fn a_free_row_is_not_an_equality() {
     let mut p = Problem::new();
     let x = p.add_free_var();
-    p.add_objective_p(0, 0, -2.5);
-    p.add_objective_p(0, 0, 15.84375);
-    p.add_linear_raw(vec![(x.index(), 3.75)], f64::NEG_INFINITY, f64::INFINITY);
+    p.add_objective(-1.25 * (x * x));
+    p.add_objective(7.921875 * (x * x));
+    p.add_constraint((3.75 * x).between(f64::NEG_INFINITY, f64::INFINITY));
     assert!(p.attributes().contains(Attribute::LinearInequalities));
     assert!(matches!(
-        backends::solve_with(BackendId::Kkt, &p, &Settings::default(), None),
+        SolveRequest::new(&p).backend(BackendId::Kkt).solve(),
         Err(SolveError::Unsupported { backend: "kkt", .. })
     ));
     if BackendId::Clarabel.is_compiled() {
@@ -106,12 +106,12 @@ fn a_quadratic_row_without_quadratic_terms_round_trips_as_linear() {
 #[test]
 fn kkt_verdicts_need_significant_residuals() {
     let mut p = Problem::new();
-    p.add_free_vars(3);
-    p.add_objective_p(1, 1, 429.375);
-    p.add_linear_raw(vec![(0, 127.0), (1, 0.25)], 127.0, 127.0);
-    p.add_linear_raw(vec![(0, 0.25)], 127.0, 127.0);
-    let sol = backends::solve_with(BackendId::Kkt, &p, &Settings::default(), None).unwrap();
-    assert_eq!(sol.equality_rank, Some(2));
+    let v = p.add_free_vars(3);
+    p.add_objective(214.6875 * (v[1] * v[1]));
+    p.add_constraint((127.0 * v[0] + 0.25 * v[1]).eq(127.0));
+    p.add_constraint((0.25 * v[0]).eq(127.0));
+    let sol = SolveRequest::new(&p).backend(BackendId::Kkt).solve().unwrap();
+    assert_eq!(sol.equality_rank(), Some(2));
     assert!(
         matches!(
             sol.status,
@@ -124,7 +124,10 @@ fn kkt_verdicts_need_significant_residuals() {
         assert!((sol.x[0] - 508.0).abs() < 1e-6 && (sol.x[1] + 257_556.0).abs() < 1e-3);
     }
     if BackendId::Clarabel.is_compiled() {
-        let c = backends::solve_with(BackendId::Clarabel, &p, &Settings::default(), None).unwrap();
+        let c = SolveRequest::new(&p)
+            .backend(BackendId::Clarabel)
+            .solve()
+            .unwrap();
         assert_eq!(c.status, Status::Optimal);
         assert!((c.x[0] - 508.0).abs() < 1e-6, "{:?}", c.x);
     }
@@ -132,11 +135,11 @@ fn kkt_verdicts_need_significant_residuals() {
     // rounding level (~1e-2 next to terms of ~1e8) and `kkt` said
     // `dual_infeasible`, impossible with q = 0.
     let mut d = Problem::new();
-    d.add_free_vars(3);
-    d.add_objective_p(1, 1, 429.375);
-    d.add_linear_raw(vec![(0, -88.0), (1, 0.25)], 127.0, 127.0);
-    d.add_linear_raw(vec![(0, 0.25)], 127.0, 127.0);
-    let sol = backends::solve_with(BackendId::Kkt, &d, &Settings::default(), None).unwrap();
+    let v = d.add_free_vars(3);
+    d.add_objective(214.6875 * (v[1] * v[1]));
+    d.add_constraint((-88.0 * v[0] + 0.25 * v[1]).eq(127.0));
+    d.add_constraint((0.25 * v[0]).eq(127.0));
+    let sol = SolveRequest::new(&d).backend(BackendId::Kkt).solve().unwrap();
     assert!(
         matches!(
             sol.status,
@@ -155,17 +158,17 @@ fn kkt_verdicts_need_significant_residuals() {
     // Inconsistent rows (rank 1 of 2) are still primal infeasible, and a
     // cost pulling along a free direction is still unbounded.
     let mut q = Problem::new();
-    q.add_free_vars(2);
-    q.add_objective_p(0, 0, 1.0);
-    q.add_objective_p(1, 1, 1.0);
-    q.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 1.0, 1.0);
-    q.add_linear_raw(vec![(0, 1.0), (1, 1.0)], 2.0, 2.0);
-    let sol = backends::solve_with(BackendId::Kkt, &q, &Settings::default(), None).unwrap();
+    let v = q.add_free_vars(2);
+    q.add_objective(0.5 * (v[0] * v[0]));
+    q.add_objective(0.5 * (v[1] * v[1]));
+    q.add_constraint((v[0] + v[1]).eq(1.0));
+    q.add_constraint((v[0] + v[1]).eq(2.0));
+    let sol = SolveRequest::new(&q).backend(BackendId::Kkt).solve().unwrap();
     assert_eq!(sol.status, Status::PrimalInfeasible);
     let mut u = Problem::new();
-    u.add_free_vars(2);
-    u.add_objective_p(0, 0, 1.0);
-    u.add_objective_q(1, -1.0);
-    let sol = backends::solve_with(BackendId::Kkt, &u, &Settings::default(), None).unwrap();
+    let v = u.add_free_vars(2);
+    u.add_objective(0.5 * (v[0] * v[0]));
+    u.add_linear_objective(-v[1]);
+    let sol = SolveRequest::new(&u).backend(BackendId::Kkt).solve().unwrap();
     assert_eq!(sol.status, Status::DualInfeasible);
 }

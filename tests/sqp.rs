@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use modeplan::backends::{self, BackendId, Sqp, SqpOptions};
+use modeplan::backends::{self, BackendId, SolveRequest, Sqp, SqpOptions};
 use modeplan::ir::{LinExpr, Problem, QuadExpr, VarId};
 use modeplan::solver::{Settings, Solution, Solver, Status, WarmStart};
 
@@ -14,7 +14,12 @@ fn solve_from(p: &Problem, x0: &[f64], settings: &Settings) -> Solution {
         x: x0.to_vec(),
         ..WarmStart::default()
     };
-    backends::solve_with(BackendId::Sqp, p, settings, Some(&warm)).unwrap()
+    SolveRequest::new(p)
+        .backend(BackendId::Sqp)
+        .settings(settings)
+        .warm_start(&warm)
+        .solve()
+        .unwrap()
 }
 
 fn quad(terms: &[(VarId, VarId, f64)], lin: &[(VarId, f64)]) -> QuadExpr {

@@ -4,10 +4,10 @@
 //! on equality-only problems `kkt` and clarabel agree.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use modeplan::backends::{self, BackendId};
+use modeplan::backends::{self, BackendId, SolveRequest};
 use modeplan::ir::Problem;
 use modeplan::solver::{Settings, Status};
-use modeplan_fuzz::{check_solution, decode_problem, small_settings, tame, Bytes};
+use modeplan_fuzz::{check_solution, decode_problem, small_options, small_settings, tame, Bytes};
 
 /// Equality-only problems with tame numbers: `kkt` and the interior-point
 /// backend must agree on solvability and on the optimal value.
@@ -17,8 +17,8 @@ fn differential(p: &Problem) {
     }
     let settings = Settings::default();
     let (Ok(a), Ok(b)) = (
-        backends::solve_with(BackendId::Kkt, p, &settings, None),
-        backends::solve_with(BackendId::Clarabel, p, &settings, None),
+        SolveRequest::new(p).backend(BackendId::Kkt).settings(&settings).solve(),
+        SolveRequest::new(p).backend(BackendId::Clarabel).settings(&settings).solve(),
     ) else {
         return;
     };
@@ -42,6 +42,7 @@ fuzz_target!(|data: &[u8]| {
     let p = decode_problem(&mut b);
     let valid = p.validate().is_ok();
     let settings = small_settings();
+    let options = small_options();
     let chosen = backends::choose(&p);
     if valid && matches!(chosen, Ok(BackendId::Kkt)) {
         differential(&p);
@@ -50,7 +51,11 @@ fuzz_target!(|data: &[u8]| {
     let named = BackendId::ALL[b.below(BackendId::ALL.len())];
     for id in chosen.ok().into_iter().chain([named]) {
         let start = std::time::Instant::now();
-        let result = backends::solve_with(id, &p, &settings, None);
+        let result = SolveRequest::new(&p)
+            .backend(id)
+            .settings(&settings)
+            .options(&options)
+            .solve();
         if std::env::var_os("FUZZ_DEBUG").is_some() {
             eprintln!(
                 "{id}: {:?} in {:?}\n{p:?}",

@@ -5,7 +5,7 @@
 use libfuzzer_sys::fuzz_target;
 use modeplan::backends;
 use modeplan::io::read_lp;
-use modeplan_fuzz::{check_solution, small_settings};
+use modeplan_fuzz::{check_solution, small_options, small_settings};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -35,7 +35,9 @@ fuzz_target!(|data: &[u8]| {
     assert_eq!(curved(&back.problem), curved(p));
     if p.num_vars() <= 8 {
         if let Ok(id) = backends::choose(p) {
-            if let Ok(sol) = backends::solve_with(id, p, &small_settings(), None) {
+            let (settings, options) = (small_settings(), small_options());
+            let request = backends::SolveRequest::new(p).backend(id).settings(&settings).options(&options);
+            if let Ok(sol) = request.solve() {
                 check_solution(p, &sol);
             }
         }

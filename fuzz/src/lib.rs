@@ -3,6 +3,7 @@
 use std::time::Duration;
 
 use modeplan::ir::{LinExpr, Problem, QuadExpr, VarId};
+use modeplan::backends::{BackendOptions, BnbOptions};
 use modeplan::solver::Settings;
 
 /// Reads small values from the fuzzer's bytes; past the end every read gives 0.
@@ -63,8 +64,18 @@ pub fn small_settings() -> Settings {
     Settings {
         max_iter: Some(20),
         time_limit: Some(Duration::from_millis(50)),
-        node_limit: 20,
         ..Settings::default()
+    }
+}
+
+/// Backend options with small limits (branch and bound: 20 nodes).
+pub fn small_options() -> BackendOptions {
+    BackendOptions {
+        bnb: BnbOptions {
+            node_limit: 20,
+            ..BnbOptions::default()
+        },
+        ..BackendOptions::default()
     }
 }
 
@@ -112,7 +123,7 @@ pub fn check_solution(p: &modeplan::ir::Problem, sol: &modeplan::solver::Solutio
             sol.backend,
             sol.status
         );
-        if let Some(b) = sol.bound {
+        if let Some(b) = sol.bound() {
             assert!(
                 b <= sol.objective + 1e-5 * scale,
                 "{}: bound {b} above objective {}",
@@ -175,8 +186,16 @@ pub fn decode_problem(b: &mut Bytes) -> Problem {
                 let e = lin(b, &vars);
                 p.add_squared_cost(&e, b.f64().abs());
             }
-            1 => p.add_objective_p(b.below(n), b.below(n), b.f64()),
-            _ => p.add_objective_q(b.below(n), b.f64()),
+            1 => {
+                let (i, j) = (vars[b.below(n)], vars[b.below(n)]);
+                // the entry P_ij (and P_ji) of 1/2 x'Px
+                let v = b.f64();
+                p.add_objective(if i == j { 0.5 * v } else { v } * (i * j));
+            }
+            _ => {
+                let i = vars[b.below(n)];
+                p.add_linear_objective(b.f64() * i);
+            }
         }
     }
     for _ in 0..b.below(5) {

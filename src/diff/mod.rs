@@ -85,7 +85,7 @@
 //!         let x = p.add_free_vars(2);
 //!         p.add_squared_cost(&(x[0] + 0.0), 1.0);
 //!         p.add_squared_cost(&(x[1] + 0.0), 1.0);
-//!         p.add_linear_raw(vec![(0, 1.0), (1, w)], 1.0, 1.0); // LinId 0
+//!         p.add_constraint((x[0] + w * x[1]).eq(1.0)); // LinId 0
 //!         p
 //!     })
 //!     .collect();

@@ -4,7 +4,7 @@ use crate::backends::{self, BackendId};
 use crate::ir::{Attribute, Attributes, CscMatrix, Problem};
 use crate::linalg::eqp::{inf_norm, solve_eqp, Eqp};
 use crate::linalg::{DenseKkt, KktSettings, KktSolve, KktSystem, LinalgError};
-use crate::solver::{Duals, Settings, Solution, Status};
+use crate::solver::{Duals, Settings, Solution, SolutionDetails, Status};
 
 use super::DiffError;
 
@@ -175,7 +175,10 @@ impl DiffQp {
                 backends::convex_backend_id().ok_or(DiffError::Unsupported(Attribute::LinearInequalities))?
             }
         };
-        let sol = backends::solve_with(id, problem, &settings.solver, None)?;
+        let sol = backends::SolveRequest::new(problem)
+            .backend(id)
+            .settings(&settings.solver)
+            .solve()?;
         Self::from_checked_solution(problem, &sol, settings)
     }
 
@@ -299,7 +302,9 @@ impl DiffQp {
         let mut solution = Solution::empty(e.status, backend);
         solution.objective = problem.objective_value(&e.x);
         solution.iterations = 1 + e.steps;
-        solution.equality_rank = Some(system.rank());
+        solution.details = SolutionDetails::Kkt {
+            equality_rank: system.rank(),
+        };
         solution.x = e.x;
         solution.duals = duals;
         DiffQp {

@@ -5,7 +5,7 @@ use thiserror::Error;
 
 use super::lp::{read_lp, LpError};
 use crate::backends::{self, BackendId};
-use crate::solver::{Settings, SolveError, Status};
+use crate::solver::{SolveError, Status};
 
 /// Why an LP file could not be solved (statuses such as infeasible are
 /// results, not errors).
@@ -35,7 +35,7 @@ pub fn solve_lp_text(text: &str, backend: Option<BackendId>) -> Result<Value, Lp
         Some(b) => b,
         None => backends::choose(p)?,
     };
-    let sol = backends::solve_with(id, p, &Settings::default(), None)?;
+    let sol = backends::SolveRequest::new(p).backend(id).solve()?;
     let has_x = sol.x.len() == p.num_vars();
     let sign = if model.maximize { -1.0 } else { 1.0 };
     let objective = if has_x && sol.objective.is_finite() {

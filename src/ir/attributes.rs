@@ -39,7 +39,7 @@ impl Attribute {
         Attribute::Indicators,
     ];
 
-    fn bit(self) -> u16 {
+    const fn bit(self) -> u16 {
         1 << (self as u16)
     }
 
@@ -75,23 +75,30 @@ impl Attributes {
         Attributes(0)
     }
 
-    /// The set of the given attributes.
-    pub fn of(list: &[Attribute]) -> Self {
+    /// The set of the given attributes (usable in constants).
+    pub const fn of(list: &[Attribute]) -> Self {
         let mut s = Attributes::empty();
-        for &a in list {
-            s.insert(a);
+        let mut i = 0;
+        while i < list.len() {
+            s.insert(list[i]);
+            i += 1;
         }
         s
     }
 
     /// Adds an attribute.
-    pub fn insert(&mut self, a: Attribute) {
+    pub const fn insert(&mut self, a: Attribute) {
         self.0 |= a.bit();
     }
 
     /// Whether the set holds `a`.
-    pub fn contains(&self, a: Attribute) -> bool {
+    pub const fn contains(&self, a: Attribute) -> bool {
         self.0 & a.bit() != 0
+    }
+
+    /// Whether the set shares an attribute with `other`.
+    pub const fn intersects(&self, other: &Attributes) -> bool {
+        self.0 & other.0 != 0
     }
 
     /// The attributes in the set.
@@ -105,7 +112,7 @@ impl Attributes {
     }
 
     /// True when every attribute of `self` is in `other`.
-    pub fn is_subset(&self, other: &Attributes) -> bool {
+    pub const fn is_subset(&self, other: &Attributes) -> bool {
         self.0 & !other.0 == 0
     }
 }

@@ -14,7 +14,7 @@ pub mod sparse;
 mod validate;
 
 pub use attributes::{Attribute, Attributes};
-pub use expr::{LinExpr, LinearConstraint, QuadExpr, VarId};
+pub use expr::{Expression, LinExpr, LinearConstraint, QuadExpr, VarId};
 pub use problem::{
     Affine, CompId, Complementarity, IndId, Indicator, LinId, LinearRow, Objective, Problem, QuadId, QuadRow,
     VarKind, Variable,

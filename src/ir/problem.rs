@@ -288,8 +288,23 @@ impl Problem {
 
     // ---------------------------------------------------------------- objective
 
-    /// Adds a quadratic expression to the objective (terms `c x_i x_j` and the affine part).
-    pub fn add_objective(&mut self, e: &QuadExpr) {
+    /// Adds a quadratic expression to the objective (terms `c x_i x_j` and
+    /// the affine part). A square `c x_i^2` with `c >= 0` keeps the cost
+    /// convex by construction; any other quadratic term leaves convexity to
+    /// a numerical check.
+    ///
+    /// ```
+    /// use modeplan::ir::Problem;
+    /// let mut p = Problem::new();
+    /// let x = p.add_free_var();
+    /// let y = p.add_free_var();
+    /// p.add_objective(x * x + y * y + 0.5 * (x * y) - 2.0 * x); // by value
+    /// let q = 3.0 * (y * y);
+    /// p.add_objective(&q); // or borrowed
+    /// assert_eq!(p.objective_value(&[1.0, 2.0]), 1.0 + 4.0 + 1.0 - 2.0 + 12.0);
+    /// ```
+    pub fn add_objective(&mut self, e: impl Into<QuadExpr>) {
+        let e = e.into();
         for &(i, j, c) in &e.quad {
             if c == 0.0 {
                 continue;
@@ -298,14 +313,27 @@ impl Problem {
             // c x_a x_b = 1/2 x'Px with P_aa = 2c, or P_ab = P_ba = c.
             let p = if a == b { 2.0 * c } else { c };
             self.objective.p_upper.push((a, b, p));
-            self.objective.psd_by_construction = false;
+            if !(a == b && c >= 0.0) {
+                self.objective.psd_by_construction = false;
+            }
             self.attributes.insert(Attribute::QuadraticCost);
         }
-        self.add_linear_objective(&e.linear);
+        self.add_linear_objective(e.linear);
     }
 
     /// Adds an affine expression to the objective.
-    pub fn add_linear_objective(&mut self, e: &LinExpr) {
+    ///
+    /// ```
+    /// use modeplan::ir::Problem;
+    /// let mut p = Problem::new();
+    /// let x = p.add_free_var();
+    /// p.add_linear_objective(2.0 * x + 1.0);
+    /// p.add_linear_objective(x); // a variable is an expression too
+    /// assert_eq!(p.objective().q, vec![3.0]);
+    /// assert_eq!(p.objective_value(&[2.0]), 7.0);
+    /// ```
+    pub fn add_linear_objective(&mut self, e: impl Into<LinExpr>) {
+        let e = e.into();
         for &(v, c) in &e.terms {
             if let Some(q) = self.objective.q.get_mut(v.0) {
                 *q += c;
@@ -319,7 +347,18 @@ impl Problem {
 
     /// Adds `weight * e^2` to the objective. With `weight >= 0` the cost
     /// stays convex by construction (no numerical convexity check needed).
-    pub fn add_squared_cost(&mut self, e: &LinExpr, weight: f64) {
+    ///
+    /// ```
+    /// use modeplan::ir::{LinExpr, Problem};
+    /// let mut p = Problem::new();
+    /// let x = p.add_free_var();
+    /// p.add_squared_cost(x - 1.0, 1.0); // (x - 1)^2, by value
+    /// let e = LinExpr::from(x);
+    /// p.add_squared_cost(&e, 2.0); // 2 x^2, borrowed
+    /// assert_eq!(p.objective_value(&[3.0]), 4.0 + 18.0);
+    /// ```
+    pub fn add_squared_cost(&mut self, e: impl Into<LinExpr>, weight: f64) {
+        let e = e.into();
         let t = e.canonical_terms();
         for (a, &(i, ci)) in t.iter().enumerate() {
             for &(j, cj) in &t[a..] {
@@ -341,7 +380,7 @@ impl Problem {
 
     /// Adds `value` to the entry `P_ij` (and `P_ji`) of the objective's
     /// `1/2 x'Px` (so `add_objective_p(i, i, 2.0)` adds `x_i^2`).
-    pub fn add_objective_p(&mut self, i: usize, j: usize, value: f64) {
+    pub(crate) fn add_objective_p(&mut self, i: usize, j: usize, value: f64) {
         if value != 0.0 {
             self.objective.p_upper.push((i.min(j), i.max(j), value));
             self.attributes.insert(Attribute::QuadraticCost);
@@ -353,7 +392,7 @@ impl Problem {
     }
 
     /// Adds `value` to `q_i`.
-    pub fn add_objective_q(&mut self, i: usize, value: f64) {
+    pub(crate) fn add_objective_q(&mut self, i: usize, value: f64) {
         match self.objective.q.get_mut(i) {
             Some(q) => *q += value,
             None => self.objective.p_upper.push((i, i, f64::NAN)),
@@ -376,7 +415,7 @@ impl Problem {
 
     /// Adds `lower <= sum coeffs <= upper` by variable index (the fast path
     /// for generated problems). Repeated indices are summed.
-    pub fn add_linear_raw(&mut self, coeffs: Vec<(usize, f64)>, lower: f64, upper: f64) -> LinId {
+    pub(crate) fn add_linear_raw(&mut self, coeffs: Vec<(usize, f64)>, lower: f64, upper: f64) -> LinId {
         let row = LinearRow {
             coeffs: canonical(coeffs),
             lower,
@@ -408,7 +447,19 @@ impl Problem {
     }
 
     /// Adds `e <= rhs` for a quadratic `e`; its convexity is decided here.
-    pub fn add_quadratic_constraint(&mut self, e: &QuadExpr, rhs: f64) -> QuadId {
+    ///
+    /// ```
+    /// use modeplan::ir::{Attribute, Problem};
+    /// let mut p = Problem::new();
+    /// let x = p.add_free_var();
+    /// let y = p.add_free_var();
+    /// p.add_quadratic_constraint(x * x + y * y, 1.0); // inside the unit disc: convex
+    /// p.add_quadratic_constraint(-(x * x) - y * y, -0.25); // outside a disc: not convex
+    /// assert!(p.attributes().contains(Attribute::ConvexQuadraticConstraints));
+    /// assert!(p.attributes().contains(Attribute::NonconvexQuadraticConstraints));
+    /// ```
+    pub fn add_quadratic_constraint(&mut self, e: impl Into<QuadExpr>, rhs: f64) -> QuadId {
+        let e = e.into();
         let mut q: Vec<(usize, usize, f64)> = Vec::new();
         for &(i, j, c) in &e.quad {
             let (a, b) = (i.0.min(j.0), i.0.max(j.0));
@@ -441,7 +492,19 @@ impl Problem {
     }
 
     /// Adds `0 <= f(x) ⊥ g(x) >= 0`.
-    pub fn add_complementarity(&mut self, f: &LinExpr, g: &LinExpr) -> CompId {
+    ///
+    /// ```
+    /// use modeplan::ir::{Attribute, Problem};
+    /// let mut p = Problem::new();
+    /// let x = p.add_var("x", 0.0, 1.0);
+    /// let y = p.add_var("y", 0.0, 1.0);
+    /// p.add_complementarity(x, 1.0 - y);
+    /// assert!(p.attributes().contains(Attribute::Complementarity));
+    /// assert_eq!(p.max_violation(&[0.5, 0.5]), 0.5);
+    /// assert_eq!(p.max_violation(&[0.0, 0.5]), 0.0);
+    /// ```
+    pub fn add_complementarity(&mut self, f: impl Into<LinExpr>, g: impl Into<LinExpr>) -> CompId {
+        let (f, g) = (f.into(), g.into());
         self.attributes.insert(Attribute::Complementarity);
         self.complementarity.push(Complementarity {
             f: Affine {

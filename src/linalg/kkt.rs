@@ -62,6 +62,20 @@ impl Default for KktSettings {
     }
 }
 
+impl KktSettings {
+    /// Checks that every parameter is finite and non-negative (the
+    /// options of the `kkt` backend).
+    pub fn validate(&self) -> Result<(), crate::solver::SolveError> {
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !(ok(self.rho_rel) && ok(self.mu_rel) && ok(self.rank_factor)) {
+            return Err(crate::solver::SolveError::InvalidSettings(
+                "kkt: rho_rel, mu_rel and rank_factor must be finite and >= 0".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The result of a refined solve `K [x; y] = [rx; ry]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KktSolve {

@@ -531,21 +531,15 @@ impl Context<'_> {
         let solve = |p: &crate::ir::Problem,
                      warm: Option<&WarmStart>|
          -> Result<crate::solver::Solution, PlanError> {
-            let id = match self.settings.backend {
-                Some(id) => id,
-                None => backends::choose(p)?,
-            };
-            let sol = backends::solve_with(id, p, &solver, warm)?;
             // The direct KKT solve is the fast path of equality-only nodes;
             // when its factorisation cannot settle a node (numerical error)
             // and no backend was named, the convex backend decides.
-            if self.settings.backend.is_none() && id == BackendId::Kkt && sol.status == Status::NumericalError
-            {
-                if let Some(convex) = backends::convex_backend_id() {
-                    return Ok(backends::solve_with(convex, p, &solver, warm)?);
-                }
-            }
-            Ok(sol)
+            Ok(backends::SolveRequest::new(p)
+                .backend(self.settings.backend)
+                .settings(&solver)
+                .warm_start(warm)
+                .fallback(backends::Fallback::ConvexAfterKkt)
+                .solve()?)
         };
         // Obstacles are added lazily: solve without them, then impose each
         // obstacle at the steps (and their neighbours) whose point lies inside
