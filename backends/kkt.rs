@@ -177,8 +177,8 @@ mod tests {
     fn inconsistent_rows_are_infeasible() {
         let mut p = Problem::new();
         let v = p.add_free_vars(2);
-        p.add_squared_cost(&LinExpr::from(v[0]), 1.0);
-        p.add_squared_cost(&LinExpr::from(v[1]), 1.0);
+        p.add_squared_cost(LinExpr::from(v[0]), 1.0);
+        p.add_squared_cost(LinExpr::from(v[1]), 1.0);
         p.add_constraint((v[0] + v[1]).eq(1.0));
         p.add_constraint((v[0] + v[1]).eq(1.5));
         assert_eq!(solve(&p).status, Status::PrimalInfeasible);
@@ -223,7 +223,7 @@ mod tests {
     fn inequalities_are_unsupported() {
         let mut p = Problem::new();
         let v = p.add_free_vars(2);
-        p.add_squared_cost(&LinExpr::from(v[0]), 1.0);
+        p.add_squared_cost(LinExpr::from(v[0]), 1.0);
         p.add_constraint((v[0] + v[1]).le(1.0));
         let e = KktSolver::default()
             .solve(&p, &Settings::default(), None)
@@ -246,7 +246,7 @@ mod tests {
             let v = p.add_free_vars(t_len * k);
             for t in 0..t_len {
                 for i in 0..k {
-                    p.add_squared_cost(&LinExpr::from(v[t * k + i]), if i >= 2 { 1.0 } else { 1e-3 });
+                    p.add_squared_cost(LinExpr::from(v[t * k + i]), if i >= 2 { 1.0 } else { 1e-3 });
                 }
             }
             for t in 0..t_len - 1 {
@@ -282,7 +282,7 @@ mod tests {
                 p.add_squared_cost(&e, 0.5);
             }
             for &vi in &v {
-                p.add_squared_cost(&LinExpr::from(vi), 0.5);
+                p.add_squared_cost(LinExpr::from(vi), 0.5);
                 p.add_objective_q(vi.index(), next());
             }
             let x0: Vec<f64> = (0..n).map(|_| next()).collect();

@@ -8,13 +8,15 @@
 //! # The registry
 //!
 //! `REGISTRY` is one table with a line per backend, in the chooser's
-//! order of preference. A line gives the backend's [`BackendId`], the
-//! cargo feature that compiles it in, the [`Capabilities`] it declares,
-//! the attributes it is *chosen for* (empty: any problem it accepts), a
-//! test of whether it is usable in this build, and its constructor from
-//! [`BackendOptions`]. Everything else (names, parsing, [`BackendId::ALL`],
-//! "not compiled in" errors, the chooser, the convex backend of `sqp` and
-//! `bnb`) is derived from the table.
+//! order of preference. A line gives the backend's [`BackendId`], how it
+//! is compiled in and built (`always(build)`; `gated!("feature", build)`
+//! behind a cargo feature; `over_convex(build)` for a backend that calls
+//! the convex backend; `build` is its constructor from
+//! [`BackendOptions`]), the [`Capabilities`] it declares, and the
+//! attributes it is *chosen for* (empty: any problem it accepts).
+//! Everything else (names, parsing, [`BackendId::ALL`], "not compiled in"
+//! errors, the chooser, the convex backend of `sqp` and `bnb`) is derived
+//! from the table.
 //!
 //! # The chooser
 //!
@@ -41,19 +43,21 @@
 //! # Adding a backend
 //!
 //! 1. Write `backends/NAME.rs`: a type implementing [`Solver`] whose
-//!    `capabilities()` returns `BackendId::NAME.capabilities()`, whose
-//!    `solve` starts with [`crate::solver::check_problem`], and
+//!    `capabilities()` returns `BackendId::NAME.capabilities()` (or, over
+//!    another backend, what it accepts over that one) and whose `solve`
+//!    starts with [`crate::solver::check_problem`], and its constructor
 //!    `pub(super) fn build(options: &BackendOptions) -> Result<Box<dyn Solver>, SolveError>`.
-//!    Declare the file next to the others: `mod NAME;` (with
-//!    `#[cfg(feature = "FEATURE")]` when a cargo feature compiles it in).
-//! 2. Add its line to `REGISTRY` at its place in the order of preference:
-//!    `Registration { id: BackendId("NAME"), feature: Some("FEATURE"), capabilities: caps(&[...], true), chosen_for: ANY, usable: gated!("FEATURE", true), build: gated!("FEATURE", NAME::build, "NAME") },`
-//!    (`feature: None`, `usable: always`, `build: NAME::build` when it is
-//!    always compiled).
+//!    Declare the file with the others: `mod NAME;` (`#[cfg(feature = "FEATURE")] mod NAME;`
+//!    behind a cargo feature).
+//! 2. Add its one line to `REGISTRY` at its place in the order of preference:
+//!    `line(BackendId("NAME"), gated!("FEATURE", NAME::build), caps(&[QC, LE, ...], true), ANY),`
+//!    (`always(NAME::build)` when it is always compiled, a set of
+//!    attributes in place of `ANY` for a specialist).
 //!
-//! The conformance tests (`tests/conformance.rs`) run on every compiled
-//! line of the table, skipping by declared capability. Optionally, add a
-//! constant `BackendId::NAME` for callers, and a field to
+//! Names, parsing, [`BackendId::ALL`], "not compiled in" errors, the
+//! chooser and the conformance tests (`tests/conformance.rs`, which run on
+//! every compiled line and skip by capability) follow from the line.
+//! Optionally add a constant `BackendId::NAME` for callers, and a field to
 //! [`BackendOptions`] when the backend has options.
 use std::cmp::Ordering;
 use std::fmt;
@@ -135,13 +139,13 @@ impl BackendId {
 
     /// The cargo feature that compiles it in (`None`: always compiled).
     pub fn feature(self) -> Option<&'static str> {
-        self.registration().feature
+        self.registration().compiled.feature
     }
 
     /// Whether it is usable in this build (for `sqp` and `bnb`, which are
     /// always compiled: whether a convex backend is compiled in for them to call).
     pub fn is_compiled(self) -> bool {
-        (self.registration().usable)()
+        self.registration().usable()
     }
 
     /// What it declares it accepts (for `sqp` and `bnb`: over `clarabel`).
@@ -205,45 +209,97 @@ impl<'de> Deserialize<'de> for BackendId {
 
 type Build = fn(&BackendOptions) -> Result<Box<dyn Solver>, SolveError>;
 
+/// How a backend is compiled in and built.
+#[derive(Clone, Copy)]
+struct Compiled {
+    /// The cargo feature that compiles it in (`None`: always compiled).
+    feature: Option<&'static str>,
+    /// Its constructor (`None`: not compiled in).
+    build: Option<Build>,
+    /// Whether it runs over the convex backend (usable only with one).
+    over_convex: bool,
+}
+
+/// Always compiled.
+const fn always(build: Build) -> Compiled {
+    Compiled {
+        feature: None,
+        build: Some(build),
+        over_convex: false,
+    }
+}
+
+/// Always compiled, runs over the convex backend ([`convex_backend_id`]).
+const fn over_convex(build: Build) -> Compiled {
+    Compiled {
+        feature: None,
+        build: Some(build),
+        over_convex: true,
+    }
+}
+
+/// Compiled in by a cargo feature: `gated!("feature", module::build)`.
+macro_rules! gated {
+    ($feature:literal, $build:path) => {{
+        #[cfg(feature = $feature)]
+        let build: Option<Build> = Some($build);
+        #[cfg(not(feature = $feature))]
+        let build: Option<Build> = None;
+        Compiled {
+            feature: Some($feature),
+            build,
+            over_convex: false,
+        }
+    }};
+}
+
 /// One line of the registry.
 #[derive(Clone, Copy)]
 struct Registration {
-    /// The backend.
     id: BackendId,
-    /// The cargo feature that compiles it in (`None`: always compiled).
-    feature: Option<&'static str>,
-    /// What it accepts.
+    compiled: Compiled,
+    /// What it accepts (for lines over the convex backend: over clarabel).
     capabilities: Capabilities,
     /// The chooser picks it only for problems with one of these (empty: any).
     chosen_for: Attributes,
-    /// Whether it is usable in this build.
-    usable: fn() -> bool,
-    /// An instance with the given options, or a typed error.
-    build: Build,
 }
 
-/// A backend behind a cargo feature: `gated!("f", true)` is a usability
-/// test, `gated!("f", module::build, "name")` a constructor that says
-/// "not compiled in" without the feature.
-macro_rules! gated {
-    ($feature:literal, true) => {
-        || cfg!(feature = $feature)
-    };
-    ($feature:literal, $build:path, $name:literal) => {
-        |options: &BackendOptions| -> Result<Box<dyn Solver>, SolveError> {
-            #[cfg(feature = $feature)]
-            let built = $build(options);
-            #[cfg(not(feature = $feature))]
-            let built = {
-                let _ = options;
-                Err(SolveError::NotCompiled {
-                    backend: $name,
-                    feature: $feature,
-                })
-            };
-            built
+impl Registration {
+    fn usable(&self) -> bool {
+        self.compiled.build.is_some() && (!self.compiled.over_convex || convex_backend_id().is_some())
+    }
+
+    /// Why it is not usable.
+    fn not_compiled(&self) -> SolveError {
+        SolveError::NotCompiled {
+            backend: self.id.name(),
+            feature: match self.compiled.feature {
+                Some(f) => f,
+                None => CONVEX_FEATURE,
+            },
         }
-    };
+    }
+
+    fn build(&self, options: &BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
+        match self.compiled.build {
+            Some(build) if self.usable() => build(options),
+            _ => Err(self.not_compiled()),
+        }
+    }
+}
+
+const fn line(
+    id: BackendId,
+    compiled: Compiled,
+    capabilities: Capabilities,
+    chosen_for: Attributes,
+) -> Registration {
+    Registration {
+        id,
+        compiled,
+        capabilities,
+        chosen_for,
+    }
 }
 
 const fn caps(supported: &[Attribute], needs_convex_cost: bool) -> Capabilities {
@@ -255,85 +311,42 @@ const fn caps(supported: &[Attribute], needs_convex_cost: bool) -> Capabilities 
 
 const ANY: Attributes = Attributes::empty();
 
-fn always() -> bool {
-    true
-}
-
-fn has_convex_backend() -> bool {
-    convex_backend_id().is_some()
-}
-
 use Attribute::{
     BinaryVariables as BIN, Complementarity as COMP, ConvexQuadraticConstraints as CQC, Indicators as IND,
     LinearEqualities as LE, LinearInequalities as LI, NonconvexQuadraticConstraints as NCQC,
     QuadraticCost as QC, VariableBounds as VB,
 };
 
-/// Every backend, in the chooser's order of preference (see the module docs).
-const REGISTRY: [Registration; 5] = [
-    Registration {
-        id: BackendId::Kkt,
-        feature: None,
-        capabilities: caps(&[QC, LE], true),
-        chosen_for: ANY,
-        usable: always,
-        build: kkt::build,
-    },
-    Registration {
-        id: BackendId::Clarabel,
-        feature: Some("clarabel"),
-        capabilities: caps(&[QC, LE, LI, VB, CQC], true),
-        chosen_for: ANY,
-        usable: gated!("clarabel", true),
-        build: gated!("clarabel", clarabel::build, "clarabel"),
-    },
-    Registration {
-        id: BackendId::Osqp,
-        feature: Some("osqp"),
-        capabilities: caps(&[QC, LE, LI, VB], true),
-        chosen_for: ANY,
-        usable: gated!("osqp", true),
-        build: gated!("osqp", osqp::build, "osqp"),
-    },
-    Registration {
-        id: BackendId::Bnb,
-        feature: None,
-        capabilities: caps(&[QC, LE, LI, VB, CQC, BIN, COMP, IND], true),
-        chosen_for: Attributes::of(&[BIN, COMP, IND]),
-        usable: has_convex_backend,
-        build: bnb::build,
-    },
-    Registration {
-        id: BackendId::Sqp,
-        feature: None,
-        capabilities: caps(&[QC, LE, LI, VB, CQC, NCQC], false),
-        chosen_for: Attributes::of(&[NCQC]),
-        usable: has_convex_backend,
-        build: sqp::build,
-    },
+/// Every backend, in the chooser's order of preference (see the module
+/// docs): id, how it is compiled in and built, what it accepts (and
+/// whether it needs a convex cost), what the chooser picks it for.
+#[rustfmt::skip]
+const REGISTRY: &[Registration] = &[
+    line(BackendId::Kkt,      always(kkt::build),                  caps(&[QC, LE], true),                              ANY),
+    line(BackendId::Clarabel, gated!("clarabel", clarabel::build), caps(&[QC, LE, LI, VB, CQC], true),                 ANY),
+    line(BackendId::Osqp,     gated!("osqp", osqp::build),         caps(&[QC, LE, LI, VB], true),                      ANY),
+    line(BackendId::Bnb,      over_convex(bnb::build),             caps(&[QC, LE, LI, VB, CQC, BIN, COMP, IND], true), Attributes::of(&[BIN, COMP, IND])),
+    line(BackendId::Sqp,      over_convex(sqp::build),             caps(&[QC, LE, LI, VB, CQC, NCQC], false),          Attributes::of(&[NCQC])),
 ];
 
 /// An instance of a backend with default options, or "not compiled in".
 pub fn backend(id: BackendId) -> Result<Box<dyn Solver>, SolveError> {
-    (id.registration().build)(&BackendOptions::default())
+    id.registration().build(&BackendOptions::default())
 }
 
 /// An instance of a backend with the given options (all of which are
 /// checked, [`BackendOptions::validate`]), or a typed error.
 pub fn backend_with(id: BackendId, options: &BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
     options.validate()?;
-    (id.registration().build)(options)
+    id.registration().build(options)
 }
 
 /// The convex backend that `sqp` and `bnb` call, or a typed error naming
 /// the feature that would provide one.
 fn convex_inner(outer: BackendId, options: &BackendOptions) -> Result<Box<dyn Solver>, SolveError> {
     match convex_backend_id() {
-        Some(id) => (id.registration().build)(options),
-        None => Err(SolveError::NotCompiled {
-            backend: outer.name(),
-            feature: CONVEX_FEATURE,
-        }),
+        Some(id) => id.registration().build(options),
+        None => Err(outer.registration().not_compiled()),
     }
 }
 
@@ -344,12 +357,17 @@ const CONVEX_FEATURE: &str = "clarabel";
 const CONVEX_QP: Attributes = Attributes::of(&[QC, LE, LI, VB]);
 
 /// The best convex QP backend compiled in (for inequality-constrained
-/// convex subproblems): the first usable non-specialist line of the
-/// registry that accepts every convex QP (clarabel, then osqp).
+/// convex subproblems): the first compiled line of the registry that
+/// accepts every convex QP and does not itself run over the convex
+/// backend (clarabel, then osqp).
 pub fn convex_backend_id() -> Option<BackendId> {
     REGISTRY
         .iter()
-        .find(|r| r.chosen_for == ANY && CONVEX_QP.is_subset(&r.capabilities.supported) && (r.usable)())
+        .find(|r| {
+            !r.compiled.over_convex
+                && r.compiled.build.is_some()
+                && CONVEX_QP.is_subset(&r.capabilities.supported)
+        })
         .map(|r| r.id)
 }
 
@@ -362,25 +380,23 @@ pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let mut missing: Option<&Registration> = None;
     for r in REGISTRY.iter().filter(|r| wanted(r)) {
         if attrs.is_subset(&r.capabilities.supported) {
-            if (r.usable)() {
+            if r.usable() {
                 return Ok(r.id);
             }
             missing = missing.or(Some(r));
         }
     }
     if let Some(r) = missing {
-        return match (r.build)(&BackendOptions::default()) {
-            Err(e) => Err(e),
-            Ok(_) => Ok(r.id),
-        };
+        return Err(r.not_compiled());
     }
     if let Some(r) = REGISTRY
         .iter()
         .find(|r| r.chosen_for != ANY && attrs.intersects(&r.chosen_for))
     {
-        return match (r.build)(&BackendOptions::default()) {
-            Err(e) => Err(e),
-            Ok(_) => Ok(r.id),
+        return if r.usable() {
+            Ok(r.id)
+        } else {
+            Err(r.not_compiled())
         };
     }
     let first = &REGISTRY[0];
@@ -727,6 +743,39 @@ mod tests {
             .solve()
             .unwrap();
         assert_eq!((s.backend, s.status), ("kkt", Status::TimeLimit));
+    }
+
+    #[test]
+    fn the_fallback_resolves_a_kkt_numerical_error_with_the_convex_backend() {
+        // Full-rank rows with multipliers ~1e11 (a fuzzing find): the
+        // refinement stalls and kkt reports a numerical error.
+        let mut p = Problem::new();
+        let v = p.add_free_vars(3);
+        p.add_objective(214.6875 * (v[1] * v[1]));
+        p.add_constraint((127.0 * v[0] + 0.25 * v[1]).eq(127.0));
+        p.add_constraint((0.25 * v[0]).eq(127.0));
+        assert_eq!(choose(&p).unwrap(), BackendId::Kkt);
+        let plain = SolveRequest::new(&p).solve().unwrap();
+        assert_eq!((plain.backend, plain.status), ("kkt", Status::NumericalError));
+        // A named backend is never replaced.
+        let named = SolveRequest::new(&p)
+            .backend(BackendId::Kkt)
+            .fallback(Fallback::ConvexAfterKkt)
+            .solve()
+            .unwrap();
+        assert_eq!((named.backend, named.status), ("kkt", Status::NumericalError));
+        let retried = SolveRequest::new(&p)
+            .fallback(Fallback::ConvexAfterKkt)
+            .solve()
+            .unwrap();
+        match convex_backend_id() {
+            Some(id) => {
+                assert_eq!(retried.backend, id.name());
+                assert!(retried.is_solved(), "{}", retried.status);
+                assert!((retried.value(v[0]) - 508.0).abs() < 1e-6, "{:?}", retried.x);
+            }
+            None => assert_eq!((retried.backend, retried.status), ("kkt", Status::NumericalError)),
+        }
     }
 
     #[test]

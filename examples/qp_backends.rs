@@ -28,7 +28,7 @@ fn build(bounded: bool) -> Problem {
     p.add_constraint(LinExpr::from(vel[0]).eq(0.0));
     p.add_constraint(LinExpr::from(pos[steps - 1]).eq(1.0));
     for &v in &vel {
-        p.add_squared_cost(&LinExpr::from(v), 1.0);
+        p.add_squared_cost(LinExpr::from(v), 1.0);
     }
     p
 }

@@ -19,8 +19,8 @@ use thiserror::Error;
 
 use crate::ir::{Attribute, Attributes, Expression, IrError, Problem, VarId};
 
-/// Solver settings shared by every backend. Backend-specific settings live
-/// in the backend's own struct.
+/// Solver settings shared by every backend. Backend-specific options live
+/// in [`crate::backends::BackendOptions`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// Absolute feasibility / optimality tolerance.
@@ -365,4 +365,54 @@ pub fn check_problem(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statuses_serialise_as_their_names() {
+        let all = [
+            Status::Optimal,
+            Status::AlmostOptimal,
+            Status::PrimalInfeasible,
+            Status::DualInfeasible,
+            Status::IterationLimit,
+            Status::TimeLimit,
+            Status::NodeLimit,
+            Status::NumericalError,
+        ];
+        for s in all {
+            let text = serde_json::to_string(&s).unwrap();
+            assert_eq!(text, format!("\"{}\"", s.as_str()));
+            assert_eq!(serde_json::from_str::<Status>(&text).unwrap(), s);
+        }
+        assert!(serde_json::from_str::<Status>("\"Optimal\"").is_err());
+    }
+
+    #[test]
+    fn details_accessors() {
+        let mut s = Solution::empty(Status::Optimal, "test");
+        assert_eq!((s.bound(), s.equality_rank()), (None, None));
+        s.details = SolutionDetails::Kkt { equality_rank: 3 };
+        assert_eq!((s.bound(), s.equality_rank()), (None, Some(3)));
+        s.details = SolutionDetails::BranchAndBound {
+            bound: Some(1.5),
+            nodes: 7,
+            gap: Some(0.25),
+        };
+        assert_eq!((s.bound(), s.equality_rank()), (Some(1.5), None));
+    }
+
+    #[test]
+    fn values_outside_x_are_nan() {
+        let mut p = Problem::new();
+        let x = p.add_free_var();
+        let y = p.add_free_var();
+        let mut s = Solution::empty(Status::PrimalInfeasible, "test");
+        assert!(s.value(x).is_nan() && s.eval(&(x + y)).is_nan());
+        s.x = vec![2.0, 3.0];
+        assert_eq!((s.value(y), s.eval(&(x * y - 1.0)), s.eval(&x)), (3.0, 5.0, 2.0));
+    }
 }

@@ -90,7 +90,7 @@ fn build(d: &Data, bits: Option<u32>, sides: Option<u32>) -> Problem {
     for (row, h) in &d.f {
         p.add_squared_cost(&(lin(row) - *h), 1.0);
     }
-    p.add_linear_objective(&lin(&d.q));
+    p.add_linear_objective(lin(&d.q));
     for (a, b) in &d.rows {
         p.add_constraint(lin(a).le(*b));
     }
@@ -279,7 +279,7 @@ fn chooser_picks_bnb_for_discrete_attributes() {
     let mut p = Problem::new();
     let x = p.add_free_var();
     let y = p.add_free_var();
-    p.add_complementarity(&LinExpr::from(x), &LinExpr::from(y));
+    p.add_complementarity(LinExpr::from(x), LinExpr::from(y));
     assert_eq!(backends::choose(&p).unwrap(), BackendId::Bnb);
     let mut p = Problem::new();
     let z = p.add_binary("z");
@@ -323,7 +323,7 @@ fn knapsack_scaling_matches_enumeration() {
             let z: Vec<VarId> = (0..nb).map(|_| p.add_binary("")).collect();
             let sum = LinExpr::from_terms(z.iter().map(|&v| (v, 1.0)));
             p.add_squared_cost(&(sum - (nb as f64 / 3.0)), 0.1);
-            p.add_linear_objective(&LinExpr::from_terms(z.iter().zip(&c).map(|(&v, &ci)| (v, -ci))));
+            p.add_linear_objective(LinExpr::from_terms(z.iter().zip(&c).map(|(&v, &ci)| (v, -ci))));
             p.add_constraint(LinExpr::from_terms(z.iter().zip(&a).map(|(&v, &ai)| (v, ai))).le(cap));
             let mut best = f64::INFINITY;
             for bits in 0..(1u32 << nb) {

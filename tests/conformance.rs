@@ -186,6 +186,7 @@ pub fn random_qp(seed: &[f64], n: usize, m_eq: usize, m_in: usize) -> Problem {
 
 /// Solves `M z = r` by Gaussian elimination with partial pivoting; `None`
 /// when `M` is (numerically) singular.
+#[allow(clippy::needless_range_loop)]
 fn dense_solve(mut m: Vec<Vec<f64>>, mut r: Vec<f64>) -> Option<Vec<f64>> {
     let n = r.len();
     let scale = m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs())).max(1.0);

@@ -438,7 +438,7 @@ fn mixed_problem(seed: u64) -> (Problem, Vec<f64>) {
         p.add_squared_cost(&e, 0.5);
     }
     for &vi in &v {
-        p.add_squared_cost(&modeplan::ir::LinExpr::from(vi), 0.1);
+        p.add_squared_cost(modeplan::ir::LinExpr::from(vi), 0.1);
         p.add_linear_objective(3.0 * r.next() * vi);
     }
     for _ in 0..2 {

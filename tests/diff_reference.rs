@@ -139,7 +139,7 @@ fn trajectory_cases() {
         for t in 0..t_len {
             for i in 0..k {
                 let vel = if i == 2 || i == 3 { 1.0 } else { 0.0 };
-                p.add_squared_cost(&x[t * k + i].into(), vel + 0.5 * reg);
+                p.add_squared_cost(x[t * k + i], vel + 0.5 * reg);
             }
         }
         for i in 0..k {

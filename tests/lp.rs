@@ -306,7 +306,7 @@ fn complementarity_written_as_indicators_keeps_the_optimum() {
     let y = p.add_var("y", 0.0, 4.0);
     p.add_squared_cost(&(x - 2.0), 1.0);
     p.add_squared_cost(&(y - 3.0), 1.0);
-    p.add_complementarity(&LinExpr::from(x), &LinExpr::from(y));
+    p.add_complementarity(x, y);
     let m = read_lp(&p.write_lp()).unwrap();
     let (a, b) = (
         modeplan::backends::solve(&p).unwrap(),

@@ -59,11 +59,11 @@ fn assert_optimum(sol: &Solution, p: &Problem, f_star: f64, x_star: &[f64]) {
 fn hs12() {
     let mut p = Problem::new();
     let v = p.add_free_vars(2);
-    p.add_objective(&quad(
+    p.add_objective(quad(
         &[(v[0], v[0], 0.5), (v[1], v[1], 1.0), (v[0], v[1], -1.0)],
         &[(v[0], -7.0), (v[1], -7.0)],
     ));
-    p.add_quadratic_constraint(&quad(&[(v[0], v[0], 4.0), (v[1], v[1], 1.0)], &[]), 25.0);
+    p.add_quadratic_constraint(quad(&[(v[0], v[0], 4.0), (v[1], v[1], 1.0)], &[]), 25.0);
     let sol = solve_from(&p, &[0.0, 0.0], &Settings::default());
     assert_optimum(&sol, &p, -30.0, &[2.0, 3.0]);
 }
@@ -75,9 +75,9 @@ fn hs18_nonconvex() {
     let mut p = Problem::new();
     let x1 = p.add_var("x1", 2.0, 50.0);
     let x2 = p.add_var("x2", 0.0, 50.0);
-    p.add_objective(&quad(&[(x1, x1, 0.01), (x2, x2, 1.0)], &[]));
-    p.add_quadratic_constraint(&quad(&[(x1, x2, -1.0)], &[]), -25.0);
-    p.add_quadratic_constraint(&quad(&[(x1, x1, -1.0), (x2, x2, -1.0)], &[]), -25.0);
+    p.add_objective(quad(&[(x1, x1, 0.01), (x2, x2, 1.0)], &[]));
+    p.add_quadratic_constraint(quad(&[(x1, x2, -1.0)], &[]), -25.0);
+    p.add_quadratic_constraint(quad(&[(x1, x1, -1.0), (x2, x2, -1.0)], &[]), -25.0);
     let sol = solve_from(&p, &[2.0, 2.0], &Settings::default());
     assert_optimum(&sol, &p, 5.0, &[250f64.sqrt(), 2.5f64.sqrt()]);
 }
@@ -86,12 +86,12 @@ fn hs23() -> Problem {
     let mut p = Problem::new();
     let x1 = p.add_var("x1", -50.0, 50.0);
     let x2 = p.add_var("x2", -50.0, 50.0);
-    p.add_objective(&quad(&[(x1, x1, 1.0), (x2, x2, 1.0)], &[]));
+    p.add_objective(quad(&[(x1, x1, 1.0), (x2, x2, 1.0)], &[]));
     p.add_constraint((x1 + x2).ge(1.0));
-    p.add_quadratic_constraint(&quad(&[(x1, x1, -1.0), (x2, x2, -1.0)], &[]), -1.0);
-    p.add_quadratic_constraint(&quad(&[(x1, x1, -9.0), (x2, x2, -1.0)], &[]), -9.0);
-    p.add_quadratic_constraint(&quad(&[(x1, x1, -1.0)], &[(x2, 1.0)]), 0.0);
-    p.add_quadratic_constraint(&quad(&[(x2, x2, -1.0)], &[(x1, 1.0)]), 0.0);
+    p.add_quadratic_constraint(quad(&[(x1, x1, -1.0), (x2, x2, -1.0)], &[]), -1.0);
+    p.add_quadratic_constraint(quad(&[(x1, x1, -9.0), (x2, x2, -1.0)], &[]), -9.0);
+    p.add_quadratic_constraint(quad(&[(x1, x1, -1.0)], &[(x2, 1.0)]), 0.0);
+    p.add_quadratic_constraint(quad(&[(x2, x2, -1.0)], &[(x1, 1.0)]), 0.0);
     p
 }
 
@@ -111,19 +111,13 @@ fn hs43_rosen_suzuki() {
     let x = p.add_free_vars(4);
     let sq = |w: [f64; 4]| -> Vec<(VarId, VarId, f64)> { (0..4).map(|i| (x[i], x[i], w[i])).collect() };
     let lin = |w: [f64; 4]| -> Vec<(VarId, f64)> { (0..4).map(|i| (x[i], w[i])).collect() };
-    p.add_objective(&quad(&sq([1.0, 1.0, 2.0, 1.0]), &lin([-5.0, -5.0, -21.0, 7.0])));
+    p.add_objective(quad(&sq([1.0, 1.0, 2.0, 1.0]), &lin([-5.0, -5.0, -21.0, 7.0])));
+    p.add_quadratic_constraint(quad(&sq([1.0, 1.0, 1.0, 1.0]), &lin([1.0, -1.0, 1.0, -1.0])), 8.0);
     p.add_quadratic_constraint(
-        &quad(&sq([1.0, 1.0, 1.0, 1.0]), &lin([1.0, -1.0, 1.0, -1.0])),
-        8.0,
-    );
-    p.add_quadratic_constraint(
-        &quad(&sq([1.0, 2.0, 1.0, 2.0]), &lin([-1.0, 0.0, 0.0, -1.0])),
+        quad(&sq([1.0, 2.0, 1.0, 2.0]), &lin([-1.0, 0.0, 0.0, -1.0])),
         10.0,
     );
-    p.add_quadratic_constraint(
-        &quad(&sq([2.0, 1.0, 1.0, 0.0]), &lin([2.0, -1.0, 0.0, -1.0])),
-        5.0,
-    );
+    p.add_quadratic_constraint(quad(&sq([2.0, 1.0, 1.0, 0.0]), &lin([2.0, -1.0, 0.0, -1.0])), 5.0);
     let sol = solve_from(&p, &[0.0; 4], &Settings::default());
     assert_optimum(&sol, &p, -44.0, &[0.0, 1.0, 2.0, -1.0]);
     // Multipliers (1, 0, 2): grad f + 1 grad c1 + 2 grad c3 = 0 at x*.
@@ -229,7 +223,7 @@ fn infeasible_problems() {
     let mut p = Problem::new();
     let x = p.add_var("x", -1.0, 1.0);
     p.add_squared_cost(&(x - 0.5), 1.0);
-    p.add_quadratic_constraint(&quad(&[(x, x, -1.0)], &[]), -4.0);
+    p.add_quadratic_constraint(quad(&[(x, x, -1.0)], &[]), -4.0);
     let sol = backends::solve(&p).unwrap();
     assert_eq!(sol.status, Status::PrimalInfeasible);
     // Contradictory linear rows: proven by the projection.
@@ -237,7 +231,7 @@ fn infeasible_problems() {
     let x = p.add_free_var();
     p.add_constraint(LinExpr::from(x).ge(1.0));
     p.add_constraint(LinExpr::from(x).le(0.0));
-    p.add_quadratic_constraint(&quad(&[(x, x, -1.0)], &[]), -4.0);
+    p.add_quadratic_constraint(quad(&[(x, x, -1.0)], &[]), -4.0);
     assert_eq!(backends::solve(&p).unwrap().status, Status::PrimalInfeasible);
 }
 
@@ -256,7 +250,7 @@ fn multistart_escapes_a_local_optimum() {
     let mut p = Problem::new();
     let x = p.add_var("x", -3.0, 3.0);
     p.add_squared_cost(&(x - 2.0), 1.0);
-    p.add_quadratic_constraint(&quad(&[(x, x, -1.0)], &[]), -1.0);
+    p.add_quadratic_constraint(quad(&[(x, x, -1.0)], &[]), -1.0);
     let warm = WarmStart {
         x: vec![-2.0],
         ..WarmStart::default()

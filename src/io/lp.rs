@@ -303,7 +303,7 @@ fn finish(b: Builder) -> Result<LpModel, LpError> {
     }
     let sign = if b.maximize { -1.0 } else { 1.0 };
     if let Some(o) = &b.objective {
-        p.add_objective(&o.to_quad(&p, sign));
+        p.add_objective(o.to_quad(&p, sign));
     }
     let mut linear_names = Vec::new();
     for (name, coeffs, lo, hi) in b.linear {
@@ -312,7 +312,7 @@ fn finish(b: Builder) -> Result<LpModel, LpError> {
     }
     let mut quadratic_names = Vec::new();
     for (name, e, rhs) in b.quadratic {
-        p.add_quadratic_constraint(&e.to_quad(&p, 1.0), rhs);
+        p.add_quadratic_constraint(e.to_quad(&p, 1.0), rhs);
         quadratic_names.push(name);
     }
     for (line, z, active, coeffs, lo, hi) in b.indicators {

@@ -195,6 +195,15 @@ pub struct Objective {
 /// assert_eq!(c.index(), 0);
 /// assert!(p.validate().is_ok());
 /// ```
+///
+/// Rows, costs and constraints are built from typed expressions; the
+/// by-index builders are internal:
+///
+/// ```compile_fail
+/// let mut p = modeplan::ir::Problem::new();
+/// p.add_free_var();
+/// p.add_linear_raw(vec![(0, 1.0)], 0.0, 1.0);
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
     pub(crate) vars: Vec<Variable>,
