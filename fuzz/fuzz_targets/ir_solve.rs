@@ -17,8 +17,14 @@ fn differential(p: &Problem) {
     }
     let settings = Settings::default();
     let (Ok(a), Ok(b)) = (
-        SolveRequest::new(p).backend(BackendId::Kkt).settings(&settings).solve(),
-        SolveRequest::new(p).backend(BackendId::Clarabel).settings(&settings).solve(),
+        SolveRequest::new(p)
+            .backend(BackendId::Kkt)
+            .settings(&settings)
+            .solve(),
+        SolveRequest::new(p)
+            .backend(BackendId::Clarabel)
+            .settings(&settings)
+            .solve(),
     ) else {
         return;
     };

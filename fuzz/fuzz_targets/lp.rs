@@ -36,7 +36,10 @@ fuzz_target!(|data: &[u8]| {
     if p.num_vars() <= 8 {
         if let Ok(id) = backends::choose(p) {
             let (settings, options) = (small_settings(), small_options());
-            let request = backends::SolveRequest::new(p).backend(id).settings(&settings).options(&options);
+            let request = backends::SolveRequest::new(p)
+                .backend(id)
+                .settings(&settings)
+                .options(&options);
             if let Ok(sol) = request.solve() {
                 check_solution(p, &sol);
             }

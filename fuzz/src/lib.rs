@@ -2,8 +2,8 @@
 //! arbitrary input into small numbers, and the consistency checks.
 use std::time::Duration;
 
-use modeplan::ir::{LinExpr, Problem, QuadExpr, VarId};
 use modeplan::backends::{BackendOptions, BnbOptions};
+use modeplan::ir::{LinExpr, Problem, QuadExpr, VarId};
 use modeplan::solver::Settings;
 
 /// Reads small values from the fuzzer's bytes; past the end every read gives 0.
