@@ -2,7 +2,7 @@
 //! backend, printing status, objective and time.
 //!
 //! `cargo run --release --example qp_backends`
-use modeplan::backends::{self, BackendId};
+use modeplan::backends::{BackendId, SolveRequest};
 use modeplan::ir::{LinExpr, Problem, VarId};
 use modeplan::solver::Settings;
 
@@ -28,7 +28,7 @@ fn build(bounded: bool) -> Problem {
     p.add_constraint(LinExpr::from(vel[0]).eq(0.0));
     p.add_constraint(LinExpr::from(pos[steps - 1]).eq(1.0));
     for &v in &vel {
-        p.add_squared_cost(&LinExpr::from(v), 1.0);
+        p.add_squared_cost(LinExpr::from(v), 1.0);
     }
     p
 }
@@ -42,7 +42,7 @@ fn main() {
     for (name, bounded) in [("equality", false), ("bounded", true)] {
         let p = build(bounded);
         for id in BackendId::ALL {
-            match backends::solve_with(id, &p, &settings, None) {
+            match SolveRequest::new(&p).backend(id).settings(&settings).solve() {
                 Ok(s) => println!(
                     "{:<10} {:<10} {:<18} {:>14.8} {:>8.1}us",
                     name,

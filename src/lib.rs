@@ -5,20 +5,27 @@
 //! trait), [`backends`] (the registry and the backends), then the learning
 //! and planning layers built on them.
 //!
+//! The smallest problem, a QP solved with a named backend and with the
+//! chooser:
+//!
 //! ```
-//! use modeplan::backends;
+//! use modeplan::backends::{self, BackendId, SolveRequest};
 //! use modeplan::ir::Problem;
 //!
-//! // minimise (x - 1)^2 + (y - 2)^2 subject to x + y = 1
+//! # fn main() -> Result<(), modeplan::solver::SolveError> {
 //! let mut p = Problem::new();
-//! let x = p.add_free_var();
-//! let y = p.add_free_var();
-//! p.add_squared_cost(&(x - 1.0), 1.0);
-//! p.add_squared_cost(&(y - 2.0), 1.0);
+//! let (x, y) = (p.add_free_var(), p.add_free_var());
+//! p.add_squared_cost(x - 1.0, 1.0); // (x - 1)^2
+//! p.add_squared_cost(y - 2.0, 1.0); // (y - 2)^2
 //! p.add_constraint((x + y).eq(1.0));
-//! let sol = backends::solve(&p).unwrap();
-//! assert!(sol.is_solved());
-//! assert!((sol.x[0] - 0.0).abs() < 1e-6 && (sol.x[1] - 1.0).abs() < 1e-6);
+//! let chosen = backends::solve(&p)?; // kkt: an equality-constrained QP
+//! if BackendId::Clarabel.is_compiled() {
+//!     let named = SolveRequest::new(&p).backend(BackendId::Clarabel).solve()?;
+//!     assert!((named.value(x) - chosen.value(x)).abs() < 1e-6);
+//! }
+//! assert!((chosen.value(x) - 0.0).abs() < 1e-6 && (chosen.value(y) - 1.0).abs() < 1e-6);
+//! # Ok(())
+//! # }
 //! ```
 // Library code answers bad input with typed errors: no `unwrap`, `expect`
 // or `panic!` outside tests (the README's Robustness section).

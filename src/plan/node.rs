@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use super::prepare::Prepared;
 use super::{rounds, PlanError, PlanSettings, FEASIBILITY_TOL};
-use crate::backends::{self, BackendId};
+use crate::backends;
 use crate::ir::Problem;
 use crate::solver::{Solution, Status, WarmStart};
 use crate::task::PlanningProblem;
@@ -127,21 +127,15 @@ impl Context<'_> {
             .with_weight(self.settings.constraint_weight);
         let (mut p, _) = qp.build()?;
         let solve = |p: &Problem, warm: Option<&WarmStart>| -> Result<Solution, PlanError> {
-            let id = match self.settings.backend {
-                Some(id) => id,
-                None => backends::choose(p)?,
-            };
-            let sol = backends::solve_with(id, p, &solver, warm)?;
             // The direct KKT solve is the fast path of equality-only nodes;
             // when its factorisation cannot settle a node (numerical error)
             // and no backend was named, the convex backend decides.
-            if self.settings.backend.is_none() && id == BackendId::Kkt && sol.status == Status::NumericalError
-            {
-                if let Some(convex) = backends::convex_backend_id() {
-                    return Ok(backends::solve_with(convex, p, &solver, warm)?);
-                }
-            }
-            Ok(sol)
+            Ok(backends::SolveRequest::new(p)
+                .backend(self.settings.backend)
+                .settings(&solver)
+                .warm_start(warm)
+                .fallback(backends::Fallback::ConvexAfterKkt)
+                .solve()?)
         };
         let base = p.clone();
         let mut sol = solve(&p, None)?;
