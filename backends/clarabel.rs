@@ -65,75 +65,42 @@ impl Rows {
     }
 }
 
-/// `Q = F'F` for a small PSD `Q` (upper-triangle entries), by Jacobi
-/// eigen-decomposition. Returns the rows of `F` over the original indices.
-#[allow(clippy::needless_range_loop)]
-fn psd_factor(q_upper: &[(usize, usize, f64)]) -> Vec<Vec<(usize, f64)>> {
+/// `Q = F'F` for a small PSD `Q` (upper-triangle entries), by faer's
+/// self-adjoint eigendecomposition; eigenvalues below `1e-14` of the
+/// largest are dropped. Returns the rows of `F` over the original indices,
+/// or `None` when the decomposition does not converge.
+fn psd_factor(q_upper: &[(usize, usize, f64)]) -> Option<Vec<Vec<(usize, f64)>>> {
     let mut idx: Vec<usize> = q_upper.iter().flat_map(|&(i, j, _)| [i, j]).collect();
     idx.sort_unstable();
     idx.dedup();
     let n = idx.len();
+    if n == 0 {
+        return Some(Vec::new());
+    }
     let pos = |v: usize| idx.binary_search(&v).unwrap_or(0);
-    let mut a = vec![vec![0.0; n]; n];
+    let mut a = faer::Mat::<f64>::zeros(n, n);
     for &(i, j, v) in q_upper {
         let (p, r) = (pos(i), pos(j));
-        a[p][r] += v;
+        a[(p, r)] += v;
         if p != r {
-            a[r][p] += v;
+            a[(r, p)] += v;
         }
     }
-    let mut v = vec![vec![0.0; n]; n];
-    for (i, row) in v.iter_mut().enumerate() {
-        row[i] = 1.0;
-    }
-    for _sweep in 0..100 {
-        let off: f64 = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .filter(|(i, j)| i != j)
-            .map(|(i, j)| a[i][j] * a[i][j])
-            .sum();
-        if off < 1e-30 {
-            break;
-        }
-        for p in 0..n {
-            for r in p + 1..n {
-                if a[p][r].abs() < 1e-300 {
-                    continue;
-                }
-                let theta = (a[r][r] - a[p][p]) / (2.0 * a[p][r]);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..n {
-                    let (akp, akr) = (a[k][p], a[k][r]);
-                    a[k][p] = c * akp - s * akr;
-                    a[k][r] = s * akp + c * akr;
-                }
-                for k in 0..n {
-                    let (apk, ark) = (a[p][k], a[r][k]);
-                    a[p][k] = c * apk - s * ark;
-                    a[r][k] = s * apk + c * ark;
-                }
-                for row in v.iter_mut() {
-                    let (vkp, vkr) = (row[p], row[r]);
-                    row[p] = c * vkp - s * vkr;
-                    row[r] = s * vkp + c * vkr;
-                }
-            }
-        }
-    }
-    let scale = (0..n).map(|i| a[i][i].abs()).fold(0.0, f64::max);
-    (0..n)
-        .filter(|&e| a[e][e] > 1e-14 * scale.max(1e-300))
-        .map(|e| {
-            let s = a[e][e].sqrt();
-            (0..n)
-                .map(|k| (idx[k], s * v[k][e]))
-                .filter(|t| t.1 != 0.0)
-                .collect()
-        })
-        .collect()
+    let eig = a.self_adjoint_eigen(faer::Side::Lower).ok()?;
+    let (s, u) = (eig.S().column_vector(), eig.U());
+    let scale = (0..n).map(|e| s[e].abs()).fold(0.0, f64::max);
+    Some(
+        (0..n)
+            .filter(|&e| s[e] > 1e-14 * scale.max(1e-300))
+            .map(|e| {
+                let root = s[e].sqrt();
+                (0..n)
+                    .map(|k| (idx[k], root * u[(k, e)]))
+                    .filter(|t| t.1 != 0.0)
+                    .collect()
+            })
+            .collect(),
+    )
 }
 
 fn map_status(s: SolverStatus) -> Status {
@@ -237,7 +204,10 @@ impl Solver for ClarabelSolver {
         let mut soc_start = Vec::new();
         for q in problem.quadratic() {
             soc_start.push(rows.b.len());
-            let f = psd_factor(&q.q_upper);
+            let f = psd_factor(&q.q_upper).ok_or_else(|| SolveError::Setup {
+                backend: BackendId::Clarabel.name(),
+                reason: "the eigendecomposition of a quadratic constraint did not converge".into(),
+            })?;
             push_soc(&mut rows, q, &f);
             cones.push(SecondOrderConeT(2 + f.len()));
         }

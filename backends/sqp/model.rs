@@ -21,9 +21,7 @@ pub(super) enum StepOutcome {
     Failed(Status),
 }
 
-pub(super) fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
-}
+pub(super) use crate::linalg::inf_norm;
 
 /// `P x + q` (full symmetric product from the upper triangle).
 pub(super) fn objective_gradient(p: &Problem, x: &[f64]) -> Vec<f64> {

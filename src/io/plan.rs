@@ -1,12 +1,28 @@
 //! Reading a plan file, `modeplan.plan/1` (the type is [`crate::task::Plan`]).
 use super::json;
 use super::FormatError;
+use crate::backends::BackendId;
+use crate::solver::Status;
 use crate::task::Plan;
 
 impl Plan {
     /// Parses and validates a plan file (errors name the field and index).
     pub fn from_json(text: &str) -> Result<Plan, FormatError> {
         let value = json::parse(text)?;
+        // The enums' own messages would not name their field.
+        if let Some(s) = value.get("status").and_then(|v| v.as_str()) {
+            if serde_json::from_value::<Status>(s.into()).is_err() {
+                return Err(FormatError::invalid("status", format!("unknown status \"{s}\"")));
+            }
+        }
+        if let Some(s) = value.pointer("/stats/backend").and_then(|v| v.as_str()) {
+            if s.parse::<BackendId>().is_err() {
+                return Err(FormatError::invalid(
+                    "stats.backend",
+                    format!("unknown backend \"{s}\""),
+                ));
+            }
+        }
         let p: Plan = serde_json::from_value(value).map_err(|e| FormatError::invalid("", e.to_string()))?;
         p.validate()?;
         Ok(p)

@@ -144,7 +144,7 @@ pub fn plan(
                 let switch_times = ctx.ranges(s).iter().skip(1).map(|r| r.start).collect();
                 return Ok(Plan {
                     format: PLAN_FORMAT.to_string(),
-                    status: r.status.as_str().to_string(),
+                    status: r.status,
                     mode_sequence: s.clone(),
                     switch_times,
                     states: ctx.layout.to_rows(&r.states),
@@ -152,7 +152,7 @@ pub fn plan(
                     stats: PlanStats {
                         nodes_expanded: node_ms.len(),
                         solve_ms: node_ms.iter().sum(),
-                        backend: r.backend.to_string(),
+                        backend: r.backend.parse().map_err(PlanError::Solve)?,
                         node_ms,
                     },
                 });

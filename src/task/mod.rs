@@ -3,7 +3,8 @@
 //! and the feature schema.
 //!
 //! They sit under the learning, planning and simulation layers and import
-//! none of them (only [`crate::solver::Status`], the status a plan carries).
+//! none of them (only [`crate::solver::Status`] and
+//! [`crate::backends::BackendId`], the status and backend a plan names).
 //! Each type validates itself and names the offending field on error;
 //! reading and writing them as files is [`crate::io`]'s job.
 pub mod demos;

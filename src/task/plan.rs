@@ -4,22 +4,11 @@ use serde::{Deserialize, Serialize};
 
 use super::demos::validate_switch_times;
 use super::error::{index, FormatError};
+use crate::backends::BackendId;
 use crate::solver::Status;
 
 /// Format tag of a plan file.
 pub const PLAN_FORMAT: &str = "modeplan.plan/1";
-
-/// Every status a plan may carry (as written by [`Status::as_str`]).
-const STATUSES: [Status; 8] = [
-    Status::Optimal,
-    Status::AlmostOptimal,
-    Status::PrimalInfeasible,
-    Status::DualInfeasible,
-    Status::IterationLimit,
-    Status::TimeLimit,
-    Status::NodeLimit,
-    Status::NumericalError,
-];
 
 /// Search statistics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -29,7 +18,7 @@ pub struct PlanStats {
     /// Total solve time of those nodes, in milliseconds.
     pub solve_ms: f64,
     /// Backend of the winning node.
-    pub backend: String,
+    pub backend: BackendId,
     /// Solve time of each expanded node, in milliseconds.
     #[serde(default)]
     pub node_ms: Vec<f64>,
@@ -41,7 +30,7 @@ pub struct Plan {
     /// Always [`PLAN_FORMAT`].
     pub format: String,
     /// Status of the winning node's solve.
-    pub status: String,
+    pub status: Status,
     /// Mode indices (into the union of the models' modes).
     pub mode_sequence: Vec<usize>,
     /// First step of each mode after the first.
@@ -55,7 +44,7 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Checks every field: the format tag, a known status, at least 2 state
+    /// Checks every field: the format tag, at least 2 state
     /// rows of one length k >= 1 with finite numbers, one switch time fewer
     /// than modes (strictly increasing inside `(0, T)`), a finite objective
     /// and finite, non-negative times.
@@ -64,12 +53,6 @@ impl Plan {
             return Err(FormatError::invalid(
                 "format",
                 format!("expected \"{PLAN_FORMAT}\", got \"{}\"", self.format),
-            ));
-        }
-        if !STATUSES.iter().any(|s| s.as_str() == self.status) {
-            return Err(FormatError::invalid(
-                "status",
-                format!("unknown status \"{}\"", self.status),
             ));
         }
         let t_len = self.states.len();

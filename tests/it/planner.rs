@@ -318,7 +318,7 @@ fn face_form_keeps_whole_moves_out_of_boxes_also_relative_ones() {
         let p = plan(std::slice::from_ref(&m), &problem, &settings)
             .unwrap_or_else(|e| panic!("relative {relative}: {e}"));
         assert!(
-            !["sqp", "bnb"].contains(&p.stats.backend.as_str()),
+            !["sqp", "bnb"].contains(&p.stats.backend.name()),
             "one convex QP per round"
         );
         for w in p.states.windows(2) {
