@@ -28,16 +28,53 @@ fn multireach_pipeline_succeeds_in_simulation() {
     }
 }
 
+/// The percentile bootstrap against what it must give: nothing to
+/// resample in a constant sample, the binomial width on a 0/1 sample, the
+/// seed honoured.
 #[test]
-fn bootstrap_interval_brackets_the_mean() {
-    let scores = [1.0, 0.0, 1.0, 1.0, 0.5, 1.0, 0.0, 1.0];
-    let ci = experiments::bootstrap_ci(&scores, 0);
-    let mean = scores.iter().sum::<f64>() / scores.len() as f64;
-    assert!(
-        ci[0] <= mean && mean <= ci[1] && ci[0] >= 0.0 && ci[1] <= 1.0,
-        "{ci:?}"
-    );
-    assert_eq!(ci, experiments::bootstrap_ci(&scores, 0));
+fn bootstrap_interval_has_the_binomial_width_and_follows_its_seed() {
+    // A constant sample: every resample has the same mean, so the interval
+    // is that value at both ends.
+    for c in [0.0, 0.7, 1.0] {
+        let ci = experiments::bootstrap_ci(&[c; 40], 3);
+        assert!(
+            (ci[0] - c).abs() < 1e-12 && (ci[1] - c).abs() < 1e-12,
+            "constant {c}: {ci:?}"
+        );
+    }
+    // 100 trials, 90 successes: the mean's standard error is
+    // sqrt(0.9 * 0.1 / 100) = 0.03, so the 95 % interval is about
+    // 2 * 1.96 * 0.03 = 0.118 wide around 0.9 (the percentile bootstrap of
+    // 2000 resamples gives [0.84, 0.96] give or take 0.01 at either end).
+    let scores: Vec<f64> = (0..100).map(|i| if i % 10 == 3 { 0.0 } else { 1.0 }).collect();
+    for seed in [0, 1, 2] {
+        let ci = experiments::bootstrap_ci(&scores, seed);
+        let width = ci[1] - ci[0];
+        assert!(
+            ci[0] < 0.9 && 0.9 < ci[1],
+            "seed {seed}: {ci:?} misses the mean 0.9"
+        );
+        assert!(ci[0] > 0.75 && ci[1] < 1.0, "seed {seed}: {ci:?} too wide");
+        assert!(
+            (0.09..=0.15).contains(&width),
+            "seed {seed}: {ci:?} is {width} wide, not about 0.12"
+        );
+    }
+    // The seed is the resampling's: the same seed gives the same interval;
+    // different seeds, slightly different ones (scores with many distinct
+    // values, so the percentiles are not pinned to a grid).
+    let spread: Vec<f64> = (0..100).map(|i| ((i * 37) % 101) as f64 / 100.0).collect();
+    let a = experiments::bootstrap_ci(&spread, 0);
+    assert_eq!(a, experiments::bootstrap_ci(&spread, 0));
+    for seed in [1, 2, 3] {
+        let b = experiments::bootstrap_ci(&spread, seed);
+        assert_ne!(a, b, "seeds 0 and {seed} give the same interval");
+        assert!(
+            (a[0] - b[0]).abs() < 0.03 && (a[1] - b[1]).abs() < 0.03,
+            "seeds 0 and {seed}: {a:?} and {b:?}"
+        );
+    }
+    assert!(experiments::bootstrap_ci(&[], 0).iter().all(|v| v.is_nan()));
 }
 
 fn modeplan(args: &[&str]) -> (i32, String, String) {
@@ -148,8 +185,9 @@ fn demos_train_eval_round_trip_through_files() {
     assert!(v["conditions"][0]["success"].as_f64().unwrap() >= 0.99);
 }
 
+/// The pick-obstacle success itself is checked by `headline.rs`.
 #[test]
-fn pick_obstacle_pipeline_plans_and_succeeds_in_simulation() {
+fn pick_model_remembers_the_demonstrated_mode_durations() {
     let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
     let model = experiments::train(&set, &experiments::pick_train_settings())
         .unwrap()
@@ -157,19 +195,10 @@ fn pick_obstacle_pipeline_plans_and_succeeds_in_simulation() {
     // Each mode remembers its share of the demonstrations (14, 4, 16, 4
     // and 11 of the 49 step pairs in every demonstration).
     let shares: Vec<f64> = model.modes.iter().map(|m| m.duration.unwrap()).collect();
+    assert_eq!(shares.len(), 5, "{shares:?}");
     for (s, n) in shares.iter().zip([14.0, 4.0, 16.0, 4.0, 11.0]) {
         assert!((s - n / 49.0).abs() < 1e-12, "{shares:?}");
     }
-    let task = Task::PickObstacle;
-    let r = experiments::evaluate(task, &[model], 8, 0, &experiments::plan_settings(task), None).unwrap();
-    assert_eq!(r.trials, 8);
-    // 0.63 over 100 trials (README): a handful of trials must see some succeed.
-    assert!(r.success >= 0.25, "{r:?}");
-    assert!(
-        r.failures.iter().all(|f| f.contains("no feasible plan")),
-        "{:?}",
-        r.failures
-    );
 }
 
 #[test]
