@@ -14,6 +14,7 @@ mod diff_reference;
 mod envs;
 mod experiments;
 mod fuzz_regressions;
+mod headline;
 mod learn_block2d;
 mod learn_init;
 mod learn_pick;

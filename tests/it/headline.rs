@@ -1,0 +1,119 @@
+//! The headline table of docs/RESULTS.md as a regression test: the
+//! conditions of `modeplan reproduce`, trained and evaluated with the same
+//! library calls (`experiments::train_all`, `conditions`,
+//! `prepare_models`, `evaluate` with `plan_settings`), each success held to
+//! a band around its recorded 100-trial value.
+//!
+//! # The trials
+//!
+//! Demonstrations and trials are seeded as `reproduce` seeds them (seed 0):
+//! every condition runs trials 0..99, the very trials of the recorded
+//! table, and block2d-stack also trials 100..299 (below). On an unchanged
+//! library the first 100 reproduce the table exactly; the bands leave room
+//! for changes that only reshuffle which trials succeed.
+//!
+//! # The bands
+//!
+//! Treat each trial as an independent draw at the condition's true rate
+//! (what a harmless change to the solvers or the simulator amounts to), and
+//! count failed trials (a multireach trial's score is its fraction of goals
+//! met; a failure is a missed trial's worth of score).
+//!
+//! - multireach x1 / x2 / x4 / x8 and pick-obstacle, recorded 1.00 on 100:
+//!   floor 0.96 (at most 4 trials' worth of failures in 100). At a true
+//!   rate of 1.00 nothing falls below it; even at 0.99 the chance of 5 or
+//!   more failures is 3.4e-3. A drop to 0.90 (10 failures expected) stays
+//!   above the floor with probability 0.024 only: it is caught with
+//!   probability 0.976.
+//! - block2d-stack, recorded 0.97 on 100: on 100 trials a floor with less
+//!   than 1e-3 chance of a false alarm at 0.97 (10 failures: 8.7e-4) would
+//!   catch a drop to 0.90 only half the time (0.55), so this condition
+//!   runs 300 trials (seeds 0..299, 295 of them succeed as of writing:
+//!   0.983). Floor 281 / 300 = 0.9367 (at most 19 failures): at a true
+//!   rate of 0.97 (9 failures expected) the chance of 20 or more is 8.6e-4;
+//!   at 0.90 (30 expected) the chance of 19 or fewer is 0.02, so the drop
+//!   is caught with probability 0.98.
+//!
+//! Every band's ceiling is 1 (a score is at most 1 per trial).
+//!
+//! # Time
+//!
+//! Measured on the 2-core development machine shared with other jobs:
+//! training 0.2 s, multireach 0.2 s for all four, pick-obstacle 4 s,
+//! block2d-stack 7 s: about 12 s alone, and 26 s while the rest of
+//! `cargo test --release` runs beside it.
+#![cfg(feature = "sim")]
+use modeplan::envs::Task;
+use modeplan::experiments::{self, ConditionResult};
+
+/// Trials and the floor of each condition (see the module docs).
+fn plan_of(task: Task) -> (usize, f64) {
+    match task {
+        Task::Multireach { .. } | Task::PickObstacle => (100, 0.96),
+        Task::Block2dStack => (300, 281.0 / 300.0),
+        t => panic!("{} is not a condition of the table", t.name()),
+    }
+}
+
+#[test]
+fn headline_table_holds_within_its_bands() {
+    let seed = 0;
+    let models = experiments::train_all(seed);
+    let mut rows: Vec<(String, f64, ConditionResult)> = Vec::new();
+    for (task, task_models) in experiments::conditions(&models) {
+        let (trials, floor) = plan_of(task);
+        let label = match task {
+            Task::Multireach { goals } => format!("multireach x{goals}"),
+            t => t.name().to_string(),
+        };
+        let r = task_models
+            .map_err(|e| format!("training failed: {e}"))
+            .and_then(|m| experiments::prepare_models(task, &m).map_err(|e| e.to_string()))
+            .and_then(|m| {
+                experiments::evaluate(task, &m, trials, seed, &experiments::plan_settings(task), None)
+                    .map_err(|e| e.to_string())
+            })
+            .unwrap_or_else(|reason| experiments::failed_condition(task, trials, &reason));
+        rows.push((label, floor, r));
+    }
+    let labels: Vec<&str> = rows.iter().map(|(l, _, _)| l.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "multireach x1",
+            "multireach x2",
+            "multireach x4",
+            "multireach x8",
+            "pick-obstacle",
+            "block2d-stack"
+        ],
+        "the conditions of the table"
+    );
+    let report: Vec<String> = rows
+        .iter()
+        .map(|(label, floor, r)| {
+            format!(
+                "{label:<14} {:.3} on {} trials (floor {floor:.3}){}{}",
+                r.success,
+                r.trials,
+                if r.success >= *floor && r.success <= 1.0 {
+                    ""
+                } else {
+                    "  <-- out of band"
+                },
+                if r.failures.is_empty() {
+                    String::new()
+                } else {
+                    format!("; failures: {:?}", r.failures)
+                }
+            )
+        })
+        .collect();
+    eprintln!("{}", report.join("\n"));
+    assert!(
+        rows.iter()
+            .all(|(_, floor, r)| r.success >= *floor && r.success <= 1.0),
+        "the headline table left its bands:\n{}",
+        report.join("\n")
+    );
+}
