@@ -1,7 +1,7 @@
 //! The two initialisers compared on the three experiments' training tasks:
 //! the data-driven start (the default) reconstructs held-out
 //! demonstrations at least as well as a random start trained by gradient
-//! descent, on every task.
+//! descent, on every task, and to the per-task figures of docs/RESULTS.md.
 #![cfg(feature = "sim")]
 use modeplan::experiments;
 use modeplan::learn::{reconstruct, Init, TrainSettings};
@@ -28,16 +28,42 @@ fn held_out_error(set: &DemoSet, held: &DemoSet, base: &TrainSettings, init: Ini
     err / held.demos.len() as f64
 }
 
+/// Held-out error per step of each start, as docs/RESULTS.md states them
+/// (data-driven 1.7 / 8.0 / 6.9 / 17 mm, random 26 / 29 / 8.7 / 3.1 cm).
+/// Measured when written: 1.65, 8.00, 6.90 and 17.2 mm; 26.0, 28.6, 8.68
+/// and 3.05 cm.
+///
+/// The data-driven band is the documented figure to within 25 % either
+/// way. Demonstrations and held-out demonstrations are seeded, so on an
+/// unchanged library the figures repeat to the digit; 25 % leaves room for
+/// numerically harmless changes (solver tolerances, summation order, the
+/// figures' two-digit rounding) and none for a start that loses a relation
+/// or keeps a spurious one (the random start is 3 to 150 times off, and a
+/// wrong constraint count moves Reach from 1.7 mm to centimetres). The
+/// random start is trained by gradient descent from seeded rows and is
+/// compared more loosely (within a factor of 2): its figure depends on
+/// where the epochs stop, and the point is only that it stays in the
+/// centimetres.
+const DOCUMENTED: [(&str, f64, f64); 4] = [
+    ("reach", 0.0017, 0.26),
+    ("pick", 0.0080, 0.29),
+    ("block2d-pick", 0.0069, 0.087),
+    ("block2d-push", 0.017, 0.031),
+];
+
 #[test]
-fn data_driven_start_is_at_least_as_good_as_random_on_every_task() {
-    // (task, demos, segments, held-out demos, features compared)
+fn data_driven_start_beats_random_at_the_documented_held_out_errors() {
+    // (task, demos, segments, features compared)
     let tasks: [(&str, usize, Option<usize>, &[usize]); 4] = [
         ("reach", 5, Some(1), &[0, 1, 2]),
         ("pick", 5, Some(5), &[0, 1, 2, 3, 4, 5]),
         ("block2d-pick", 4, None, &[0, 1, 4, 5]),
         ("block2d-push", 4, None, &[0, 1, 4, 5]),
     ];
-    for (task, n, segments, feats) in tasks {
+    let mut report = Vec::new();
+    let mut ok = true;
+    for ((task, n, segments, feats), (doc_task, doc_dd, doc_rnd)) in tasks.into_iter().zip(DOCUMENTED) {
+        assert_eq!(task, doc_task);
         let set = experiments::demos(task, n, 0, segments).unwrap();
         let held = experiments::demos(task, 10, 1000, segments).unwrap();
         let base = TrainSettings {
@@ -50,10 +76,19 @@ fn data_driven_start_is_at_least_as_good_as_random_on_every_task() {
         };
         let dd = held_out_error(&set, &held, &base, Init::DataDriven, feats);
         let rnd = held_out_error(&set, &held, &base, Init::Random, feats);
-        eprintln!("{task}: held-out error data-driven {dd:.4} m/step, random {rnd:.4} m/step");
-        assert!(
-            dd.is_finite() && dd <= rnd,
-            "{task}: data-driven {dd}, random {rnd}"
-        );
+        let dd_ok = dd.is_finite() && dd <= rnd && (0.8 * doc_dd..=1.25 * doc_dd).contains(&dd);
+        let rnd_ok = (0.5 * doc_rnd..=2.0 * doc_rnd).contains(&rnd);
+        ok &= dd_ok && rnd_ok;
+        report.push(format!(
+            "{task}: data-driven {:.2} mm/step (documented {:.1}{}), random {:.2} cm/step (documented {:.1}{})",
+            dd * 1e3,
+            doc_dd * 1e3,
+            if dd_ok { "" } else { ", OUT OF BAND" },
+            rnd * 1e2,
+            doc_rnd * 1e2,
+            if rnd_ok { "" } else { ", OUT OF BAND" },
+        ));
     }
+    eprintln!("{}", report.join("\n"));
+    assert!(ok, "held-out errors left their bands:\n{}", report.join("\n"));
 }
