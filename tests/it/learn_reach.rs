@@ -50,9 +50,29 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
         err /= held.demos.len() as f64;
         eprintln!("{init:?}: C = {}, angles {ang:?} deg, held-out error {:.4} m/step, loss {:?} -> {:?}, spectrum {:?}",
             w.len(), err, out.loss_curve.first(), m.training.as_ref().map(|t| t.final_loss), m.modes[0].spectrum);
-        if init == Init::DataDriven {
-            assert!(ang.len() == 3 && ang.iter().all(|&a| a < 5.0), "{ang:?}");
-            assert!(err < 0.01, "{err}");
+        // Both starts read C off the same spectrum: three values at 1e-15,
+        // the next at 0.43 of a top of 24. `ang` has min(C, 3) entries, so
+        // it cannot tell C = 3 from more rows: count the rows.
+        assert_eq!(m.modes.len(), 1, "{init:?}");
+        assert_eq!(w.len(), 3, "{init:?}: C = {}, not 3", w.len());
+        assert_eq!(ang.len(), 3, "{init:?}: {ang:?}");
+        match init {
+            // docs/RESULTS.md: exactly continuity (0.0 degrees; measured
+            // below 1e-6) and 1.5 mm per step on held-out demonstrations.
+            Init::DataDriven => {
+                assert!(ang.iter().all(|&a| a < 0.01), "{ang:?}");
+                assert!(err < 0.003, "{err}");
+            }
+            // docs/RESULTS.md: the random start, trained by gradient
+            // descent, stays far from continuity and 26 cm per step off
+            // held-out demonstrations (measured: angles 63, 81 and 87
+            // degrees, 25.5 cm). Any angle under 30 degrees or an error
+            // under 5 cm would mean the random start found continuity,
+            // or was not random.
+            _ => {
+                assert!(ang.iter().all(|&a| a > 30.0), "{ang:?}");
+                assert!(err > 0.05, "{err}");
+            }
         }
     }
 }
