@@ -256,17 +256,60 @@ fn demos_are_deterministic_and_complete() {
             assert!(!d.goals.is_empty());
             assert_eq!(d.expert_switch_times.as_ref().unwrap().len(), modes - 1);
         }
-        // Forward velocities: continuity holds exactly on the demos.
-        let pairs: &[(usize, usize)] = match k {
-            6 => &[(0, 3), (1, 4), (2, 5)],
-            9 => &[(0, 2), (1, 3), (4, 6), (5, 7)],
-            _ => &[],
+        // Forward velocities: continuity holds exactly on the demos, for
+        // every pair the feature names form (`<obj>_<axis>` and
+        // `<obj>_v<axis>`, read here from the names, not from the library's
+        // own `position_velocity_pairs`); the constant feature is 1.
+        let pairs: Vec<(usize, usize)> = a
+            .features
+            .iter()
+            .enumerate()
+            .filter_map(|(vi, name)| {
+                let (obj, axis) = name.rsplit_once('_')?;
+                let pos = format!("{obj}_{}", axis.strip_prefix('v')?);
+                Some((a.features.iter().position(|f| *f == pos)?, vi))
+            })
+            .collect();
+        let expected_pairs = match task {
+            "reach" => 3,                         // grip x, y, z
+            "pick" => 0,                          // positions and the opening only
+            "block2d-pick" | "block2d-push" => 4, // grip and block, x and y
+            _ => unreachable!(),
         };
+        assert_eq!(
+            pairs.len(),
+            expected_pairs,
+            "{task}: {:?} -> {pairs:?}",
+            a.features
+        );
+        assert_eq!(
+            pairs,
+            modeplan::task::features::position_velocity_pairs(&a.features),
+            "{task}"
+        );
+        let one = a.features.iter().position(|f| f == "one");
+        assert_eq!(
+            one.is_some(),
+            task.starts_with("block2d"),
+            "{task}: {:?}",
+            a.features
+        );
         for d in &a.demos {
-            for w in d.states.windows(2) {
-                for &(p, v) in pairs {
-                    assert!((w[0][p] + w[0][v] - w[1][p]).abs() < 1e-12);
+            for (t, w) in d.states.windows(2).enumerate() {
+                for &(p, v) in &pairs {
+                    let gap = w[0][p] + w[0][v] - w[1][p];
+                    assert!(
+                        gap.abs() < 1e-12,
+                        "{task}: {} + {} at step {t} misses {} at step {} by {gap:e}",
+                        a.features[p],
+                        a.features[v],
+                        a.features[p],
+                        t + 1
+                    );
                 }
+            }
+            if let Some(i) = one {
+                assert!(d.states.iter().all(|r| r[i] == 1.0), "{task}: `one` is not 1");
             }
         }
     }
