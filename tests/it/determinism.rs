@@ -141,3 +141,89 @@ fn same_seed_same_files_with_one_or_two_threads() {
     let again = pipeline("2-threads-again", 2, false);
     assert_same(&two, &again, &files[..5]);
 }
+
+/// The negative control of the test above: every seeded command, given a
+/// different seed and otherwise the same input, writes a different file.
+/// A command that ignored `--seed` would write the same bytes and fail
+/// here (the test above alone would pass it).
+#[test]
+fn a_different_seed_changes_every_seeded_output() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("determinism-seeds");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let run = |args: &[&str]| modeplan(2, &dir, args);
+    let differ = |a: &str, b: &str| {
+        assert!(
+            comparable(&dir.join(a)) != comparable(&dir.join(b)),
+            "{a} and {b} are the same: the seed was ignored"
+        );
+    };
+    for seed in ["7", "8"] {
+        let demos = format!("demos-{seed}.json");
+        run(&[
+            "demos", "--task", "reach", "--n", "5", "--seed", seed, "-o", &demos,
+        ]);
+    }
+    differ("demos-7.json", "demos-8.json");
+    run(&["segment", "demos-7.json", "-o", "segmented.json"]);
+    // The random start is where training uses its seed (the data-driven
+    // start has none to use): the same demonstrations, two seeds.
+    for seed in ["7", "8"] {
+        let model = format!("model-{seed}.json");
+        run(&[
+            "train",
+            "segmented.json",
+            "--random-init",
+            "--epochs",
+            "0",
+            "--seed",
+            seed,
+            "-o",
+            &model,
+        ]);
+    }
+    differ("model-7.json", "model-8.json");
+    let w = |f: &str| -> Value {
+        let v: Value = serde_json::from_slice(&std::fs::read(dir.join(f)).expect("the model")).expect("JSON");
+        v["modes"][0]["W"].clone()
+    };
+    assert_ne!(
+        w("model-7.json"),
+        w("model-8.json"),
+        "the random rows ignored the seed"
+    );
+    // Trials seeded 1.. and 2..: this model's plans fail on some trials,
+    // and the results name the seeds of the failed ones, so the files
+    // differ (with every trial a success, the results would not depend on
+    // which trials ran).
+    for seed in ["1", "2"] {
+        let results = format!("results-{seed}.json");
+        run(&[
+            "eval",
+            "--task",
+            "multireach",
+            "--goals",
+            "2",
+            "--model",
+            "model-7.json",
+            "--trials",
+            "3",
+            "--seed",
+            seed,
+            "-o",
+            &results,
+        ]);
+    }
+    differ("results-1.json", "results-2.json");
+    // `reproduce`: the Reach model of figure 4 and the stacking trial of
+    // figure 6 follow the seed.
+    for seed in ["0", "1"] {
+        let out = format!("repro-{seed}");
+        run(&["reproduce", "--trials", "1", "--seed", seed, "--out", &out]);
+    }
+    differ(
+        "repro-0/fig4_reach_constraints.png",
+        "repro-1/fig4_reach_constraints.png",
+    );
+    differ("repro-0/fig6_pick_push.png", "repro-1/fig6_pick_push.png");
+}
