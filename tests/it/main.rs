@@ -4,6 +4,7 @@
 mod adversarial;
 mod bnb;
 mod bounded;
+mod cli;
 mod cli_segment;
 mod common;
 mod conformance;
