@@ -129,7 +129,10 @@ fn demos_writes_seeded_demonstrations_and_rejects_unknown_tasks() {
     );
     let set = DemoSet::from_path(dir.join("reach.json")).unwrap();
     assert_eq!((set.task.as_str(), set.demos.len()), ("reach", 2));
-    assert_eq!(set, modeplan::envs::make_demos("reach", 2, 3).unwrap());
+    assert!(
+        set == modeplan::envs::make_demos("reach", 2, 3).unwrap(),
+        "the file is not the expert's demonstrations with seed 3"
+    );
     // `-o -`: the same file on standard output.
     let out = ok(
         &dir,
@@ -403,7 +406,12 @@ fn train_options_reach_the_learner() {
     let lib = experiments::train(&set, &experiments::pick_train_settings())
         .unwrap()
         .model;
-    assert_eq!(cli.modes, lib.modes, "the command line and the library differ");
+    assert!(
+        cli.modes == lib.modes,
+        "the command line's Pick model differs from the library's: rows {:?} against {:?}",
+        cli.modes.iter().map(|m| m.w.len()).collect::<Vec<_>>(),
+        lib.modes.iter().map(|m| m.w.len()).collect::<Vec<_>>()
+    );
     // Bad input (on segmented demonstrations: see the ignored test above
     // for unsegmented ones).
     ok(

@@ -40,9 +40,11 @@
 //!
 //! Measured on the 2-core development machine shared with other jobs:
 //! training 0.2 s, multireach 0.2 s for all four, pick-obstacle 4 s,
-//! block2d-stack 7 s: about 12 s alone, and 26 s while the rest of
-//! `cargo test --release` runs beside it.
+//! block2d-stack 7 s: 12 to 15 s alone, 14 s while the rest of
+//! `cargo test --release` runs beside it (the test prints its time).
 #![cfg(feature = "sim")]
+use std::time::Instant;
+
 use modeplan::envs::Task;
 use modeplan::experiments::{self, ConditionResult};
 
@@ -57,6 +59,7 @@ fn plan_of(task: Task) -> (usize, f64) {
 
 #[test]
 fn headline_table_holds_within_its_bands() {
+    let start = Instant::now();
     let seed = 0;
     let models = experiments::train_all(seed);
     let mut rows: Vec<(String, f64, ConditionResult)> = Vec::new();
@@ -109,7 +112,7 @@ fn headline_table_holds_within_its_bands() {
             )
         })
         .collect();
-    eprintln!("{}", report.join("\n"));
+    eprintln!("{}\n({:.1} s)", report.join("\n"), start.elapsed().as_secs_f64());
     assert!(
         rows.iter()
             .all(|(_, floor, r)| r.success >= *floor && r.success <= 1.0),

@@ -60,8 +60,11 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
             // docs/RESULTS.md: exactly continuity (0.0 degrees; measured
             // below 1e-6) and 1.5 mm per step on held-out demonstrations.
             Init::DataDriven => {
-                assert!(ang.iter().all(|&a| a < 0.01), "{ang:?}");
-                assert!(err < 0.003, "{err}");
+                assert!(
+                    ang.iter().all(|&a| a < 0.01),
+                    "not continuity: angles {ang:?} deg"
+                );
+                assert!(err < 0.003, "held-out error {err} m/step");
             }
             // docs/RESULTS.md: the random start, trained by gradient
             // descent, stays far from continuity and 26 cm per step off
@@ -70,8 +73,14 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
             // under 5 cm would mean the random start found continuity,
             // or was not random.
             _ => {
-                assert!(ang.iter().all(|&a| a > 30.0), "{ang:?}");
-                assert!(err > 0.05, "{err}");
+                assert!(
+                    ang.iter().all(|&a| a > 30.0),
+                    "the random start came within 30 degrees of continuity: {ang:?}"
+                );
+                assert!(
+                    err > 0.05,
+                    "the random start's held-out error is only {err} m/step"
+                );
             }
         }
     }
