@@ -4,6 +4,7 @@
 mod adversarial;
 mod bnb;
 mod bounded;
+mod cli;
 mod cli_segment;
 mod common;
 mod conformance;
@@ -14,6 +15,7 @@ mod diff_reference;
 mod envs;
 mod experiments;
 mod fuzz_regressions;
+mod headline;
 mod learn_block2d;
 mod learn_init;
 mod learn_pick;
