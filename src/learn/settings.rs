@@ -117,6 +117,19 @@ impl TrainSettings {
         }
         Ok(())
     }
+
+    /// [`TrainSettings::validate`], and a constraint count per mode of at
+    /// most `2k` (the width of a row) for demonstrations of `k` features.
+    pub fn validate_for(&self, k: usize) -> Result<(), LearnError> {
+        self.validate()?;
+        match self.constraints_per_mode {
+            Some(c) if c > 2 * k => Err(LearnError::Invalid(format!(
+                "{c} constraints per mode asked for, a mode over {k} features has at most 2k = {}",
+                2 * k
+            ))),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// A trained model and its loss curve.

@@ -176,9 +176,9 @@ fn check_demos(set: &DemoSet) -> Result<usize, LearnError> {
 
 /// Learns one mode per segment of the (shared) mode sequence.
 pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, LearnError> {
-    settings.validate()?;
     let m = check_demos(set)?;
     let k = set.features.len();
+    settings.validate_for(k)?;
     for (i, f) in settings.fixed.iter().enumerate() {
         if f.w
             .iter()
@@ -283,6 +283,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             )));
         }
         let (s, v) = spectrum(&pairs, &fixed_scaled, 2 * k);
+        // An explicit count above 2k was refused by `validate_for`.
         let c = settings
             .constraints_per_mode
             .unwrap_or_else(|| choose_count(&s, fixed_scaled.len(), settings.null_rule))

@@ -232,14 +232,10 @@ fn segment_fills_switch_times_and_rejects_bad_settings() {
     );
 }
 
-/// Known bug, kept as its proof: `train` on demonstrations without switch
-/// times prints `segmented into N modes` before it checks its options, so
-/// a bad option gives two lines on standard error, not one
-/// (`src/bin/modeplan/train.rs`: the `eprintln!` after `segment_set`
-/// runs before `invariant_groups` and `learn::train` validate). Run with
-/// `cargo test --release --test it -- --ignored cli::`.
+/// `train` on demonstrations without switch times checks its options before
+/// it segments (and reports the segmentation), so a bad option gives one
+/// line; more constraints per mode than `2k` are refused, not clamped.
 #[test]
-#[ignore = "bug: train prints its segmentation line before rejecting a bad option"]
 fn train_rejects_bad_options_on_unsegmented_demos_with_one_line() {
     let dir = scratch("train-unsegmented");
     ok(
@@ -279,6 +275,18 @@ fn train_rejects_bad_options_on_unsegmented_demos_with_one_line() {
             "x.json",
         ],
         "constraints per mode must be >= 1",
+    );
+    rejected(
+        &dir,
+        &[
+            "train",
+            "reach.json",
+            "--constraints-per-mode",
+            "13",
+            "-o",
+            "x.json",
+        ],
+        "13 constraints per mode asked for, a mode over 6 features has at most 2k = 12",
     );
 }
 

@@ -80,24 +80,6 @@ fn invariant_groups(groups: &[String], features: &[String]) -> Result<Vec<Vec<us
 /// Trains a model and writes it.
 pub fn run(args: Args) -> Result<(), CliError> {
     let mut set = DemoSet::from_path(&args.file)?;
-    let missing = set.demos.iter().filter(|d| d.switch_times.is_none()).count();
-    if missing > 0 {
-        if missing != set.demos.len() {
-            return Err(CliError::msg(
-                "some demos have switch_times and some do not: segment all or none",
-            ));
-        }
-        let signals: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
-        let settings = SegmentSettings {
-            count: args.segments.map_or(SegmentCount::Auto, SegmentCount::Fixed),
-            ..SegmentSettings::default()
-        };
-        let seg = segment_set(&signals, &settings)?;
-        eprintln!("segmented into {} modes", seg.num_segments);
-        for (d, s) in set.demos.iter_mut().zip(seg.switch_times) {
-            d.switch_times = Some(s);
-        }
-    }
     let fixed = if args.fixed_continuity {
         vec![modeplan::learn::continuity(&set.features)]
     } else {
@@ -123,6 +105,27 @@ pub fn run(args: Args) -> Result<(), CliError> {
         },
         ..TrainSettings::default()
     };
+    // Options are checked before segmentation reports anything: bad input
+    // gets one line.
+    settings.validate_for(set.features.len()).map_err(CliError::msg)?;
+    let missing = set.demos.iter().filter(|d| d.switch_times.is_none()).count();
+    if missing > 0 {
+        if missing != set.demos.len() {
+            return Err(CliError::msg(
+                "some demos have switch_times and some do not: segment all or none",
+            ));
+        }
+        let signals: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
+        let settings = SegmentSettings {
+            count: args.segments.map_or(SegmentCount::Auto, SegmentCount::Fixed),
+            ..SegmentSettings::default()
+        };
+        let seg = segment_set(&signals, &settings)?;
+        eprintln!("segmented into {} modes", seg.num_segments);
+        for (d, s) in set.demos.iter_mut().zip(seg.switch_times) {
+            d.switch_times = Some(s);
+        }
+    }
     let out = learn::train(&set, &settings).map_err(CliError::msg)?;
     write_output(&args.output, &out.model.to_json())?;
     let counts: Vec<usize> = out.model.modes.iter().map(|m| m.w.len()).collect();
