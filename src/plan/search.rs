@@ -75,10 +75,9 @@ pub fn plan(
             (vec![sequence.len()], Some(sequence.clone()))
         }
         Search::Bfs { max_depth } => {
+            // Both depths were checked to be at least 1 (`PlanSettings::validate`,
+            // `PlanningProblem::validate`).
             let d = settings.max_depth.unwrap_or(*max_depth);
-            if d == 0 {
-                return Err(PlanError::Invalid("max_depth must be at least 1".into()));
-            }
             // A segment needs at least one step pair: deeper is never searched.
             let d = d.min(problem.horizon - 1);
             let (m, mut count) = (ctx.prep.modes.len(), ctx.prep.modes.len());

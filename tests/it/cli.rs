@@ -13,7 +13,7 @@
 //! line only.
 #![cfg(feature = "sim")]
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use modeplan::experiments;
 use modeplan::learn::ModeModel;
@@ -29,11 +29,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_modeplan"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
+    crate::common::modeplan(Some(dir), &[], args)
 }
 
 /// Runs a command that must succeed; its standard output.

@@ -1,7 +1,7 @@
 //! `modeplan segment` end to end: a good file, and bad files rejected with
 //! a one-line reason and exit code 2.
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use modeplan::segment::synth::{piecewise_linear, SynthSpec};
 use modeplan::task::{CostSpec, Demo, DemoSet, DEMOS_FORMAT};
@@ -15,10 +15,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn modeplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_modeplan"))
-        .args(args)
-        .output()
-        .unwrap()
+    crate::common::modeplan(None, &[], args)
 }
 
 /// Three demos of 4 features with 3 segments each, 1% noise.

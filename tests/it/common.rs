@@ -20,3 +20,21 @@ pub fn point_mass() -> ModeModel {
         }),
     )
 }
+
+/// Runs the `modeplan` binary with `args` (in `dir` when given, with the
+/// environment variables `env` set) and returns its output.
+pub fn modeplan(
+    dir: Option<&std::path::Path>,
+    env: &[(&str, String)],
+    args: &[&str],
+) -> std::process::Output {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_modeplan"));
+    cmd.args(args);
+    if let Some(dir) = dir {
+        cmd.current_dir(dir);
+    }
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().expect("the binary runs")
+}

@@ -7,7 +7,6 @@
 #![cfg(feature = "sim")]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use serde_json::Value;
 
@@ -20,12 +19,7 @@ const PROBLEM: &str = r#"{"format": "modeplan.problem/1", "horizon": 20,
  "search": {"max_depth": 2}}"#;
 
 fn modeplan(threads: usize, dir: &Path, args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_modeplan"))
-        .args(args)
-        .current_dir(dir)
-        .env("RAYON_NUM_THREADS", threads.to_string())
-        .output()
-        .expect("the binary runs");
+    let out = crate::common::modeplan(Some(dir), &[("RAYON_NUM_THREADS", threads.to_string())], args);
     assert!(
         out.status.success(),
         "modeplan {args:?} failed: {}",

@@ -1,6 +1,5 @@
 //! The experiments end to end on a few trials, and the commands' bad-input paths.
 #![cfg(feature = "sim")]
-use std::process::Command;
 
 use modeplan::envs::Task;
 use modeplan::experiments;
@@ -78,10 +77,7 @@ fn bootstrap_interval_has_the_binomial_width_and_follows_its_seed() {
 }
 
 fn modeplan(args: &[&str]) -> (i32, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_modeplan"))
-        .args(args)
-        .output()
-        .unwrap();
+    let o = crate::common::modeplan(None, &[], args);
     (
         o.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&o.stdout).into(),
