@@ -3,9 +3,12 @@
 //! move, push, move, carry) plus the pick-only and push-only experts that
 //! show the stacking task needs both.
 //!
-//! The training experts move in **one straight line at constant velocity
-//! per mode** (the same gripper displacement at every step of a mode,
-//! first and last included), as the learned modes assume:
+//! The idealised training experts move in **one straight line at constant
+//! velocity per mode** (the same gripper displacement at every step of a
+//! mode, first and last included). The realistic ones (the default
+//! [`ExpertStyle`]) follow the same lines with smooth time laws, durations
+//! varied per demonstration, and the lagging controller (its displacement
+//! per step saturated at the world's [`MAX_SPEED`]). Nominal phases:
 //!
 //! - pick (2 modes): 8 steps from the start straight onto the top of the
 //!   block, the grasp switched on with the last of them (the weld is made
@@ -17,9 +20,15 @@
 //!   the first of them).
 //!
 //! The stacking experts (test task only) go through extra waypoints.
-use super::block2d::{Block2dKind, Block2dScene, Block2dWorld, BLOCK, GRIPPER, OVERHANG};
+use rand_chacha::ChaCha8Rng;
+
+use super::block2d::{Block2dKind, Block2dScene, Block2dWorld, BLOCK, GRIPPER, MAX_SPEED, OVERHANG};
 use super::common::{waypoint_path, World};
-use super::{EnvError, Rollout};
+use super::style::TRACKING_GAIN;
+use super::{EnvError, ExpertStyle, Rollout};
+
+/// Shortest phase of a realistic training demonstration (steps).
+const MIN_PHASE: usize = 3;
 
 /// Height of the gripper's bottom when sliding along the floor (m).
 const FLOOR_GAP: f64 = 0.01;
@@ -32,6 +41,9 @@ struct Runner {
     obs: Vec<Vec<f64>>,
     switch_times: Vec<usize>,
     grasp: f64,
+    /// Where the realistic expert's reference ended (its tracked gripper
+    /// trails it).
+    reference: [f64; 2],
 }
 
 impl Runner {
@@ -43,6 +55,38 @@ impl Runner {
             obs,
             switch_times: vec![],
             grasp: 0.0,
+            reference: scene.gripper,
+        }
+    }
+
+    /// A realistic phase: a smooth leg from the last reference point to
+    /// `to` in `steps` steps, tracked by the lagging controller.
+    fn tracked(&mut self, to: [f64; 2], steps: usize, grasp_at_end: f64) -> Result<(), EnvError> {
+        let path = waypoint_path(&[self.reference.to_vec(), to.to_vec()], steps, true);
+        for (s, r) in path.iter().skip(1).enumerate() {
+            let g = self.grip();
+            let d = [0, 1].map(|i| (TRACKING_GAIN * (r[i] - g[i])).clamp(-MAX_SPEED, MAX_SPEED));
+            let grasp = if s + 1 == steps { grasp_at_end } else { self.grasp };
+            self.world.step(&[d[0], d[1], grasp])?;
+            self.obs.push(self.world.observe());
+        }
+        self.reference = to;
+        self.grasp = grasp_at_end;
+        Ok(())
+    }
+
+    /// One training phase in the expert's style.
+    fn phase(
+        &mut self,
+        style: &ExpertStyle,
+        to: [f64; 2],
+        steps: usize,
+        grasp_at_end: f64,
+    ) -> Result<(), EnvError> {
+        if style.realistic {
+            self.tracked(to, steps, grasp_at_end)
+        } else {
+            self.line(to, steps, grasp_at_end)
         }
     }
 
@@ -98,33 +142,51 @@ fn push_x(block_x: f64) -> f64 {
     block_x - 0.5 * BLOCK - GRIPPER[0] - PUSH_GAP
 }
 
-/// The expert of a scene's task (`Stack`: push then pick).
+/// The idealised expert of a scene's task (`Stack`: push then pick).
 pub fn expert(scene: &Block2dScene, kind: Block2dKind) -> Result<Rollout, EnvError> {
+    expert_with(scene, kind, &ExpertStyle::ideal(), &mut super::common::rng(0, 0))
+}
+
+/// The expert of a scene's task in a style ([`ExpertStyle`]; the stacking
+/// expert, a test-task demonstration, is the same in every style).
+pub fn expert_with(
+    scene: &Block2dScene,
+    kind: Block2dKind,
+    style: &ExpertStyle,
+    rng: &mut ChaCha8Rng,
+) -> Result<Rollout, EnvError> {
     scene.check()?;
     match kind {
-        Block2dKind::Pick => pick(scene),
-        Block2dKind::Push => push(scene),
+        Block2dKind::Pick => pick(scene, style, rng),
+        Block2dKind::Push => push(scene, style, rng),
         Block2dKind::Stack => push_then_pick(scene),
     }
 }
 
-fn pick(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+fn pick(scene: &Block2dScene, style: &ExpertStyle, rng: &mut ChaCha8Rng) -> Result<Rollout, EnvError> {
     let mut r = Runner::new(scene);
     let b = r.world.block(0);
     let g = scene.goal.unwrap_or(b);
-    r.line([b[0], BLOCK], 8, 1.0)?;
+    let d = style.durations(&[8, 12], MIN_PHASE, rng);
+    r.phase(style, [b[0], BLOCK], d[0], 1.0)?;
     r.mark();
-    r.line([g[0], g[1] + BLOCK], 12, 1.0)?;
+    r.phase(style, [g[0], g[1] + BLOCK], d[1], 1.0)?;
     Ok(r.finish())
 }
 
-fn push(scene: &Block2dScene) -> Result<Rollout, EnvError> {
+fn push(scene: &Block2dScene, style: &ExpertStyle, rng: &mut ChaCha8Rng) -> Result<Rollout, EnvError> {
     let mut r = Runner::new(scene);
     let b = r.world.block(0);
     let g = scene.goal.unwrap_or(b);
-    r.line([push_x(b[0]), FLOOR_GAP], 9, 0.0)?;
+    let d = style.durations(&[9, 11], MIN_PHASE, rng);
+    r.phase(style, [push_x(b[0]), FLOOR_GAP], d[0], 0.0)?;
     r.mark();
-    r.line([g[0] - (b[0] - push_x(b[0])) + PUSH_GAP, FLOOR_GAP], 11, 0.0)?;
+    r.phase(
+        style,
+        [g[0] - (b[0] - push_x(b[0])) + PUSH_GAP, FLOOR_GAP],
+        d[1],
+        0.0,
+    )?;
     Ok(r.finish())
 }
 

@@ -31,11 +31,13 @@ pub mod pick;
 pub mod pick_expert;
 pub mod reach;
 mod render;
+pub mod style;
 mod trial;
 
 pub use common::World;
 pub use error::EnvError;
 pub use render::render_png;
+pub use style::ExpertStyle;
 pub use trial::{Outcome, Scene, Task, Trial};
 
 use crate::task::{CostSpec, Demo, DemoSet, DEMOS_FORMAT};
@@ -91,6 +93,9 @@ pub fn cost(task: Task) -> CostSpec {
     }
 }
 
+/// Offset of the random streams of the experts' style from the scenes' streams.
+const STYLE_STREAM: u64 = 1 << 40;
+
 fn scene(task: Task, seed: u64, stream: u64) -> Result<Scene, EnvError> {
     Ok(match task {
         Task::Reach => Scene::Reach(ReachScene::sample(seed, stream, 1)?),
@@ -124,16 +129,27 @@ pub fn sample_trial(task: Task, seed: u64) -> Result<Trial, EnvError> {
     trial_from(task, seed, 0)
 }
 
-/// Run the task's scripted expert on a trial in the simulator (for
-/// `block2d-stack`, the combined push-then-pick expert).
+/// Run the task's idealised scripted expert on a trial in the simulator
+/// (for `block2d-stack`, the combined push-then-pick expert).
 pub fn expert_rollout(trial: &Trial) -> Result<Rollout, EnvError> {
+    expert_rollout_with(trial, &ExpertStyle::ideal(), &mut common::rng(0, 0))
+}
+
+/// Run the task's scripted expert in a style ([`ExpertStyle`]; its random
+/// phase durations are drawn from `rng`). The observation noise is not
+/// added here (see [`ExpertStyle::observe`]).
+pub fn expert_rollout_with(
+    trial: &Trial,
+    style: &ExpertStyle,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Result<Rollout, EnvError> {
     match &trial.scene {
         Scene::Reach(s) => Ok(Rollout {
-            states: s.expert(),
+            states: s.expert_with(style, rng),
             switch_times: vec![],
         }),
-        Scene::Pick(s) => pick_expert::expert(s),
-        Scene::Block2d(s) => block2d_expert::expert(s, s.kind),
+        Scene::Pick(s) => pick_expert::expert_with(s, style, rng),
+        Scene::Block2d(s) => block2d_expert::expert_with(s, s.kind, style, rng),
     }
 }
 
@@ -155,8 +171,16 @@ pub fn execute(trial: &Trial, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
 /// constraints, cost, dt and the expert's true switch times
 /// (`expert_switch_times`; `switch_times` is left to segmentation). A scene
 /// where the expert fails is redrawn (deterministically). Same seed,
-/// identical output.
+/// identical output. The experts are realistic ([`ExpertStyle::default`]).
 pub fn make_demos(task: &str, n: usize, seed: u64) -> Result<DemoSet, EnvError> {
+    make_demos_with(task, n, seed, &ExpertStyle::default())
+}
+
+/// [`make_demos`] in a given style (e.g. [`ExpertStyle::ideal`]). The
+/// expert's success is judged on the noiseless rollout; the noise is added
+/// to what is recorded.
+pub fn make_demos_with(task: &str, n: usize, seed: u64, style: &ExpertStyle) -> Result<DemoSet, EnvError> {
+    style.validate()?;
     let task = Task::parse(task)?;
     if !task.is_training() {
         return Err(EnvError::Unsupported {
@@ -169,9 +193,12 @@ pub fn make_demos(task: &str, n: usize, seed: u64) -> Result<DemoSet, EnvError> 
     for i in 0..n as u64 {
         let mut found = None;
         for attempt in 0..ATTEMPTS {
-            let trial = trial_from(task, seed, 1 + i * ATTEMPTS + attempt)?;
-            let roll = expert_rollout(&trial)?;
+            let stream = 1 + i * ATTEMPTS + attempt;
+            let trial = trial_from(task, seed, stream)?;
+            let mut rng = common::rng(seed, stream + STYLE_STREAM);
+            let mut roll = expert_rollout_with(&trial, style, &mut rng)?;
             if execute(&trial, &roll.states)?.success {
+                style.observe(&mut roll.states, &feature_names(task), &mut rng);
                 found = Some((trial, roll));
                 break;
             }

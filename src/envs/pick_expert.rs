@@ -2,12 +2,14 @@
 //! move to the grasping position, close the fingers, move to the goal, open
 //! the fingers, move back to the start.
 //!
-//! On `pick` every phase is **one straight line at constant velocity**
-//! (the same displacement of the gripper and the same change of the
-//! opening at every step of the phase, first and last included), as the
-//! learned modes assume:
+//! The idealised expert ([`expert`]) moves every phase of `pick` in **one
+//! straight line at constant velocity** (the same displacement of the
+//! gripper and the same change of the opening at every step of the phase)
+//! with the nominal durations below. The realistic one ([`expert_with`] and
+//! the default [`ExpertStyle`]) follows the same waypoints with smooth
+//! time laws, durations varied per demonstration and a lagging controller.
 //!
-//! | phase | steps | gripper | opening |
+//! | phase | nominal steps | gripper | opening |
 //! |---|---|---|---|
 //! | approach | 14 | start → block centre | open ([`MAX_OPENING`]) |
 //! | close | 4 | still | → block width |
@@ -25,18 +27,35 @@
 //! On `pick-obstacle` (a test task; this expert only shows that it is
 //! solvable) the carry and the return go over the obstacle through extra
 //! waypoints, and the block is released just above the mat.
+use rand_chacha::ChaCha8Rng;
+
 use super::common::{waypoint_path, World};
 use super::pick::{PickScene, PickWorld, BLOCK_HALF, MAX_OPENING, OBSTACLE_HALF};
-use super::{EnvError, Rollout};
+use super::{EnvError, ExpertStyle, Rollout};
 
 /// Steps of the five phases (sum `HORIZON - 1`).
 pub const PHASES: [usize; 5] = [14, 4, 16, 4, 11];
 /// Opening the expert closes to (the block width).
 const CLOSED: f64 = 2.0 * BLOCK_HALF;
 
-/// Run the expert on a scene; the switch times are the first steps of
-/// phases 2..5 (step `t` moves the world from row `t` to row `t + 1`).
+/// Shortest phase of a realistic demonstration (steps).
+const MIN_PHASE: usize = 3;
+
+/// Run the idealised expert on a scene; the switch times are the first
+/// steps of phases 2..5 (step `t` moves the world from row `t` to row `t + 1`).
 pub fn expert(scene: &PickScene) -> Result<Rollout, EnvError> {
+    expert_with(scene, &ExpertStyle::ideal(), &mut super::common::rng(0, 0))
+}
+
+/// Run the expert in a style ([`ExpertStyle`]): realistic phases have
+/// smooth time laws and durations drawn from `rng`, and the gripper and
+/// fingers follow the reference through the lagging controller. The switch
+/// times are where the reference's phases start.
+pub fn expert_with(
+    scene: &PickScene,
+    style: &ExpertStyle,
+    rng: &mut ChaCha8Rng,
+) -> Result<Rollout, EnvError> {
     scene.check()?;
     let v = |p: [f64; 3], w: f64| vec![p[0], p[1], p[2], w];
     let (s, b, m) = (scene.start, scene.block, scene.mat);
@@ -73,19 +92,20 @@ pub fn expert(scene: &PickScene) -> Result<Rollout, EnvError> {
             ]
         }
     };
+    let durations = style.durations(&PHASES, MIN_PHASE, rng);
+    let mut reference = vec![legs[0][0].clone()];
+    let mut switch_times = Vec::new();
+    for (phase, (leg, &n)) in legs.iter().zip(&durations).enumerate() {
+        if phase > 0 {
+            switch_times.push(reference.len() - 1);
+        }
+        reference.extend(waypoint_path(leg, n, style.eased()).into_iter().skip(1));
+    }
     let mut world = PickWorld::new(scene);
     let mut states = vec![world.observe()];
-    let mut switch_times = Vec::new();
-    let mut t = 0;
-    for (phase, (leg, &n)) in legs.iter().zip(&PHASES).enumerate() {
-        if phase > 0 {
-            switch_times.push(t);
-        }
-        for c in waypoint_path(leg, n, false).iter().skip(1) {
-            world.step(c)?;
-            states.push(world.observe());
-            t += 1;
-        }
+    for c in style.track(&reference).iter().skip(1) {
+        world.step(c)?;
+        states.push(world.observe());
     }
     Ok(Rollout { states, switch_times })
 }

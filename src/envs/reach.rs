@@ -25,9 +25,10 @@
 use crate::task::Goal;
 use crate::task::{PlanningProblem, Search, PROBLEM_FORMAT};
 use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 
-use super::common::{check_control, check_rows, dist, forward_rows, rng, World};
-use super::{EnvError, Outcome};
+use super::common::{check_control, check_rows, dist, forward_rows, rng, waypoint_path, World};
+use super::{EnvError, ExpertStyle, Outcome};
 
 /// Nominal start of the gripper (m).
 pub const START: [f64; 3] = [1.342, 0.749, 0.535];
@@ -145,6 +146,44 @@ impl ReachScene {
                 (Some(g), Some(&due)) => w.deadbeat(g, due - t),
                 _ => w.deadbeat(&w.pos.clone(), 1),
             };
+            // Deadbeat commands are clipped to range, so stepping cannot fail.
+            let _ = w.step(&a);
+            obs.push(w.observe());
+        }
+        forward_rows(&obs, &PAIRS)
+    }
+
+    /// The expert in a style ([`ExpertStyle`]). Realistic: for each goal, a
+    /// smooth reference from the previous goal (or the start) to it, its
+    /// travel time (nominally 80 % of the interval, then holding at the
+    /// goal) drawn from `rng`, tracked by the lagging controller and each
+    /// tracked point reached by the command that makes it the next
+    /// position. Idealised: [`ReachScene::expert`].
+    pub fn expert_with(&self, style: &ExpertStyle, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+        if !style.realistic {
+            return self.expert();
+        }
+        let mut reference = vec![self.start.to_vec()];
+        let mut from = self.start.to_vec();
+        let mut t0 = 0;
+        for (g, &due) in self.goals.iter().zip(&self.goal_times) {
+            let interval = due.saturating_sub(t0);
+            let travel = (interval * 4).div_ceil(5);
+            let d = style.durations(&[travel, interval - travel], 1, rng);
+            reference.extend(
+                waypoint_path(&[from.clone(), g.to_vec()], d[0], true)
+                    .into_iter()
+                    .skip(1),
+            );
+            reference.extend(std::iter::repeat_n(g.to_vec(), d[1]));
+            from = g.to_vec();
+            t0 = due;
+        }
+        reference.resize(self.horizon, from);
+        let mut w = ReachWorld::at(self.start);
+        let mut obs = vec![w.observe()];
+        for c in style.track(&reference).iter().skip(1) {
+            let a = w.deadbeat(&[c[0], c[1], c[2]], 1);
             // Deadbeat commands are clipped to range, so stepping cannot fail.
             let _ = w.step(&a);
             obs.push(w.observe());

@@ -104,8 +104,12 @@ pub use crate::learn::continuity;
 
 /// Demonstrations of a training task, segmented (`segments`: `Some(1)` for
 /// one mode, `Some(K)` fixed, `None` automatic).
+///
+/// The experts are the idealised ones ([`envs::ExpertStyle::ideal`]): the
+/// learner does not yet generalise from the realistic demonstrations that
+/// `modeplan demos` writes by default (measured in docs/RESULTS.md).
 pub fn demos(task: &str, n: usize, seed: u64, segments: Option<usize>) -> Result<DemoSet, ExperimentError> {
-    let mut set = envs::make_demos(task, n, seed)?;
+    let mut set = envs::make_demos_with(task, n, seed, &envs::ExpertStyle::ideal())?;
     match segments {
         Some(1) => set
             .demos

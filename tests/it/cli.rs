@@ -129,6 +129,55 @@ fn demos_writes_seeded_demonstrations_and_rejects_unknown_tasks() {
         set == modeplan::envs::make_demos("reach", 2, 3).unwrap(),
         "the file is not the expert's demonstrations with seed 3"
     );
+    // `--ideal` and `--noise`: the idealised experts, and the realistic
+    // ones with another noise level (0: the same motion, noiseless).
+    let ideal = DemoSet::from_json(&ok(
+        &dir,
+        &[
+            "demos", "--task", "reach", "--n", "2", "--seed", "3", "--ideal", "-o", "-",
+        ],
+    ))
+    .unwrap();
+    let style = modeplan::envs::ExpertStyle::ideal();
+    assert!(ideal == modeplan::envs::make_demos_with("reach", 2, 3, &style).unwrap());
+    assert!(ideal != set, "--ideal gave the realistic demonstrations");
+    let quiet = DemoSet::from_json(&ok(
+        &dir,
+        &[
+            "demos", "--task", "reach", "--n", "2", "--seed", "3", "--noise", "0", "-o", "-",
+        ],
+    ))
+    .unwrap();
+    let noise = |a: &DemoSet, b: &DemoSet| -> f64 {
+        let (a, b) = (&a.demos[0].states, &b.demos[0].states);
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x[0] - y[0]).abs())
+            .fold(0.0, f64::max)
+    };
+    // The default noise is 1 mm: the largest of 20 draws is above 0.5 mm
+    // and below 5 mm.
+    assert!(
+        noise(&quiet, &set) > 5e-4 && noise(&quiet, &set) < 5e-3,
+        "{}",
+        noise(&quiet, &set)
+    );
+    assert!(
+        noise(&quiet, &ideal) > 1e-3,
+        "the noiseless realistic expert is the ideal one"
+    );
+    usage_error(
+        &dir,
+        &[
+            "demos", "--task", "reach", "--ideal", "--noise", "0.01", "-o", "x.json",
+        ],
+        "cannot be used with",
+    );
+    rejected(
+        &dir,
+        &["demos", "--task", "reach", "--noise", "-1", "-o", "x.json"],
+        "noise must be finite and >= 0",
+    );
     // `-o -`: the same file on standard output.
     let out = ok(
         &dir,
@@ -349,6 +398,7 @@ fn train_options_reach_the_learner() {
             "4",
             "--seed",
             "0",
+            "--ideal",
             "-o",
             "b2.json",
         ],
@@ -371,7 +421,8 @@ fn train_options_reach_the_learner() {
     );
     assert!(f.iter().zip(&n).all(|(a, b)| a + 5 <= *b), "{f:?} vs {n:?}");
     // The Pick experiment's options on the command line give the model
-    // `reproduce` trains with `experiments::pick_train_settings`.
+    // `reproduce` trains with `experiments::pick_train_settings` (on the
+    // idealised demonstrations `reproduce` uses).
     ok(
         &dir,
         &[
@@ -382,6 +433,7 @@ fn train_options_reach_the_learner() {
             "5",
             "--seed",
             "0",
+            "--ideal",
             "-o",
             "pick.json",
         ],

@@ -1,12 +1,14 @@
-//! Automatic segmentation of the built-in experts' demonstrations: the
-//! number of segments is the expert's number of modes and every switch time
-//! is the expert's own, within one step.
+//! Automatic segmentation of the built-in idealised experts'
+//! demonstrations: the number of segments is the expert's number of modes
+//! and every switch time is the expert's own, within one step. (On the
+//! realistic demonstrations, whose speed ramps break piecewise-linear fits,
+//! it does not hold yet: see docs/RESULTS.md.)
 #![cfg(feature = "sim")]
-use modeplan::envs::make_demos;
+use modeplan::envs::{make_demos_with, ExpertStyle};
 use modeplan::segment::{segment_set, SegmentSettings};
 
 fn check(task: &str, modes: usize, seed: u64) {
-    let set = make_demos(task, 5, seed).unwrap();
+    let set = make_demos_with(task, 5, seed, &ExpertStyle::ideal()).unwrap();
     let states: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
     let found = segment_set(&states, &SegmentSettings::default()).unwrap();
     let truth: Vec<Vec<usize>> = set
