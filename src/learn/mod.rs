@@ -9,12 +9,14 @@ pub mod init;
 pub mod model;
 pub mod qp;
 mod reconstruct;
+mod select;
 mod settings;
 mod train;
 
 pub use init::NullRule;
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 pub use reconstruct::{reconstruct, reconstruct_with};
+pub use select::{Selection, SelectionReport, MIN_GAIN};
 pub use settings::{Init, TrainOutcome, TrainSettings};
 pub use train::train;
 

@@ -1,6 +1,7 @@
 //! Training settings and outcomes.
 use super::init::NullRule;
 use super::model::{ModeConstraints, ModeModel};
+use super::select::{Selection, SelectionReport};
 use super::LearnError;
 use crate::traj::CONSTRAINT_WEIGHT;
 
@@ -62,6 +63,17 @@ pub struct TrainSettings {
     /// pair of the mode obeys, that one included); see
     /// `ModeConstraints::boundary`. Off: one `W` from all pairs.
     pub boundary_rows: bool,
+    /// Add, to [`Self::invariances`], one group per axis of the position
+    /// features ([`crate::task::features::axis_groups`]): a learned relation
+    /// may not change when the whole scene shifts along an axis. It keeps
+    /// relations between objects and between steps, and drops those that
+    /// tie a demonstration to where it happened. Default: off (the
+    /// shipped models are trained without it).
+    pub translation_invariance: bool,
+    /// How each mode's number of rows is chosen (default: read off the
+    /// spectrum; see [`Selection`]). Used with the data-driven start
+    /// and no fixed `constraints_per_mode`.
+    pub selection: Selection,
     /// Smallest feature scale, as a fraction of the largest (0: none). A
     /// feature that the data holds at a constant up to simulator noise (a
     /// block resting on the floor at `0 +- 1e-7`) has an RMS scale of that
@@ -90,6 +102,8 @@ impl Default for TrainSettings {
             null_rule: NullRule::Relative,
             boundary_rows: true,
             scale_floor: 0.0,
+            selection: Selection::Spectrum,
+            translation_invariance: false,
         }
     }
 }
@@ -139,4 +153,6 @@ pub struct TrainOutcome {
     pub model: ModeModel,
     /// Loss per epoch (`loss_curve[0]` is the initial model's).
     pub loss_curve: Vec<f64>,
+    /// What the held-out row selection measured (when it ran).
+    pub selection: Option<SelectionReport>,
 }

@@ -5,6 +5,7 @@ use rayon::prelude::*;
 use super::init::{choose_count, random_rows, spectrum};
 use super::model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 use super::qp::solve_equality;
+use super::select::{candidates, select_counts, Selection};
 use super::settings::{Init, TrainOutcome, TrainSettings};
 use super::LearnError;
 use crate::task::{Demo, DemoSet};
@@ -34,7 +35,7 @@ pub(crate) fn feature_scales(demos: &[Demo], k: usize) -> Vec<f64> {
         .collect()
 }
 
-fn unscale(w_s: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
+pub(super) fn unscale(w_s: &[Vec<f64>], scales: &[f64]) -> Vec<Vec<f64>> {
     let k = scales.len();
     w_s.iter()
         .map(|r| r.iter().enumerate().map(|(j, v)| v / scales[j % k]).collect())
@@ -60,11 +61,13 @@ fn normalise(w: &mut [Vec<f64>]) {
 /// A loss and its gradient per mode (rows of `W`).
 type LossGrad = (f64, Vec<Vec<Vec<f64>>>);
 
-struct Problem<'a> {
-    demos: &'a [Demo],
-    segs: Vec<Vec<Segment>>,
+/// The training problem: the demonstrations, their segments and what every
+/// trajectory QP of them shares.
+pub(super) struct Problem<'a> {
+    pub(super) demos: &'a [Demo],
+    pub(super) segs: Vec<Vec<Segment>>,
     set: &'a DemoSet,
-    scales: Vec<f64>,
+    pub(super) scales: Vec<f64>,
     fixed: Vec<Vec<Vec<f64>>>,
     reg: f64,
     weight: Option<f64>,
@@ -74,7 +77,12 @@ struct Problem<'a> {
 
 impl Problem<'_> {
     /// Loss of one demo and, if asked, its gradient w.r.t. each mode's (unscaled) W.
-    fn demo_loss(&self, d: usize, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<LossGrad, LearnError> {
+    pub(super) fn demo_loss(
+        &self,
+        d: usize,
+        modes: &[Vec<Vec<f64>>],
+        grad: bool,
+    ) -> Result<LossGrad, LearnError> {
         let demo = &self.demos[d];
         let k = self.scales.len();
         let layout = Layout::new(demo.states.len(), k);
@@ -230,7 +238,15 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     // Invariances: shifting a group of features together (a gripper and a
     // block along x) must not change any learned relation, so the shift
     // directions are kept out of the candidates, as the fixed rows are.
-    for (g, group) in settings.invariances.iter().enumerate() {
+    let mut invariances = settings.invariances.clone();
+    if settings.translation_invariance {
+        for g in crate::task::features::axis_groups(&set.features) {
+            if !invariances.contains(&g) {
+                invariances.push(g);
+            }
+        }
+    }
+    for (g, group) in invariances.iter().enumerate() {
         if group.is_empty() || group.iter().any(|&i| i >= k) {
             return Err(LearnError::Invalid(format!(
                 "invariances[{g}]: needs at least one feature index, each below k = {k}"
@@ -245,12 +261,15 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         fixed_scaled.push(d);
     }
     // Initial constraints per mode, in scaled space.
+    let held_out = settings.selection == Selection::HeldOut
+        && settings.constraints_per_mode.is_none()
+        && settings.init == Init::DataDriven;
     let mut w_s: Vec<Vec<Vec<f64>>> = Vec::with_capacity(m);
     let mut boundary: Vec<Option<Vec<Vec<f64>>>> = Vec::with_capacity(m);
     let mut spectra = Vec::with_capacity(m);
     #[allow(clippy::needless_range_loop)]
     for j in 0..m {
-        let with_boundary = settings.boundary_rows && j + 1 < m;
+        let with_boundary = settings.boundary_rows && j + 1 < m && !held_out;
         let mut pairs = Vec::new();
         let mut last_pairs = Vec::new();
         for (d, demo) in set.demos.iter().enumerate() {
@@ -274,7 +293,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         } else {
             None
         });
-        if pairs.len() < 2 * k {
+        if pairs.len() < 2 * k && !held_out {
             return Err(LearnError::Invalid(format!(
                 "mode {j} has {} step pairs over all demonstrations, fewer than 2k = {}: its constraints \
                  cannot be identified (use fewer segments or more demonstrations)",
@@ -307,11 +326,21 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     };
     let unscaled =
         |w_s: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> { w_s.iter().map(|w| unscale(w, &scales)).collect() };
-    // With the counts read off the spectra, the model must at least
-    // reproduce its own demonstrations: while a training QP is infeasible,
-    // drop the least certain row (largest singular value) of the mode with
-    // the most rows.
-    if settings.constraints_per_mode.is_none() && settings.init == Init::DataDriven {
+    let mut selection = None;
+    if held_out {
+        let report = select_counts(&prob, m, &fixed_scaled)?;
+        let all = candidates(&prob, m, &fixed_scaled, |_| true);
+        w_s = all
+            .into_iter()
+            .zip(&report.counts)
+            .map(|(c, &n)| c.into_iter().take(n).collect())
+            .collect();
+        selection = Some(report);
+    } else if settings.constraints_per_mode.is_none() && settings.init == Init::DataDriven {
+        // With the counts read off the spectra, the model must at least
+        // reproduce its own demonstrations: while a training QP is
+        // infeasible, drop the least certain row (largest singular value)
+        // of the mode with the most rows.
         while let Err(LearnError::Infeasible { .. }) = prob.total(&unscaled(&w_s), false) {
             let Some(j) = (0..m)
                 .filter(|&j| w_s[j].len() > 1)
@@ -324,6 +353,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     }
 
     if settings.plan_compatible
+        && !held_out
         && settings.constraints_per_mode.is_none()
         && settings.init == Init::DataDriven
     {
@@ -436,6 +466,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     Ok(TrainOutcome {
         model,
         loss_curve: curve,
+        selection,
     })
 }
 

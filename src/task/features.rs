@@ -36,6 +36,34 @@ pub fn constant_feature(features: &[String]) -> Option<usize> {
     features.iter().position(|f| f == CONSTANT_FEATURE)
 }
 
+/// The position features grouped by axis: every `<obj>_<axis>` that is not
+/// a velocity (by [`position_velocity_pairs`]) nor the constant, grouped by
+/// `<axis>`, groups in order of their first feature. Shifting every feature
+/// of one group by the same amount moves the whole scene along that axis.
+pub fn axis_groups(features: &[String]) -> Vec<Vec<usize>> {
+    let velocities: Vec<usize> = position_velocity_pairs(features)
+        .iter()
+        .map(|&(_, v)| v)
+        .collect();
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, name) in features.iter().enumerate() {
+        if velocities.contains(&i) || name == CONSTANT_FEATURE {
+            continue;
+        }
+        let Some((obj, axis)) = name.rsplit_once('_') else {
+            continue;
+        };
+        if obj.is_empty() || axis.is_empty() {
+            continue;
+        }
+        match groups.iter_mut().find(|(a, _)| a == axis) {
+            Some((_, g)) => g.push(i),
+            None => groups.push((axis.to_string(), vec![i])),
+        }
+    }
+    groups.into_iter().map(|(_, g)| g).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -49,5 +77,16 @@ mod tests {
         assert_eq!(position_velocity_pairs(&names), vec![(0, 1), (3, 2)]);
         assert_eq!(constant_feature(&names), Some(4));
         assert_eq!(constant_feature(&names[..4]), None);
+    }
+
+    #[test]
+    fn axis_groups_collect_positions_by_axis() {
+        let names: Vec<String> = [
+            "grip_x", "grip_y", "grip_vx", "block_x", "block_vx", "block_y", "opening", "one",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(axis_groups(&names), vec![vec![0, 3], vec![1, 5]]);
     }
 }

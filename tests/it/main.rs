@@ -23,6 +23,7 @@ mod learn_reach;
 mod lp;
 mod no_convex_backend;
 mod planner;
+mod realistic;
 mod segment;
 mod segment_experts;
 mod sqp;

@@ -40,6 +40,13 @@ pub struct Args {
     /// How the number of constraints is read off each mode's spectrum.
     #[arg(long, value_enum, default_value_t = NullRuleArg::Relative)]
     null_rule: NullRuleArg,
+    /// How each mode's number of constraints is chosen.
+    #[arg(long, value_enum, default_value_t = SelectionArg::Spectrum)]
+    selection: SelectionArg,
+    /// Add one invariance group per axis of the position features
+    /// (`grip_x,block_x`, `grip_y,block_y`, ...).
+    #[arg(long)]
+    translation_invariance: bool,
     /// The planner's segment lengths the model is made compatible with.
     #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
     segment_lengths: SegmentLengthsArg,
@@ -55,6 +62,15 @@ pub enum NullRuleArg {
     Relative,
     /// Up to the spectrum's last clear gap below 1e-3 of the largest.
     Gap,
+}
+
+/// `--selection`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SelectionArg {
+    /// Read off each mode's spectrum by `--null-rule`.
+    Spectrum,
+    /// Coordinate descent on the leave-one-demonstration-out reconstruction loss.
+    HeldOut,
 }
 
 /// Feature indices of each `--invariant` group.
@@ -99,6 +115,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
         progress: true,
         segment_lengths: args.segment_lengths.into(),
         invariances: invariant_groups(&args.invariants, &set.features)?,
+        selection: match args.selection {
+            SelectionArg::Spectrum => learn::Selection::Spectrum,
+            SelectionArg::HeldOut => learn::Selection::HeldOut,
+        },
+        translation_invariance: args.translation_invariance,
         null_rule: match args.null_rule {
             NullRuleArg::Relative => learn::NullRule::Relative,
             NullRuleArg::Gap => learn::NullRule::Gap,
@@ -129,6 +150,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let out = learn::train(&set, &settings).map_err(CliError::msg)?;
     write_output(&args.output, &out.model.to_json())?;
     let counts: Vec<usize> = out.model.modes.iter().map(|m| m.w.len()).collect();
+    if let Some(r) = &out.selection {
+        eprintln!(
+            "held-out loss {:.5} with no mode rows, {:.5} with {:?} ({} evaluations)",
+            r.initial_loss, r.loss, r.counts, r.evaluations
+        );
+    }
     eprintln!(
         "trained {} modes ({counts:?} constraints) on {} demos: loss {:.5} -> {:.5}",
         out.model.modes.len(),
