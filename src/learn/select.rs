@@ -92,6 +92,12 @@ pub(super) fn mode_pairs(prob: &Problem<'_>, j: usize, keep: impl Fn(usize) -> b
 }
 
 /// Candidate rows (scaled, best first) of each mode from the pairs `keep` says.
+///
+/// The pairs are scaled by each feature's RMS, as the rest of training is.
+/// Scaling them by an estimate of each feature's noise instead (its median
+/// absolute second difference) was measured worse: on five realistic pick
+/// demonstrations with the expert's switch times, a held-out loss of 2.44
+/// against 2.17.
 pub(super) fn candidates(
     prob: &Problem<'_>,
     m: usize,

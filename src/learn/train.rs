@@ -58,6 +58,24 @@ fn normalise(w: &mut [Vec<f64>]) {
     }
 }
 
+/// For each group of features the task is unchanged by shifting together,
+/// the normal its rows must be orthogonal to in the space scaled by
+/// `scales` (a shift by `delta` in raw units is `delta / scale` there).
+fn invariance_normals(groups: &[Vec<usize>], scales: &[f64]) -> Vec<Vec<f64>> {
+    let k = scales.len();
+    groups
+        .iter()
+        .map(|group| {
+            let mut d = vec![0.0; 2 * k];
+            for &i in group {
+                d[i] = 1.0 / scales[i];
+                d[k + i] = 1.0 / scales[i];
+            }
+            d
+        })
+        .collect()
+}
+
 /// A loss and its gradient per mode (rows of `W`).
 type LossGrad = (f64, Vec<Vec<Vec<f64>>>);
 
@@ -252,14 +270,8 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
                 "invariances[{g}]: needs at least one feature index, each below k = {k}"
             )));
         }
-        let mut d = vec![0.0; 2 * k];
-        for &i in group {
-            // A shift by delta in raw units is delta / scale in scaled space.
-            d[i] = 1.0 / scales[i];
-            d[k + i] = 1.0 / scales[i];
-        }
-        fixed_scaled.push(d);
     }
+    fixed_scaled.extend(invariance_normals(&invariances, &scales));
     // Initial constraints per mode, in scaled space.
     let held_out = settings.selection == Selection::HeldOut
         && settings.constraints_per_mode.is_none()
