@@ -108,6 +108,18 @@ pub enum Status {
 }
 
 impl Status {
+    /// Every status, in declaration order.
+    pub const ALL: [Status; 8] = [
+        Status::Optimal,
+        Status::AlmostOptimal,
+        Status::PrimalInfeasible,
+        Status::DualInfeasible,
+        Status::IterationLimit,
+        Status::TimeLimit,
+        Status::NodeLimit,
+        Status::NumericalError,
+    ];
+
     /// Optimal or almost optimal: `x` may be used.
     pub fn is_solved(self) -> bool {
         matches!(self, Status::Optimal | Status::AlmostOptimal)
@@ -373,17 +385,7 @@ mod tests {
 
     #[test]
     fn statuses_serialise_as_their_names() {
-        let all = [
-            Status::Optimal,
-            Status::AlmostOptimal,
-            Status::PrimalInfeasible,
-            Status::DualInfeasible,
-            Status::IterationLimit,
-            Status::TimeLimit,
-            Status::NodeLimit,
-            Status::NumericalError,
-        ];
-        for s in all {
+        for s in Status::ALL {
             let text = serde_json::to_string(&s).unwrap();
             assert_eq!(text, format!("\"{}\"", s.as_str()));
             assert_eq!(serde_json::from_str::<Status>(&text).unwrap(), s);

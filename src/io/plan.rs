@@ -3,7 +3,7 @@ use super::json;
 use super::FormatError;
 use crate::backends::BackendId;
 use crate::solver::Status;
-use crate::task::Plan;
+use crate::task::{Plan, PlanStatus};
 
 impl Plan {
     /// Parses and validates a plan file (errors name the field and index).
@@ -11,8 +11,17 @@ impl Plan {
         let value = json::parse(text)?;
         // The enums' own messages would not name their field.
         if let Some(s) = value.get("status").and_then(|v| v.as_str()) {
-            if serde_json::from_value::<Status>(s.into()).is_err() {
-                return Err(FormatError::invalid("status", format!("unknown status \"{s}\"")));
+            if serde_json::from_value::<PlanStatus>(s.into()).is_err() {
+                // A solver status that leaves no point to certify is no plan's.
+                let why = if serde_json::from_value::<Status>(s.into()).is_ok() {
+                    " (a solver status no plan has: a plan that is not certified feasible has \"infeasible\")"
+                } else {
+                    ""
+                };
+                return Err(FormatError::invalid(
+                    "status",
+                    format!("unknown status \"{s}\"{why}"),
+                ));
             }
         }
         if let Some(s) = value.pointer("/stats/backend").and_then(|v| v.as_str()) {

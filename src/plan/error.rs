@@ -62,3 +62,31 @@ pub enum PlanError {
     #[error(transparent)]
     Obstacle(#[from] crate::traj::ObstacleError),
 }
+
+/// A search that returned no certified plan (what [`plan_best_effort`](super::plan_best_effort)
+/// answers instead of a plan): why, and the least-bad node's trajectory
+/// when the search evaluated one.
+///
+/// It is an error, never a success: `best_effort` has
+/// [`PlanStatus::Infeasible`](crate::task::PlanStatus::Infeasible) and the
+/// reason it is not certified, and is for looking at or warm starts only.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{error}")]
+pub struct PlanFailure {
+    /// Why no plan was certified (for a failed search, the last node's verdict is in it).
+    pub error: PlanError,
+    /// The least-bad evaluated node (see `plan_best_effort`) as a plan with
+    /// status `infeasible`; `None` when the search stopped before any node
+    /// returned a complete, finite trajectory (bad input, a setup error, no
+    /// point from any solve).
+    pub best_effort: Option<Box<crate::task::Plan>>,
+}
+
+impl From<PlanError> for PlanFailure {
+    fn from(error: PlanError) -> Self {
+        PlanFailure {
+            error,
+            best_effort: None,
+        }
+    }
+}

@@ -10,7 +10,15 @@
 //! preparation (`prepare`: the models' rows as one node problem's inputs),
 //! node evaluation (`node`: one mode sequence's trajectory optimisation and
 //! its [`Verdict`]), the lazy obstacle rounds (`rounds`), the search
-//! (`search`: [`plan`]) and lifting ([`lift`]).
+//! (`search`: [`plan`], [`plan_best_effort`]) and lifting ([`lift`]).
+//!
+//! A plan is returned only when it is *certified feasible*: the planner's
+//! own check of the trajectory its solver returned (every constraint, mode
+//! row and obstacle, whatever the solver's status; `node`'s documentation
+//! says exactly what). When no node passes, [`plan`] is an error, and
+//! [`plan_best_effort`] adds the least-bad node's trajectory, as a plan with
+//! status [`PlanStatus::Infeasible`](crate::task::PlanStatus::Infeasible),
+//! to its [`PlanFailure`].
 mod error;
 mod lift;
 mod node;
@@ -20,11 +28,11 @@ mod search;
 mod settings;
 
 pub use crate::traj::SegmentLengths;
-pub use error::PlanError;
+pub use error::{PlanError, PlanFailure};
 pub use lift::lift;
 pub use node::Verdict;
 pub use prepare::check_segment_lengths;
-pub use search::{plan, sequences};
+pub use search::{plan, plan_best_effort, sequences};
 pub use settings::{ObstacleForm, PlanSettings};
 
 /// Largest constraint violation of a feasible node's trajectory (in the

@@ -1,5 +1,22 @@
 //! Node evaluation: one mode sequence's trajectory optimisation, its
 //! obstacle rounds and its [`Verdict`].
+//!
+//! **Certified feasible.** A node is a plan only when the planner's own,
+//! independent check of the point its solver returned passes
+//! ([`Verdict::Feasible`]): the solve ended with a status that leaves a
+//! point ([`PlanStatus::certified`]: optimal, almost optimal, or the last
+//! iterate / incumbent of a solve stopped by its iteration, time or node
+//! limit), the point is a complete trajectory of finite numbers with a
+//! finite objective, it meets every constraint of the node's last problem
+//! (initial state, goals, fixed rows and the obstacle constraints imposed)
+//! to [`FEASIBILITY_TOL`], every mode row to [`traj::MODE_TOL`], and no
+//! checked point (every step after the first, `checks_per_move` points per
+//! move) lies inside an obstacle beyond the tolerance. The check is the
+//! certificate, whatever the solver's status; the plan's
+//! [`PlanStatus`] then says how the solve ended (`iteration_limit` means
+//! "stopped by its limit, and the check passed"). Nothing else is ever
+//! returned as a plan.
+use std::cmp::Ordering;
 use std::time::Instant;
 
 use super::prepare::Prepared;
@@ -7,19 +24,23 @@ use super::{rounds, PlanError, PlanSettings, FEASIBILITY_TOL};
 use crate::backends;
 use crate::ir::Problem;
 use crate::solver::{Solution, Status, WarmStart};
-use crate::task::PlanningProblem;
+use crate::task::{PlanStatus, PlanningProblem};
 use crate::traj::{self, Layout, Segment, TrajectoryQp};
 
 /// What a node's solve says of its mode sequence.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub enum Verdict {
-    /// Every constraint, mode row and obstacle is met: the node is a plan.
+    /// Certified feasible (see the module docs): every constraint, mode row
+    /// and obstacle is met by the returned point; the node is a plan.
     Feasible,
     /// The time budget was spent before the node was solved.
     OutOfTime,
     /// The solver returned no usable point (this status).
     SolverStatus(Status),
+    /// The solve ended with this status but without a complete trajectory
+    /// of finite numbers and a finite objective.
+    NoFinitePoint(Status),
     /// The obstacle-free solution already breaks the modes by this residual
     /// (the obstacle rounds were skipped: obstacles only add constraints).
     ModesFailWithoutObstacles(f64),
@@ -32,7 +53,7 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    /// Whether the node is a plan.
+    /// Whether the node is a plan (certified feasible).
     pub fn is_feasible(self) -> bool {
         self == Verdict::Feasible
     }
@@ -44,6 +65,9 @@ impl std::fmt::Display for Verdict {
             Verdict::Feasible => f.write_str("feasible"),
             Verdict::OutOfTime => f.write_str("not solved: time budget exhausted"),
             Verdict::SolverStatus(s) => write!(f, "solver status {}", s.as_str()),
+            Verdict::NoFinitePoint(s) => {
+                write!(f, "solver status {} without a finite trajectory", s.as_str())
+            }
             Verdict::ModesFailWithoutObstacles(r) => write!(
                 f,
                 "mode residual {r:.1e} above {:.0e} (already without obstacles)",
@@ -53,6 +77,83 @@ impl std::fmt::Display for Verdict {
             Verdict::ConstraintViolation(v) => write!(f, "constraint violation {v:.1e}"),
             Verdict::ModeResidual(r) => write!(f, "mode residual {r:.1e} above {:.0e}", traj::MODE_TOL),
         }
+    }
+}
+
+/// What the check of a node's returned point measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Check {
+    /// How the (last) solve ended.
+    status: Status,
+    /// A complete trajectory of finite numbers with a finite objective.
+    finite: bool,
+    /// Whether the obstacle rounds ran (the obstacle-free solution had a
+    /// point that met the modes).
+    base_ok: bool,
+    /// Checked points inside an obstacle beyond the tolerance.
+    points_inside: usize,
+    /// Largest violation of a constraint of the node's last problem.
+    violation: f64,
+    /// Largest mode-row residual.
+    mode_residual: f64,
+}
+
+impl Check {
+    /// The verdict: [`Verdict::Feasible`] only when every part of the
+    /// certificate passes (see the module docs); otherwise the first part
+    /// that fails, in this order: status, finite point, modes without
+    /// obstacles, obstacles, constraints, modes.
+    fn verdict(&self) -> Verdict {
+        let modes_fail = self.mode_residual.is_nan() || self.mode_residual > traj::MODE_TOL;
+        if PlanStatus::certified(self.status).is_none() {
+            Verdict::SolverStatus(self.status)
+        } else if !self.finite {
+            Verdict::NoFinitePoint(self.status)
+        } else if !self.base_ok && modes_fail {
+            // The obstacle rounds were skipped: no obstacle can mend the modes.
+            Verdict::ModesFailWithoutObstacles(self.mode_residual)
+        } else if self.points_inside > 0 {
+            Verdict::InsideObstacle
+        } else if self.violation.is_nan() || self.violation > FEASIBILITY_TOL {
+            Verdict::ConstraintViolation(self.violation)
+        } else if modes_fail {
+            Verdict::ModeResidual(self.mode_residual)
+        } else {
+            Verdict::Feasible
+        }
+    }
+
+    /// How far the point is from certified; `None` without a finite point
+    /// (such a node is never a best-effort plan).
+    fn shortfall(&self) -> Option<Shortfall> {
+        // NaN is infinitely bad (`f64::max` would drop it).
+        let ratio = |v: f64, tol: f64| if v.is_nan() { f64::INFINITY } else { v / tol };
+        let excess = ratio(self.violation, FEASIBILITY_TOL).max(ratio(self.mode_residual, traj::MODE_TOL));
+        self.finite.then_some(Shortfall {
+            points_inside: self.points_inside,
+            excess,
+        })
+    }
+}
+
+/// How far a node's trajectory is from certified feasible, to pick the
+/// least-bad node of a failed search: first the number of checked points
+/// inside an obstacle beyond the tolerance, then the larger of the
+/// constraint violation over [`FEASIBILITY_TOL`] and the mode residual over
+/// [`traj::MODE_TOL`] (at most 1 for a certified node). Smaller is better,
+/// compared in that order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Shortfall {
+    points_inside: usize,
+    excess: f64,
+}
+
+impl Shortfall {
+    /// The total order: fewer points inside, then the smaller excess.
+    pub(super) fn cmp(&self, other: &Shortfall) -> Ordering {
+        self.points_inside
+            .cmp(&other.points_inside)
+            .then(self.excess.total_cmp(&other.excess))
     }
 }
 
@@ -69,6 +170,10 @@ pub(super) struct Context<'a> {
 /// One evaluated node.
 pub(super) struct NodeResult {
     pub verdict: Verdict,
+    /// The plan status: `Some` exactly when the verdict is [`Verdict::Feasible`].
+    pub certified: Option<PlanStatus>,
+    /// How far from certified; `None` without a finite trajectory.
+    pub shortfall: Option<Shortfall>,
     pub ms: f64,
     pub states: Vec<f64>,
     pub objective: f64,
@@ -100,6 +205,8 @@ impl Context<'_> {
             if left.is_zero() {
                 return Ok(NodeResult {
                     verdict: Verdict::OutOfTime,
+                    certified: None,
+                    shortfall: None,
                     ms: 0.0,
                     states: Vec::new(),
                     objective: f64::NAN,
@@ -156,41 +263,162 @@ impl Context<'_> {
                 &solve,
             )?;
         }
-        let clear = sol.x.len() >= l.len() && rounds::clear(&self.problem.obstacles, &sol.x, &l, per_move);
-        // A node is feasible when the solver returns a point that meets every
-        // constraint: an optimum, or the incumbent / last iterate of a solve
-        // stopped by a limit (the plan's status then says which).
-        let usable = sol.is_solved()
-            || matches!(
-                sol.status,
-                Status::IterationLimit | Status::TimeLimit | Status::NodeLimit
-            );
-        let mode_residual = qp.mode_residual(&sol.x);
-        let violation = p.max_violation(&sol.x);
-        let modes_fail = mode_residual.is_nan() || mode_residual > traj::MODE_TOL;
-        let verdict = if !usable {
-            Verdict::SolverStatus(sol.status)
-        } else if !base_ok && modes_fail {
-            // The obstacle rounds were skipped: no obstacle can mend the modes.
-            Verdict::ModesFailWithoutObstacles(mode_residual)
-        } else if !clear {
-            Verdict::InsideObstacle
-        } else if violation.is_nan() || violation > FEASIBILITY_TOL {
-            Verdict::ConstraintViolation(violation)
-        } else if modes_fail {
-            Verdict::ModeResidual(mode_residual)
-        } else {
-            Verdict::Feasible
+        // The certificate: our own check of the returned point, whatever
+        // the solver's status (see the module docs).
+        let finite =
+            sol.x.len() >= l.len() && sol.x.iter().all(|v| v.is_finite()) && sol.objective.is_finite();
+        let check = Check {
+            status: sol.status,
+            finite,
+            base_ok,
+            points_inside: if finite {
+                rounds::points_inside(&self.problem.obstacles, &sol.x, &l, per_move)
+            } else {
+                usize::MAX
+            },
+            violation: p.max_violation(&sol.x),
+            mode_residual: qp.mode_residual(&sol.x),
         };
+        let verdict = check.verdict();
+        let certified = PlanStatus::certified(sol.status).filter(|_| verdict.is_feasible());
         let mut states = sol.x;
         states.truncate(l.len());
         Ok(NodeResult {
             verdict,
+            certified,
+            shortfall: check.shortfall(),
             ms: start.elapsed().as_secs_f64() * 1e3,
             states,
             objective: sol.objective,
             status: sol.status,
             backend: sol.backend,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A check that passes: every measure within its tolerance.
+    fn passing(status: Status) -> Check {
+        Check {
+            status,
+            finite: true,
+            base_ok: true,
+            points_inside: 0,
+            violation: 0.5 * FEASIBILITY_TOL,
+            mode_residual: 0.5 * traj::MODE_TOL,
+        }
+    }
+
+    #[test]
+    fn a_point_is_certified_only_when_every_part_of_the_check_passes() {
+        // Stopped by a limit, and the check passes: certified.
+        for s in [
+            Status::Optimal,
+            Status::AlmostOptimal,
+            Status::IterationLimit,
+            Status::TimeLimit,
+            Status::NodeLimit,
+        ] {
+            assert_eq!(passing(s).verdict(), Verdict::Feasible, "{s}");
+        }
+        let it = Status::IterationLimit;
+        let cases = [
+            (
+                Check {
+                    status: Status::PrimalInfeasible,
+                    ..passing(it)
+                },
+                Verdict::SolverStatus(Status::PrimalInfeasible),
+            ),
+            (
+                Check {
+                    status: Status::NumericalError,
+                    ..passing(it)
+                },
+                Verdict::SolverStatus(Status::NumericalError),
+            ),
+            (
+                Check {
+                    finite: false,
+                    ..passing(it)
+                },
+                Verdict::NoFinitePoint(it),
+            ),
+            (
+                Check {
+                    base_ok: false,
+                    mode_residual: 1.0,
+                    ..passing(it)
+                },
+                Verdict::ModesFailWithoutObstacles(1.0),
+            ),
+            (
+                Check {
+                    points_inside: 1,
+                    ..passing(it)
+                },
+                Verdict::InsideObstacle,
+            ),
+            (
+                Check {
+                    violation: 2.0 * FEASIBILITY_TOL,
+                    ..passing(it)
+                },
+                Verdict::ConstraintViolation(2.0 * FEASIBILITY_TOL),
+            ),
+            (
+                Check {
+                    mode_residual: 2.0 * traj::MODE_TOL,
+                    ..passing(it)
+                },
+                Verdict::ModeResidual(2.0 * traj::MODE_TOL),
+            ),
+        ];
+        for (c, v) in cases {
+            assert_eq!(c.verdict(), v, "{c:?}");
+            assert!(!c.verdict().is_feasible());
+        }
+        let nan = Check {
+            violation: f64::NAN,
+            ..passing(it)
+        };
+        assert!(matches!(nan.verdict(), Verdict::ConstraintViolation(v) if v.is_nan()));
+        let nan = Check {
+            mode_residual: f64::NAN,
+            ..passing(it)
+        };
+        assert!(matches!(nan.verdict(), Verdict::ModeResidual(r) if r.is_nan()));
+    }
+
+    #[test]
+    fn the_least_bad_point_has_fewer_points_inside_then_the_smaller_excess() {
+        let c = |points_inside, violation: f64, mode_residual: f64| {
+            Check {
+                points_inside,
+                violation,
+                mode_residual,
+                status: Status::IterationLimit,
+                ..passing(Status::IterationLimit)
+            }
+            .shortfall()
+            .expect("a finite point has a shortfall")
+        };
+        // Violation and residual count relative to their tolerances.
+        let a = c(0, 10.0 * FEASIBILITY_TOL, 0.0);
+        let b = c(0, 0.0, 20.0 * traj::MODE_TOL);
+        assert!(a.cmp(&b).is_lt());
+        // A point inside an obstacle is worse than any violation outside.
+        assert!(c(0, 1e9, 1e9).cmp(&c(1, 0.0, 0.0)).is_lt());
+        // NaN counts as infinitely bad.
+        assert!(c(0, 1e9, 0.0).cmp(&c(0, f64::NAN, 0.0)).is_lt());
+        // No finite point: never a best-effort plan.
+        let none = Check {
+            finite: false,
+            ..passing(Status::IterationLimit)
+        };
+        assert_eq!(none.shortfall(), None);
     }
 }

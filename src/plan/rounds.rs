@@ -254,12 +254,17 @@ pub(super) fn impose_lazily(
     Ok((p, sol))
 }
 
-/// Whether no checked point of the trajectory `x` lies deeper inside an
-/// obstacle than the constraints' tolerance.
-pub(super) fn clear(obstacles: &[Obstacle], x: &[f64], l: &traj::Layout, per_move: usize) -> bool {
-    obstacles.iter().all(|obs| {
-        checked_points(l.steps, per_move).all(|at| !inside_beyond_tolerance(obs, x, l.features, at))
-    })
+/// How many checked points of the trajectory `x` (per obstacle) lie deeper
+/// inside an obstacle than the constraints' tolerance; 0 when it is clear.
+pub(super) fn points_inside(obstacles: &[Obstacle], x: &[f64], l: &traj::Layout, per_move: usize) -> usize {
+    obstacles
+        .iter()
+        .map(|obs| {
+            checked_points(l.steps, per_move)
+                .filter(|&at| inside_beyond_tolerance(obs, x, l.features, at))
+                .count()
+        })
+        .sum()
 }
 
 #[cfg(test)]

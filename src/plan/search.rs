@@ -4,11 +4,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::node::{Context, NodeResult};
+use super::node::{Context, NodeResult, Verdict};
 use super::prepare::Prepared;
-use super::{PlanError, PlanSettings, MAX_SEQUENCES_PER_DEPTH};
+use super::{PlanError, PlanFailure, PlanSettings, MAX_SEQUENCES_PER_DEPTH};
 use crate::learn::ModeModel;
-use crate::task::{Plan, PlanStats, PlanningProblem, Search, PLAN_FORMAT};
+use crate::task::{Plan, PlanStats, PlanStatus, PlanningProblem, Search, PLAN_FORMAT};
 use crate::traj::Layout;
 
 /// Mode sequences of length `d` over `m` modes, no mode twice in a row, in lexicographic order.
@@ -32,11 +32,36 @@ pub fn sequences(m: usize, d: usize) -> Vec<Vec<usize>> {
 
 /// Plans for `problem` with the union of the models' modes (mode `i` of
 /// model 1 is mode `modes(model 0) + i`, and so on).
+///
+/// The plan is the first certified feasible node in breadth-first order
+/// ([`Verdict::Feasible`](super::Verdict::Feasible)); its status is never
+/// [`PlanStatus::Infeasible`]. When no node is certified the answer is an
+/// error; [`plan_best_effort`] gives the least-bad node as well.
 pub fn plan(
     models: &[ModeModel],
     problem: &PlanningProblem,
     settings: &PlanSettings,
 ) -> Result<Plan, PlanError> {
+    plan_best_effort(models, problem, settings).map_err(|f| f.error)
+}
+
+/// [`plan`], and when no node is certified feasible, the least-bad
+/// evaluated node as well: the error's
+/// [`best_effort`](PlanFailure::best_effort) is its trajectory as a plan
+/// with status [`PlanStatus::Infeasible`] and its verdict as `reason`.
+///
+/// The least-bad node is the one with a complete, finite trajectory and the
+/// smallest shortfall: fewest checked points inside an obstacle beyond the
+/// tolerance, then the smallest of max(constraint violation /
+/// [`FEASIBILITY_TOL`](super::FEASIBILITY_TOL), mode residual /
+/// [`MODE_TOL`](crate::traj::MODE_TOL)); the first in breadth-first order
+/// on a tie. Its `stats` count every node tried. `Ok` is the same plan
+/// [`plan`] returns, and only a certified one.
+pub fn plan_best_effort(
+    models: &[ModeModel],
+    problem: &PlanningProblem,
+    settings: &PlanSettings,
+) -> Result<Plan, PlanFailure> {
     settings.validate()?;
     let prep = Prepared::new(models, problem, settings.segment_lengths)?;
     // No single solve may outlast the whole budget.
@@ -56,13 +81,14 @@ pub fn plan(
     let (depths, fixed_seq): (Vec<usize>, Option<Vec<usize>>) = match &problem.search {
         Search::Sequence { sequence } => {
             if sequence.is_empty() {
-                return Err(PlanError::Invalid("search.sequence is empty".into()));
+                return Err(PlanError::Invalid("search.sequence is empty".into()).into());
             }
             if let Some(&bad) = sequence.iter().find(|&&m| m >= ctx.prep.modes.len()) {
                 return Err(PlanError::Invalid(format!(
                     "search.sequence names mode {bad}, the models have {}",
                     ctx.prep.modes.len()
-                )));
+                ))
+                .into());
             }
             if sequence.len() >= problem.horizon {
                 return Err(PlanError::Invalid(format!(
@@ -70,7 +96,8 @@ pub fn plan(
                     sequence.len(),
                     problem.horizon,
                     problem.horizon - 1
-                )));
+                ))
+                .into());
             }
             (vec![sequence.len()], Some(sequence.clone()))
         }
@@ -90,7 +117,8 @@ pub fn plan(
                         depth,
                         sequences: count,
                         limit: MAX_SEQUENCES_PER_DEPTH,
-                    });
+                    }
+                    .into());
                 }
             }
             ((1..=d).collect(), None)
@@ -99,6 +127,8 @@ pub fn plan(
     let max_depth = *depths.last().unwrap_or(&1);
     let mut node_ms = Vec::new();
     let mut last = String::from("none (horizon too short)");
+    // The least-bad node so far, for a best-effort plan.
+    let mut best: Option<(Vec<usize>, NodeResult)> = None;
     for d in depths {
         if d + 1 > problem.horizon {
             break; // a segment needs at least one step pair
@@ -127,7 +157,7 @@ pub fn plan(
                     break;
                 }
                 let r = ctx.eval(s);
-                let stop = matches!(&r, Ok(n) if n.verdict.is_feasible());
+                let stop = matches!(&r, Ok(n) if n.certified.is_some());
                 v.push(r);
                 if stop {
                     break;
@@ -139,45 +169,93 @@ pub fn plan(
             let r = r?;
             node_ms.push(r.ms);
             last = format!("{s:?}: {}", r.verdict);
-            if r.verdict.is_feasible() {
-                let switch_times = ctx.ranges(s).iter().skip(1).map(|r| r.start).collect();
-                return Ok(Plan {
-                    format: PLAN_FORMAT.to_string(),
-                    status: r.status,
-                    mode_sequence: s.clone(),
-                    switch_times,
-                    states: ctx.layout.to_rows(&r.states),
-                    objective: r.objective,
-                    stats: PlanStats {
-                        nodes_expanded: node_ms.len(),
-                        solve_ms: node_ms.iter().sum(),
-                        backend: r.backend.parse().map_err(PlanError::Solve)?,
-                        node_ms,
-                    },
-                });
+            if let Some(status) = r.certified {
+                return Ok(to_plan(&ctx, s, r, status, None, node_ms)?);
+            }
+            let better = match (
+                &r.shortfall,
+                best.as_ref().and_then(|(_, b)| b.shortfall.as_ref()),
+            ) {
+                (Some(a), Some(b)) => a.cmp(b).is_lt(),
+                (a, b) => a.is_some() && b.is_none(),
+            };
+            if better {
+                best = Some((s.clone(), r));
             }
         }
         if capped {
-            return Err(PlanError::NodeBudget {
+            let error = PlanError::NodeBudget {
                 budget: settings.node_budget.unwrap_or(0),
                 depth: d,
-            });
+            };
+            return Err(failure(&ctx, error, best, node_ms));
         }
         if let Some(b) = settings.time_budget {
             if over() {
-                return Err(PlanError::TimeBudget {
+                let error = PlanError::TimeBudget {
                     budget_ms: b.as_millis(),
                     nodes: node_ms.len(),
                     depth: d,
-                });
+                };
+                return Err(failure(&ctx, error, best, node_ms));
             }
         }
     }
-    Err(PlanError::NoFeasiblePlan {
+    let error = PlanError::NoFeasiblePlan {
         depth: max_depth,
         nodes: node_ms.len(),
         last,
+    };
+    Err(failure(&ctx, error, best, node_ms))
+}
+
+/// The plan of the node `r` of sequence `seq`, with the solve times of
+/// every node tried (`node_ms`, `r`'s last).
+fn to_plan(
+    ctx: &Context<'_>,
+    seq: &[usize],
+    r: NodeResult,
+    status: PlanStatus,
+    reason: Option<String>,
+    node_ms: Vec<f64>,
+) -> Result<Plan, PlanError> {
+    Ok(Plan {
+        format: PLAN_FORMAT.to_string(),
+        status,
+        mode_sequence: seq.to_vec(),
+        switch_times: ctx.ranges(seq).iter().skip(1).map(|r| r.start).collect(),
+        states: ctx.layout.to_rows(&r.states),
+        objective: r.objective,
+        stats: PlanStats {
+            nodes_expanded: node_ms.len(),
+            solve_ms: node_ms.iter().sum(),
+            backend: r.backend.parse().map_err(PlanError::Solve)?,
+            node_ms,
+        },
+        reason,
     })
+}
+
+/// A failed search's answer: `error`, with the least-bad node `best` (if
+/// any) as a plan with status `infeasible` whose reason is its verdict.
+fn failure(
+    ctx: &Context<'_>,
+    error: PlanError,
+    best: Option<(Vec<usize>, NodeResult)>,
+    node_ms: Vec<f64>,
+) -> PlanFailure {
+    let best_effort = best.and_then(|(seq, r)| {
+        let reason = match r.verdict {
+            Verdict::SolverStatus(_) => format!("{seq:?}: {}", r.verdict),
+            v => format!("{seq:?}: {v} (the solve ended {})", r.status),
+        };
+        // A node whose backend has no name has no trajectory either.
+        to_plan(ctx, &seq, r, PlanStatus::Infeasible, Some(reason), node_ms).ok()
+    });
+    PlanFailure {
+        error,
+        best_effort: best_effort.map(Box::new),
+    }
 }
 
 #[cfg(test)]

@@ -17,5 +17,5 @@ pub mod problem;
 pub use demos::{CostSpec, Demo, DemoSet, Goal, DEMOS_FORMAT};
 pub use error::FormatError;
 pub use obstacle::Obstacle;
-pub use plan::{Plan, PlanStats, PLAN_FORMAT};
+pub use plan::{Plan, PlanStats, PlanStatus, PLAN_FORMAT};
 pub use problem::{PlanningProblem, Search, MAX_PLAN_VALUES, PROBLEM_FORMAT};

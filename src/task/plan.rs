@@ -10,6 +10,101 @@ use crate::solver::Status;
 /// Format tag of a plan file.
 pub const PLAN_FORMAT: &str = "modeplan.plan/1";
 
+/// A plan's `status`: how the solve of its node ended, and whether the plan
+/// is certified feasible.
+///
+/// *Certified feasible* means that the planner's own check of the returned
+/// trajectory passed, whatever the solver said: every state finite, every
+/// constraint of the node's problem met to `plan::FEASIBILITY_TOL`, every
+/// mode row to `traj::MODE_TOL`, and no checked point inside an obstacle
+/// (see `plan::Verdict::Feasible`). The check is the certificate; the status
+/// only says how the solve ended. So a certified plan can have the status of
+/// a solve stopped by a limit ([`IterationLimit`](Self::IterationLimit),
+/// [`TimeLimit`](Self::TimeLimit), [`NodeLimit`](Self::NodeLimit)): its
+/// last iterate or incumbent passed the check, but it need not be optimal.
+/// Every status but [`Infeasible`](Self::Infeasible) is certified.
+///
+/// Serialised as the solver's statuses are (`"optimal"`, `"almost_optimal"`,
+/// `"iteration_limit"`, `"time_limit"`, `"node_limit"`), and `"infeasible"`:
+///
+/// ```
+/// use modeplan::task::PlanStatus;
+/// assert_eq!(serde_json::to_string(&PlanStatus::IterationLimit).unwrap(), "\"iteration_limit\"");
+/// let s: PlanStatus = serde_json::from_str("\"infeasible\"").unwrap();
+/// assert!(!s.is_certified());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum PlanStatus {
+    /// Certified; the solve ended optimal (branch and bound: proven within its gap).
+    Optimal,
+    /// Certified; the solve ended optimal to a reduced tolerance.
+    AlmostOptimal,
+    /// Certified; the solve stopped at its iteration limit and its last
+    /// iterate passed the check (not necessarily optimal).
+    IterationLimit,
+    /// Certified; the solve stopped at its time limit and its last iterate
+    /// passed the check (not necessarily optimal).
+    TimeLimit,
+    /// Certified; branch and bound stopped at its node limit and its
+    /// incumbent passed the check (not necessarily optimal).
+    NodeLimit,
+    /// Not certified feasible: the check failed (a best-effort plan, written
+    /// only on request and never as a success).
+    Infeasible,
+}
+
+impl PlanStatus {
+    /// Every status, in declaration order.
+    pub const ALL: [PlanStatus; 6] = [
+        PlanStatus::Optimal,
+        PlanStatus::AlmostOptimal,
+        PlanStatus::IterationLimit,
+        PlanStatus::TimeLimit,
+        PlanStatus::NodeLimit,
+        PlanStatus::Infeasible,
+    ];
+
+    /// The status of a certified plan whose solve ended with `status`, or
+    /// `None` for a solver status that leaves no point to certify (primal or
+    /// dual infeasible, numerical error).
+    pub fn certified(status: Status) -> Option<PlanStatus> {
+        match status {
+            Status::Optimal => Some(PlanStatus::Optimal),
+            Status::AlmostOptimal => Some(PlanStatus::AlmostOptimal),
+            Status::IterationLimit => Some(PlanStatus::IterationLimit),
+            Status::TimeLimit => Some(PlanStatus::TimeLimit),
+            Status::NodeLimit => Some(PlanStatus::NodeLimit),
+            _ => None,
+        }
+    }
+
+    /// Whether the plan is certified feasible (every status but
+    /// [`Infeasible`](Self::Infeasible)).
+    pub fn is_certified(self) -> bool {
+        self != PlanStatus::Infeasible
+    }
+
+    /// The status as written in files (`optimal`, ..., `infeasible`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PlanStatus::Optimal => Status::Optimal.as_str(),
+            PlanStatus::AlmostOptimal => Status::AlmostOptimal.as_str(),
+            PlanStatus::IterationLimit => Status::IterationLimit.as_str(),
+            PlanStatus::TimeLimit => Status::TimeLimit.as_str(),
+            PlanStatus::NodeLimit => Status::NodeLimit.as_str(),
+            PlanStatus::Infeasible => "infeasible",
+        }
+    }
+}
+
+impl std::fmt::Display for PlanStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Search statistics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanStats {
@@ -29,8 +124,9 @@ pub struct PlanStats {
 pub struct Plan {
     /// Always [`PLAN_FORMAT`].
     pub format: String,
-    /// Status of the winning node's solve.
-    pub status: Status,
+    /// How the node's solve ended; [`PlanStatus::Infeasible`] for a
+    /// best-effort plan that is not certified feasible.
+    pub status: PlanStatus,
     /// Mode indices (into the union of the models' modes).
     pub mode_sequence: Vec<usize>,
     /// First step of each mode after the first.
@@ -41,10 +137,15 @@ pub struct Plan {
     pub objective: f64,
     /// Statistics.
     pub stats: PlanStats,
+    /// Why the plan is not certified feasible (its node's verdict); written
+    /// for best-effort plans only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 impl Plan {
-    /// Checks every field: the format tag, at least 2 state
+    /// Checks every field: the format tag (any [`PlanStatus`], `infeasible`
+    /// included, is valid), at least 2 state
     /// rows of one length k >= 1 with finite numbers, one switch time fewer
     /// than modes (strictly increasing inside `(0, T)`), a finite objective
     /// and finite, non-negative times.
@@ -111,5 +212,83 @@ impl Plan {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(status: PlanStatus) -> Plan {
+        Plan {
+            format: PLAN_FORMAT.into(),
+            status,
+            mode_sequence: vec![0],
+            switch_times: vec![],
+            states: vec![vec![0.0], vec![1.0]],
+            objective: 1.0,
+            stats: PlanStats {
+                nodes_expanded: 1,
+                solve_ms: 0.1,
+                backend: BackendId::Kkt,
+                node_ms: vec![0.1],
+            },
+            reason: None,
+        }
+    }
+
+    #[test]
+    fn every_status_round_trips_as_its_name() {
+        for s in PlanStatus::ALL {
+            let text = serde_json::to_string(&s).unwrap();
+            assert_eq!(text, format!("\"{}\"", s.as_str()));
+            assert_eq!(serde_json::from_str::<PlanStatus>(&text).unwrap(), s);
+            assert_eq!(s.is_certified(), s != PlanStatus::Infeasible);
+            // A whole plan too, and it validates.
+            let p = plan(s);
+            p.validate().unwrap();
+            let back: Plan = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
+            assert_eq!(back, p);
+        }
+        assert!(serde_json::from_str::<PlanStatus>("\"Optimal\"").is_err());
+    }
+
+    #[test]
+    fn certified_statuses_keep_the_solver_text() {
+        let mut certified = 0;
+        for s in Status::ALL {
+            match PlanStatus::certified(s) {
+                Some(p) => {
+                    // The text a plan file had when its status was the solver's.
+                    assert_eq!(
+                        serde_json::to_string(&p).unwrap(),
+                        serde_json::to_string(&s).unwrap()
+                    );
+                    assert!(p.is_certified());
+                    certified += 1;
+                }
+                None => assert!(matches!(
+                    s,
+                    Status::PrimalInfeasible | Status::DualInfeasible | Status::NumericalError
+                )),
+            }
+        }
+        assert_eq!(certified, PlanStatus::ALL.len() - 1);
+    }
+
+    #[test]
+    fn a_reason_is_written_only_when_there_is_one() {
+        let p = plan(PlanStatus::Optimal);
+        assert!(!serde_json::to_string(&p).unwrap().contains("reason"));
+        let p = Plan {
+            reason: Some("constraint violation 1.0e0".into()),
+            ..plan(PlanStatus::Infeasible)
+        };
+        let text = serde_json::to_string(&p).unwrap();
+        assert!(
+            text.contains("\"reason\":\"constraint violation 1.0e0\""),
+            "{text}"
+        );
+        assert!(text.contains("\"status\":\"infeasible\""), "{text}");
     }
 }
