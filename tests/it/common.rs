@@ -21,6 +21,29 @@ pub fn point_mass() -> ModeModel {
     )
 }
 
+/// A free 2-D point: `p_{t+1} = p_t + v_t` on both axes (features x, y,
+/// vx, vy), with the squared velocities as cost.
+pub fn free_point() -> ModeModel {
+    let k = 4;
+    let cont = |a: usize| {
+        let mut r = vec![0.0; 2 * k];
+        r[a] = 1.0;
+        r[a + 2] = 1.0;
+        r[k + a] = -1.0;
+        r
+    };
+    let m = ModeModel::from_rows(
+        vec!["x".into(), "y".into(), "vx".into(), "vy".into()],
+        vec![("free".into(), vec![cont(0), cont(1)])],
+        Some(CostSpec {
+            squared: vec![2, 3],
+            differences: vec![],
+        }),
+    );
+    m.validate().unwrap();
+    m
+}
+
 /// Runs the `modeplan` binary with `args` (in `dir` when given, with the
 /// environment variables `env` set) and returns its output.
 pub fn modeplan(

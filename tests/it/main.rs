@@ -22,6 +22,7 @@ mod learn_pick;
 mod learn_reach;
 mod lp;
 mod no_convex_backend;
+mod plan_status;
 mod planner;
 mod segment;
 mod segment_experts;

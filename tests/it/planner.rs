@@ -1,6 +1,6 @@
 //! The planner on a hand-made two-mode model of a 1-D point mass
 //! (features: position p, velocity v).
-use crate::common;
+use crate::common::{self, free_point};
 use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths};
 use modeplan::task::{CostSpec, Goal};
@@ -152,29 +152,6 @@ fn demonstrated_segment_lengths_follow_the_modes_durations() {
     // Equal segments (the default) ignore the durations.
     let p = plan(&[m], &problem(1.0, seq), &PlanSettings::default()).unwrap();
     assert_eq!(p.switch_times, vec![10]);
-}
-
-/// A free 2-D point: `p_{t+1} = p_t + v_t` on both axes (features x, y,
-/// vx, vy), with the squared velocities as cost.
-fn free_point() -> ModeModel {
-    let k = 4;
-    let cont = |a: usize| {
-        let mut r = vec![0.0; 2 * k];
-        r[a] = 1.0;
-        r[a + 2] = 1.0;
-        r[k + a] = -1.0;
-        r
-    };
-    let m = ModeModel::from_rows(
-        vec!["x".into(), "y".into(), "vx".into(), "vy".into()],
-        vec![("free".into(), vec![cont(0), cont(1)])],
-        Some(CostSpec {
-            squared: vec![2, 3],
-            differences: vec![],
-        }),
-    );
-    m.validate().unwrap();
-    m
 }
 
 /// Obstacles make the node non-convex: SQP, which needs a convex backend.

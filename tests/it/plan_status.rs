@@ -1,0 +1,275 @@
+//! No silent bad plans: a plan that is not certified feasible is never
+//! returned as `Ok` by the library nor written with exit status 0 by
+//! `modeplan plan`; with `--best-effort` it is written with
+//! `"status": "infeasible"`, and the command still fails.
+use std::path::{Path, PathBuf};
+
+use crate::common::{modeplan, point_mass};
+use modeplan::learn::ModeModel;
+use modeplan::plan::{plan, plan_best_effort, PlanError, PlanSettings};
+use modeplan::task::{Goal, Plan, PlanStatus, PlanningProblem, Search};
+
+/// Obstacles make the node non-convex: SQP, which needs a convex backend.
+#[cfg(feature = "clarabel")]
+mod iteration_limit {
+    use super::*;
+    use crate::common::free_point;
+    use modeplan::solver::Settings;
+    use modeplan::task::Obstacle;
+
+    /// From (0, 0) to (2, 0) in 10 steps past a box across the straight line:
+    /// the SQP needs more than one iteration to leave it.
+    fn around_a_box() -> PlanningProblem {
+        PlanningProblem::new(
+            10,
+            vec![0.0; 4],
+            vec![Goal::Point {
+                t: -1,
+                features: vec![0, 1],
+                value: vec![2.0, 0.0],
+            }],
+            vec![Obstacle::cuboid(vec![0, 1], vec![1.0, 0.1], vec![0.5, 0.8])],
+            Search::Sequence { sequence: vec![0] },
+        )
+    }
+
+    fn with_max_iter(it: Option<usize>) -> PlanSettings {
+        PlanSettings {
+            solver: Settings {
+                max_iter: it,
+                ..PlanSettings::default().solver
+            },
+            ..PlanSettings::default()
+        }
+    }
+
+    /// Checks, independently of the planner, that `states` go from the origin
+    /// to (2, 0) by `p' = p + v` with every step and every move's midpoint
+    /// outside the box of [`around_a_box`].
+    fn really_around_the_box(states: &[Vec<f64>]) {
+        let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.5 - 1e-5 || (y - 0.1).abs() >= 0.8 - 1e-5;
+        assert!(states[0].iter().all(|v| v.abs() < 1e-9), "{:?}", states[0]);
+        let last = &states[states.len() - 1];
+        assert!((last[0] - 2.0).abs() < 1e-5 && last[1].abs() < 1e-5, "{last:?}");
+        for w in states.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            assert!(
+                (a[0] + a[2] - b[0]).abs() < 1e-3 && (a[1] + a[3] - b[1]).abs() < 1e-3,
+                "{w:?}"
+            );
+            assert!(outside(b[0], b[1]), "a step inside the box: {states:?}");
+            assert!(
+                outside(0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])),
+                "a move through the box: {states:?}"
+            );
+        }
+    }
+
+    /// The reported case: an SQP node stopped at its iteration limit. Its
+    /// point fails the planner's check (one iteration leaves it inside the
+    /// box's constraint), so it is no plan; with the default limit the point
+    /// passes, and the plan may say `iteration_limit` because it is certified.
+    #[test]
+    fn an_iteration_limited_point_that_fails_the_check_is_not_a_plan() {
+        let m = [free_point()];
+        let e = plan(&m, &around_a_box(), &with_max_iter(Some(1))).unwrap_err();
+        match &e {
+            PlanError::NoFeasiblePlan { last, .. } => {
+                assert!(last.contains("constraint violation"), "{last}")
+            }
+            other => panic!("expected no feasible plan, got {other:?}"),
+        }
+        let f = plan_best_effort(&m, &around_a_box(), &with_max_iter(Some(1))).unwrap_err();
+        assert_eq!(f.error, e);
+        let best = f.best_effort.expect("the node returned a trajectory");
+        assert_eq!(best.status, PlanStatus::Infeasible);
+        let reason = best.reason.as_deref().unwrap_or_default();
+        assert!(reason.contains("iteration_limit"), "{reason}");
+        best.validate().unwrap();
+        // Enough iterations: certified, whatever status the solve ended with,
+        // and the trajectory really goes around.
+        let ok = plan(&m, &around_a_box(), &PlanSettings::default()).unwrap();
+        assert!(ok.status.is_certified() && ok.reason.is_none(), "{:?}", ok.status);
+        really_around_the_box(&ok.states);
+        let same = plan_best_effort(&m, &around_a_box(), &PlanSettings::default()).unwrap();
+        assert_eq!((same.status, same.states), (ok.status, ok.states));
+    }
+}
+
+/// The point mass with its stay mode only, asked to reach p = 1: every node
+/// breaks its mode rows.
+fn stay_only() -> (ModeModel, PlanningProblem) {
+    let mut m = point_mass();
+    m.modes.truncate(1);
+    m.mode_sequence = vec![0];
+    let p = PlanningProblem::new(
+        11,
+        vec![0.0, 0.0],
+        vec![Goal::Point {
+            t: -1,
+            features: vec![0],
+            value: vec![1.0],
+        }],
+        vec![],
+        Search::Bfs { max_depth: 2 },
+    );
+    (m, p)
+}
+
+#[test]
+fn the_best_effort_plan_is_the_least_bad_node_and_an_error() {
+    let (m, p) = stay_only();
+    let f = plan_best_effort(std::slice::from_ref(&m), &p, &PlanSettings::default()).unwrap_err();
+    assert!(
+        matches!(f.error, PlanError::NoFeasiblePlan { depth: 2, .. }),
+        "{}",
+        f.error
+    );
+    assert_eq!(f.to_string(), f.error.to_string());
+    let best = f.best_effort.expect("a trajectory");
+    assert_eq!(best.status, PlanStatus::Infeasible);
+    assert_eq!(best.mode_sequence, vec![0]);
+    assert_eq!(best.stats.nodes_expanded, 1);
+    let reason = best.reason.clone().unwrap_or_default();
+    assert!(reason.starts_with("[0]: mode residual"), "{reason}");
+    // It reaches the goal (a hard constraint) by breaking the stay rows.
+    assert!((best.states[10][0] - 1.0).abs() < 1e-6, "{:?}", best.states);
+    // Round trip through the file format.
+    let text = serde_json::to_string(&*best).unwrap();
+    assert_eq!(Plan::from_json(&text).unwrap(), *best);
+    // `plan` says the same, without the trajectory.
+    assert_eq!(plan(&[m], &p, &PlanSettings::default()).unwrap_err(), f.error);
+}
+
+#[test]
+fn a_plan_file_names_its_status_field() {
+    let with = |status: &str| {
+        let v = serde_json::json!({
+            "format": "modeplan.plan/1",
+            "status": status,
+            "mode_sequence": [0],
+            "switch_times": [],
+            "states": [[0.0], [1.0]],
+            "objective": 1.0,
+            "stats": {"nodes_expanded": 1, "solve_ms": 0.1, "backend": "kkt"}
+        });
+        Plan::from_json(&v.to_string())
+            .map(|p| p.status)
+            .map_err(|e| e.to_string())
+    };
+    for s in PlanStatus::ALL {
+        assert_eq!(with(s.as_str()), Ok(s));
+    }
+    assert_eq!(with("bogus"), Err("status: unknown status \"bogus\"".to_string()));
+    let e = with("primal_infeasible").unwrap_err();
+    assert!(
+        e.starts_with("status: unknown status \"primal_infeasible\""),
+        "{e}"
+    );
+    assert!(e.contains("\"infeasible\""), "{e}");
+}
+
+/// A scratch directory with the model and problem files.
+fn files(name: &str, model: &ModeModel, problem: &PlanningProblem) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("plan_status")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    std::fs::write(dir.join("model.json"), model.to_json()).unwrap();
+    std::fs::write(dir.join("problem.json"), serde_json::to_string(problem).unwrap()).unwrap();
+    dir
+}
+
+/// `modeplan plan` in `dir` with `extra` flags: exit code, stdout, stderr.
+fn plan_cli(dir: &Path, extra: &[&str]) -> (Option<i32>, String, String) {
+    let mut args = vec!["plan", "--model", "model.json", "--problem", "problem.json"];
+    args.extend_from_slice(extra);
+    let out = modeplan(Some(dir), &[], &args);
+    let text = |b: Vec<u8>| String::from_utf8(b).expect("UTF-8");
+    (out.status.code(), text(out.stdout), text(out.stderr))
+}
+
+/// One line on stderr, `error: ...` naming `what`.
+fn one_error_line(err: &str, what: &str) {
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: ") && err.ends_with('\n') && err.contains(what),
+        "{err}"
+    );
+}
+
+#[test]
+fn cli_writes_no_uncertified_plan_without_best_effort() {
+    let (m, p) = stay_only();
+    let dir = files("no_best_effort", &m, &p);
+    let (code, out, err) = plan_cli(&dir, &["-o", "plan.json"]);
+    assert_ne!(code, Some(0), "{err}");
+    assert_eq!(code, Some(2), "{err}");
+    one_error_line(&err, "no feasible plan up to depth 2");
+    assert!(out.is_empty(), "{out}");
+    assert!(!dir.join("plan.json").exists());
+    // Contradicting goals: the same, also on standard output.
+    let mut p2 = p.clone();
+    p2.goals.push(Goal::Point {
+        t: -1,
+        features: vec![0],
+        value: vec![2.0],
+    });
+    let dir = files("contradicting", &point_mass(), &p2);
+    let (code, out, err) = plan_cli(&dir, &["-o", "-"]);
+    assert_eq!(code, Some(2), "{err}");
+    one_error_line(&err, "no feasible plan");
+    assert!(out.is_empty(), "{out}");
+}
+
+#[test]
+fn cli_best_effort_writes_an_infeasible_plan_and_fails() {
+    let (m, p) = stay_only();
+    let dir = files("best_effort", &m, &p);
+    let (code, out, err) = plan_cli(&dir, &["--best-effort", "-o", "plan.json"]);
+    assert_eq!(code, Some(2), "{err}");
+    one_error_line(&err, "no feasible plan up to depth 2");
+    assert!(
+        err.contains("status infeasible") && err.contains("plan.json"),
+        "{err}"
+    );
+    assert!(out.is_empty(), "{out}");
+    let written = Plan::from_path(dir.join("plan.json")).expect("a modeplan.plan/1 file");
+    assert_eq!(written.format, "modeplan.plan/1");
+    assert_eq!(written.status, PlanStatus::Infeasible);
+    assert!(written
+        .reason
+        .as_deref()
+        .unwrap_or_default()
+        .contains("mode residual"));
+    let raw: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(raw["status"], "infeasible");
+    // On standard output, the same plan.
+    let (code, out, err) = plan_cli(&dir, &["--best-effort", "-o", "-"]);
+    assert_eq!(code, Some(2), "{err}");
+    one_error_line(&err, "standard output");
+    assert_eq!(
+        Plan::from_json(&out).unwrap().mode_sequence,
+        written.mode_sequence
+    );
+}
+
+#[test]
+fn cli_writes_a_certified_plan_as_before() {
+    let (_, p) = stay_only();
+    let dir = files("certified", &point_mass(), &p);
+    for extra in [&[][..], &["--best-effort"][..]] {
+        let mut args = extra.to_vec();
+        args.extend(["-o", "plan.json"]);
+        let (code, _, err) = plan_cli(&dir, &args);
+        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("plan: modes [1]"), "{err}");
+        let text = std::fs::read_to_string(dir.join("plan.json")).unwrap();
+        assert!(!text.contains("reason"), "{text}");
+        let written = Plan::from_json(&text).unwrap();
+        assert_eq!(written.status, PlanStatus::Optimal);
+    }
+}
