@@ -118,14 +118,16 @@ fn every_backend_honours_a_tiny_iteration_limit() {
         };
         let sol = run_with(id, &p, &s, &node_limit(1));
         match id {
-            // A direct method: one solve with the factor, no refinement.
+            // A direct method: `max_iter` counts the solves with the factor,
+            // so one is the solve without refinement. On this well-conditioned
+            // chain that solve already meets the tolerances: `Optimal`, and
+            // the point is checked here, not taken on trust. When one solve is
+            // not enough the status is `IterationLimit`
+            // (`kkt_reports_the_iteration_limit_when_refinement_is_cut`).
             BackendId::Kkt => {
                 assert_eq!(sol.iterations, 1, "{id}");
-                assert!(
-                    matches!(sol.status, Status::Optimal | Status::IterationLimit),
-                    "{id}: {}",
-                    sol.status
-                );
+                assert_eq!(sol.status, Status::Optimal, "{id}");
+                assert_kkt_point(&p, &sol, 1e-8);
             }
             // The node limit is the limit of branch and bound.
             BackendId::Bnb => assert_eq!(sol.status, Status::NodeLimit, "{id}"),
@@ -135,6 +137,68 @@ fn every_backend_honours_a_tiny_iteration_limit() {
             }
         }
     }
+}
+
+/// `x` meets the rows and, with the returned duals, stationarity
+/// `Px + q + A'y = 0` of an equality-constrained QP, to `tol`.
+fn assert_kkt_point(p: &Problem, sol: &Solution, tol: f64) {
+    assert_eq!(sol.x.len(), p.num_vars(), "{}: x", sol.backend);
+    let violation = p.max_violation(&sol.x);
+    assert!(violation <= tol, "{}: violation {violation}", sol.backend);
+    let px = p.p_upper_csc().sym_upper_mul_vec(&sol.x);
+    let aty = p.linear_csc().tmul_vec(&sol.duals.linear);
+    let q = &p.objective().q;
+    let worst = (0..p.num_vars())
+        .map(|i| (px[i] + q[i] + aty[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= tol * (1.0 + q.iter().fold(0.0, |m, v| v.abs().max(m))),
+        "{}: stationarity {worst}",
+        sol.backend
+    );
+}
+
+/// `kkt` with a primal regularisation far above the rounding level: one
+/// solve with the factor is off by about `rho / P_ii`, refinement removes
+/// it. Cut to one solve (`max_iter = 1`), the result is `IterationLimit`
+/// with that last point, never a verdict on the problem.
+#[test]
+fn kkt_reports_the_iteration_limit_when_refinement_is_cut() {
+    let p = equality_qp(40);
+    let mut o = BackendOptions::default();
+    o.kkt.rho_rel = 1e-2;
+    let full = run_with(BackendId::Kkt, &p, &Settings::default(), &o);
+    assert_eq!(full.status, Status::Optimal);
+    assert!(full.iterations > 2, "{} solves", full.iterations);
+    assert_kkt_point(&p, &full, 1e-8);
+    for cap in [1, 2] {
+        let s = Settings {
+            max_iter: Some(cap),
+            ..Settings::default()
+        };
+        let cut = run_with(BackendId::Kkt, &p, &s, &o);
+        assert_eq!(cut.status, Status::IterationLimit, "max_iter {cap}");
+        assert_eq!(cut.iterations, cap);
+        assert_eq!(cut.x.len(), p.num_vars(), "the last point is returned");
+        let off = cut
+            .x
+            .iter()
+            .zip(&full.x)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(off > 1e-8 && off < 1.0, "max_iter {cap}: {off} from the optimum");
+    }
+    // Enough solves to converge: the limit is not reached.
+    let s = Settings {
+        max_iter: Some(full.iterations),
+        ..Settings::default()
+    };
+    let enough = run_with(BackendId::Kkt, &p, &s, &o);
+    assert_eq!(
+        (enough.status, enough.iterations),
+        (Status::Optimal, full.iterations)
+    );
+    assert_eq!(enough.x, full.x);
 }
 
 #[test]
@@ -164,21 +228,50 @@ fn branch_and_bound_honours_its_node_limit_with_bound_and_incumbent() {
     let full = run(BackendId::Bnb, &p, &Settings::default());
     assert_eq!(full.status, Status::Optimal);
     assert!(full.iterations > 10, "{} nodes", full.iterations);
-    let limited = run_with(BackendId::Bnb, &p, &Settings::default(), &node_limit(10));
-    assert_eq!(limited.status, Status::NodeLimit);
-    assert!(limited.iterations <= 10, "{} nodes", limited.iterations);
-    let bound = limited.bound().expect("a best bound is reported");
-    assert!(
-        bound <= full.objective + 1e-9,
-        "bound {bound} above the optimum {}",
-        full.objective
-    );
-    if !limited.x.is_empty() {
-        // The incumbent: integral, feasible, no better than the optimum.
-        assert!(p.max_violation(&limited.x) <= 1e-6);
-        assert!(limited.x.iter().all(|v| v.abs() < 1e-6 || (v - 1.0).abs() < 1e-6));
-        assert!(limited.objective >= full.objective - 1e-9 && bound <= limited.objective + 1e-9);
+    // Every limit below the full count: no incumbent (an empty `x`, no objective) until
+    // the first one is found, and from then on an incumbent, integral,
+    // feasible, no better than the optimum and never worse than the one of
+    // a smaller limit; the bound only rises. One node is the root
+    // relaxation, which is fractional: no incumbent there.
+    let mut first = None;
+    let mut last: Option<(f64, f64)> = None;
+    for n in 1..full.iterations {
+        let sol = run_with(BackendId::Bnb, &p, &Settings::default(), &node_limit(n));
+        assert_eq!((sol.status, sol.iterations), (Status::NodeLimit, n));
+        let bound = sol.bound().expect("a best bound is reported");
+        if sol.x.is_empty() {
+            assert!(
+                first.is_none(),
+                "{n} nodes: the incumbent of {first:?} nodes is lost"
+            );
+            assert!(sol.objective.is_nan(), "{n} nodes: objective {}", sol.objective);
+        } else {
+            first = first.or(Some(n));
+            assert_eq!(sol.x.len(), p.num_vars());
+            assert!(p.max_violation(&sol.x) <= 1e-6);
+            assert!(sol.x.iter().all(|v| v.abs() < 1e-6 || (v - 1.0).abs() < 1e-6));
+            assert!((sol.objective - p.objective_value(&sol.x)).abs() <= 1e-9);
+            assert!(sol.objective >= full.objective - 1e-9 && bound <= sol.objective + 1e-9);
+        }
+        if let Some((b, v)) = last {
+            assert!(bound >= b - 1e-9, "{n} nodes: bound {bound} below {b}");
+            assert!(
+                sol.x.is_empty() || sol.objective <= v + 1e-9,
+                "{n} nodes: incumbent worse"
+            );
+        }
+        last = Some((
+            bound,
+            if sol.x.is_empty() {
+                f64::INFINITY
+            } else {
+                sol.objective
+            },
+        ));
+        assert!(bound <= full.objective + 1e-9);
     }
+    let first = first.expect("an incumbent before the tree is exhausted");
+    assert!(first > 1, "the root relaxation is fractional");
 }
 
 /// `m` modes for a 1-D point mass (p, v): mode 0 "move" (p' = p + v), the
