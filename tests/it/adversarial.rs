@@ -339,7 +339,7 @@ fn cases() -> Vec<Case> {
             "obstacles[0].relative_to: expected 2 numbers, got 1",
         ),
         (
-            "problem: obstacle relative to one of its own features",
+            "problem: obstacle with one feature",
             Box::new(|| {
                 problem_json_with(|v| {
                     v["obstacles"] = json!([{"shape": "box", "features": [0], "center": [5.0],
@@ -347,6 +347,19 @@ fn cases() -> Vec<Case> {
                 })
             }),
             "obstacles[0].features: needs 2 or 3 features, got 1",
+        ),
+        (
+            // Four features, so that every check before this one passes: two
+            // obstacle features, two references in range, one shared.
+            "problem: obstacle relative to one of its own features",
+            Box::new(|| {
+                problem_json_with(|v| {
+                    v["initial"] = json!([0.0, 0.0, 0.0, 0.0]);
+                    v["obstacles"] = json!([{"shape": "box", "features": [0, 1], "center": [5.0, 5.0],
+                                             "half_extents": [0.1, 0.1], "relative_to": [2, 1]}])
+                })
+            }),
+            "obstacles[0].relative_to: feature 1 is also one of the obstacle's features",
         ),
         (
             "planner: obstacle relative to itself",
