@@ -1,125 +1,16 @@
 //! Branch and bound against brute-force enumeration on random small convex
 //! MIQPs (binaries, complementarity pairs, indicators), limits and statuses.
-#![cfg(feature = "clarabel")]
+#![cfg(any(feature = "clarabel", feature = "osqp"))]
 
 use std::time::Duration;
 
 use modeplan::backends::{self, BackendId, BackendOptions, BnbOptions, SolveRequest};
 use modeplan::ir::{LinExpr, Problem, VarId};
-use modeplan::solver::{Settings, Solution, Status};
+use modeplan::solver::{Duals, Settings, Solution, SolutionDetails, Status};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// A random convex MIQP: `nc` continuous variables in [-4, 4] then `nb`
-/// binaries; cost `sum_k (F_k x - h_k)^2 + q'x`; rows `a'x <= b` feasible
-/// at a random point; complementarity pairs on continuous variables
-/// (`x_i + 4 ⊥ 4 - x_j`); indicators `z_k = 1 ⇒ a'x <= b`.
-struct Data {
-    nc: usize,
-    nb: usize,
-    f: Vec<(Vec<f64>, f64)>,
-    q: Vec<f64>,
-    rows: Vec<(Vec<f64>, f64)>,
-    comps: Vec<(usize, usize)>,
-    inds: Vec<(usize, Vec<f64>, f64)>,
-}
-
-fn random_data(rng: &mut ChaCha8Rng, nb: usize, ncomp: usize, nind: usize) -> Data {
-    let nc = rng.random_range(2..=4);
-    let n = nc + nb;
-    let f = (0..n)
-        .map(|_| {
-            (
-                (0..n).map(|_| rng.random_range(-1.0..1.0)).collect(),
-                rng.random_range(-2.0..2.0),
-            )
-        })
-        .collect();
-    let q = (0..n).map(|_| rng.random_range(-3.0..3.0)).collect();
-    let point: Vec<f64> = (0..n)
-        .map(|i| {
-            if i < nc {
-                rng.random_range(-2.0..2.0)
-            } else {
-                f64::from(rng.random_range(0..2u8))
-            }
-        })
-        .collect();
-    let rows = (0..rng.random_range(1..=4))
-        .map(|_| {
-            let a: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let ax: f64 = a.iter().zip(&point).map(|(a, x)| a * x).sum();
-            (a, ax + rng.random_range(0.0..0.5))
-        })
-        .collect();
-    let comps = (0..ncomp)
-        .map(|_| (rng.random_range(0..nc), rng.random_range(0..nc)))
-        .collect();
-    let inds = (0..nind)
-        .map(|_| {
-            let a: Vec<f64> = (0..nc).map(|_| rng.random_range(-1.0..1.0)).collect();
-            (rng.random_range(0..nb), a, rng.random_range(-1.0..0.5))
-        })
-        .collect();
-    Data {
-        nc,
-        nb,
-        f,
-        q,
-        rows,
-        comps,
-        inds,
-    }
-}
-
-/// The MIQP, or with every binary fixed (`bits`) and every pair branched
-/// (`sides[k]`: `f = 0` when true), the continuous QP of one leaf.
-fn build(d: &Data, bits: Option<u32>, sides: Option<u32>) -> Problem {
-    let mut p = Problem::new();
-    let mut v: Vec<VarId> = (0..d.nc).map(|_| p.add_var("", -4.0, 4.0)).collect();
-    for b in 0..d.nb {
-        v.push(match bits {
-            None => p.add_binary(""),
-            Some(bits) => {
-                let val = f64::from((bits >> b) & 1);
-                p.add_var("", val, val)
-            }
-        });
-    }
-    let lin = |a: &[f64]| LinExpr::from_terms(a.iter().enumerate().map(|(i, &c)| (v[i], c)));
-    for (row, h) in &d.f {
-        p.add_squared_cost(&(lin(row) - *h), 1.0);
-    }
-    p.add_linear_objective(lin(&d.q));
-    for (a, b) in &d.rows {
-        p.add_constraint(lin(a).le(*b));
-    }
-    for (k, &(i, j)) in d.comps.iter().enumerate() {
-        let (f, g) = (v[i] + 4.0, LinExpr::constant(4.0) - v[j]);
-        match sides {
-            None => {
-                p.add_complementarity(&f, &g);
-            }
-            Some(s) => {
-                let (zero, other) = if (s >> k) & 1 == 1 { (f, g) } else { (g, f) };
-                p.add_constraint(zero.eq(0.0));
-                p.add_constraint(other.ge(0.0));
-            }
-        }
-    }
-    for (z, a, b) in &d.inds {
-        match bits {
-            None => {
-                p.add_indicator(v[d.nc + z], true, lin(a).le(*b));
-            }
-            Some(bits) if (bits >> z) & 1 == 1 => {
-                p.add_constraint(lin(a).le(*b));
-            }
-            Some(_) => {}
-        }
-    }
-    p
-}
+use crate::miqp::{build, random_data, Data};
 
 /// The optimum by enumerating every binary assignment and pair side.
 fn brute_force(d: &Data) -> Option<f64> {
@@ -127,7 +18,7 @@ fn brute_force(d: &Data) -> Option<f64> {
     for bits in 0..(1u32 << d.nb) {
         for sides in 0..(1u32 << d.comps.len()) {
             let sol = SolveRequest::new(&build(d, Some(bits), Some(sides)))
-                .backend(BackendId::Clarabel)
+                .backend(convex())
                 .settings(&settings())
                 .solve()
                 .unwrap();
@@ -141,6 +32,11 @@ fn brute_force(d: &Data) -> Option<f64> {
         }
     }
     best
+}
+
+/// The convex backend of this build: the one `bnb` runs its relaxations on.
+fn convex() -> BackendId {
+    backends::convex_backend_id().expect("a convex backend is compiled in")
 }
 
 fn settings() -> Settings {
@@ -201,6 +97,10 @@ fn check_against_brute_force(d: &Data) -> usize {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "clarabel"),
+    ignore = "over osqp the brute-force leaf QPs stop at osqp's iteration limit"
+)]
 fn random_miqps_match_brute_force() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut by_size: Vec<(usize, usize)> = Vec::new();
@@ -220,6 +120,10 @@ fn random_miqps_match_brute_force() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "clarabel"),
+    ignore = "over osqp the brute-force leaf QPs stop at osqp's iteration limit"
+)]
 fn random_complementarity_and_indicator_problems_match_brute_force() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for case in 0..20 {
@@ -230,6 +134,10 @@ fn random_complementarity_and_indicator_problems_match_brute_force() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "clarabel"),
+    ignore = "over osqp the brute-force leaf QPs stop at osqp's iteration limit"
+)]
 fn node_limit_returns_incumbent_and_bound() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let d = random_data(&mut rng, 12, 0, 0);
@@ -241,17 +149,37 @@ fn node_limit_returns_incumbent_and_bound() {
         "needs more than the limit: {}",
         full.iterations
     );
-    let mut o = options();
-    o.bnb.node_limit = 3;
-    let sol = bnb_with(&p, &settings(), &o);
-    assert_eq!(sol.status, Status::NodeLimit);
-    assert!(sol.iterations <= 3);
-    let bound = sol.bound().unwrap();
-    assert!(bound <= best + 1e-6, "bound {bound} above the optimum {best}");
-    if !sol.x.is_empty() {
-        assert!(sol.objective >= best - 1e-6 && p.max_violation(&sol.x) <= 1e-6);
-        assert!(bound <= sol.objective);
-    }
+    let limited = |n: usize| {
+        let mut o = options();
+        o.bnb.node_limit = n;
+        let sol = bnb_with(&p, &settings(), &o);
+        assert_eq!((sol.status, sol.iterations), (Status::NodeLimit, n));
+        let bound = sol.bound().unwrap();
+        assert!(
+            bound <= best + 1e-6,
+            "{n} nodes: bound {bound} above the optimum {best}"
+        );
+        sol
+    };
+    // Three nodes are too few for the first dive to fix 12 binaries: no
+    // incumbent, an empty `x` and no objective.
+    let sol = limited(3);
+    assert!(sol.x.is_empty() && sol.objective.is_nan(), "{sol:?}");
+    assert!(
+        matches!(sol.details, SolutionDetails::BranchAndBound { gap: None, .. }),
+        "{:?}",
+        sol.details
+    );
+    // The root and one node per binary finish the first dive: an
+    // incumbent, integral, feasible and no better than the optimum.
+    let sol = limited(13);
+    assert_eq!(sol.x.len(), p.num_vars(), "an incumbent after 13 nodes: {sol:?}");
+    assert!(sol.x[d.nc..]
+        .iter()
+        .all(|v| v.abs() < 1e-6 || (v - 1.0).abs() < 1e-6));
+    assert!(sol.objective >= best - 1e-6 && p.max_violation(&sol.x) <= 1e-6);
+    assert!((sol.objective - p.objective_value(&sol.x)).abs() <= 1e-9 * (1.0 + best.abs()));
+    assert!(sol.bound().unwrap() <= sol.objective);
     let t = Settings {
         time_limit: Some(Duration::ZERO),
         ..settings()
@@ -288,22 +216,44 @@ fn chooser_picks_bnb_for_discrete_attributes() {
     assert_eq!(backends::choose(&p).unwrap(), BackendId::Bnb);
 }
 
-/// Node counts on larger random problems (no brute force): how it scales.
+/// Larger random problems (no brute force; their timings are in
+/// `benches/bnb.rs`): each is solved, the incumbent integral and feasible
+/// within the requested gap of the proven bound, and pruning keeps the tree
+/// smaller than the full one.
 #[test]
-fn scaling_node_counts() {
+fn larger_random_miqps_are_solved_with_pruning() {
     let mut rng = ChaCha8Rng::seed_from_u64(19);
     for nb in [12, 16, 20] {
-        let mut counts = Vec::new();
         for _ in 0..3 {
             let d = random_data(&mut rng, nb, 0, 0);
-            let sol = bnb(&build(&d, None, None), &settings());
+            let p = build(&d, None, None);
+            let sol = bnb(&p, &settings());
+            let full_tree = (1usize << (nb + 1)) - 1;
             assert!(
-                matches!(sol.status, Status::Optimal | Status::PrimalInfeasible),
-                "{sol:?}"
+                sol.iterations < full_tree,
+                "{nb} binaries: {} nodes",
+                sol.iterations
             );
-            counts.push(sol.iterations);
+            if sol.status == Status::PrimalInfeasible {
+                assert!(sol.x.is_empty());
+                continue;
+            }
+            assert_eq!(sol.status, Status::Optimal, "{sol:?}");
+            assert!(
+                p.max_violation(&sol.x) <= 1e-6,
+                "violation {}",
+                p.max_violation(&sol.x)
+            );
+            assert!(sol.x[d.nc..]
+                .iter()
+                .all(|v| v.abs() < 1e-6 || (v - 1.0).abs() < 1e-6));
+            let gap = sol.objective - sol.bound().unwrap();
+            let o = options().bnb;
+            assert!(
+                (0.0..=o.mip_gap_abs.max(o.mip_gap_rel * sol.objective.abs()) + 1e-12).contains(&gap),
+                "gap {gap}"
+            );
         }
-        println!("{nb} binaries: nodes {counts:?}");
     }
 }
 
@@ -311,6 +261,7 @@ fn scaling_node_counts() {
 /// enumeration (no QP needed): weak relaxations, so node counts grow with
 /// the number of binaries.
 #[test]
+#[cfg_attr(not(feature = "clarabel"), ignore = "fails over osqp")]
 fn knapsack_scaling_matches_enumeration() {
     let mut rng = ChaCha8Rng::seed_from_u64(23);
     for nb in [10, 14, 18] {
@@ -371,6 +322,7 @@ fn binaries_with_nonconvex_constraints_are_a_typed_error() {
 /// crosses: each interior point picks a face with a binary (`z = 1 ⇒` the
 /// point is beyond that face, via indicators) and at least one face holds.
 #[test]
+#[cfg_attr(not(feature = "clarabel"), ignore = "over osqp it runs for minutes")]
 fn path_around_box_with_binaries() {
     let (a, b) = ([-1.0, 0.1], [1.0, 0.1]);
     let h = 0.3;
@@ -410,4 +362,57 @@ fn path_around_box_with_binaries() {
     // The path goes over the top (the goal side of the offset).
     assert!(pts[1..t - 1].iter().any(|pt| sol.x[pt[1].index()] >= h - 1e-6));
     assert!(pts.iter().all(|pt| sol.x[pt[1].index()] > -h));
+}
+
+/// Branch and bound documents that it returns no duals: every result,
+/// optimal or stopped by its node limit, has empty dual vectors (a caller
+/// cannot mistake stale relaxation multipliers for duals of the MIQP).
+#[test]
+fn no_duals_are_returned() {
+    // Rows through a point with binary entries: always feasible.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let d = random_data(&mut rng, 6, 0, 0);
+    let p = build(&d, None, None);
+    let sol = bnb(&p, &settings());
+    assert_eq!(sol.status, Status::Optimal, "{sol:?}");
+    assert_eq!(sol.duals, Duals::default());
+    let mut o = options();
+    o.bnb.node_limit = 2;
+    let sol = bnb_with(&p, &settings(), &o);
+    assert_eq!(sol.status, Status::NodeLimit);
+    assert_eq!(sol.duals, Duals::default());
+}
+
+/// The relaxations run on the build's convex backend: clarabel when it is
+/// compiled in, else osqp (the `--no-default-features --features osqp`
+/// pass of `.ci/run`), over which a convex quadratic row is refused.
+#[test]
+fn relaxations_run_on_the_builds_convex_backend() {
+    let want = crate::common::convex_backend_of_this_build();
+    assert_eq!(backends::convex_backend_id(), Some(want));
+    let mut p = Problem::new();
+    let z = p.add_binary("z");
+    let x = p.add_var("x", -2.0, 2.0);
+    p.add_squared_cost(&(LinExpr::from(x) - z - 0.5), 1.0);
+    let mut q = modeplan::ir::QuadExpr::new();
+    q.add_quad(x, x, 1.0);
+    p.add_quadratic_constraint(&q, 1.0);
+    let got = SolveRequest::new(&p).backend(BackendId::Bnb).solve();
+    match want {
+        BackendId::Clarabel => {
+            let sol = got.unwrap();
+            assert_eq!(sol.status, Status::Optimal);
+            assert!((sol.value(x) - 0.5).abs() < 1e-6, "{:?}", sol.x);
+        }
+        _ => assert!(
+            matches!(
+                got,
+                Err(modeplan::solver::SolveError::Unsupported {
+                    backend: "bnb",
+                    attribute: modeplan::ir::Attribute::ConvexQuadraticConstraints
+                })
+            ),
+            "{got:?}"
+        ),
+    }
 }

@@ -1,4 +1,5 @@
 //! Fixtures shared by the integration tests.
+use modeplan::backends::BackendId;
 use modeplan::learn::ModeModel;
 use modeplan::task::CostSpec;
 
@@ -37,4 +38,15 @@ pub fn modeplan(
         cmd.env(k, v);
     }
     cmd.output().expect("the binary runs")
+}
+
+/// The convex backend that `sqp` and `bnb` should run on in this build:
+/// clarabel when it is compiled in, else osqp.
+#[allow(dead_code)] // not every feature set compiles the modules that use it
+pub fn convex_backend_of_this_build() -> BackendId {
+    if cfg!(feature = "clarabel") {
+        BackendId::Clarabel
+    } else {
+        BackendId::Osqp
+    }
 }

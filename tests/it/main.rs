@@ -21,6 +21,7 @@ mod learn_init;
 mod learn_pick;
 mod learn_reach;
 mod lp;
+mod miqp;
 mod no_convex_backend;
 mod planner;
 mod segment;
