@@ -4,7 +4,7 @@
 use modeplan::backends;
 use modeplan::learn::ModeModel;
 use modeplan::plan::{plan, PlanSettings};
-use modeplan::task::{CostSpec, Goal, PlanningProblem, Search, PROBLEM_FORMAT};
+use modeplan::task::{CostSpec, Goal, PlanStatus, PlanningProblem, Search, PROBLEM_FORMAT};
 use serde_json::{json, Value};
 
 /// A 2-D point mass, features `a, b, va, vb`: mode "stay" (positions kept,
@@ -61,7 +61,11 @@ fn last_state(goals: Value) -> Vec<f64> {
         p.goals
     );
     let r = plan(&[model()], &p, &PlanSettings::default()).unwrap_or_else(|e| panic!("{e}"));
-    assert!(r.status.is_solved(), "{}", r.status);
+    assert!(
+        matches!(r.status, PlanStatus::Optimal | PlanStatus::AlmostOptimal),
+        "{}",
+        r.status
+    );
     assert_eq!(r.mode_sequence, vec![1], "the move mode is needed");
     r.states.last().expect("a trajectory").clone()
 }
