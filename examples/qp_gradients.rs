@@ -188,9 +188,8 @@ fn trajectory(case: &mut Value) -> Res<()> {
     Ok(())
 }
 
-fn main() -> Res<()> {
-    let path = std::env::args().nth(1).ok_or("usage: qp_gradients IN.json")?;
-    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+/// Fills in every case's answers (the test suite calls this directly).
+pub fn answer(doc: &mut Value) -> Res<()> {
     let cases = doc
         .get_mut("cases")
         .and_then(Value::as_array_mut)
@@ -204,6 +203,14 @@ fn main() -> Res<()> {
         };
         r.map_err(|e| format!("case {i}: {e}"))?;
     }
+    Ok(())
+}
+
+#[allow(dead_code)] // the test suite includes this file for `answer`
+fn main() -> Res<()> {
+    let path = std::env::args().nth(1).ok_or("usage: qp_gradients IN.json")?;
+    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+    answer(&mut doc)?;
     println!("{}", serde_json::to_string_pretty(&doc)?);
     Ok(())
 }

@@ -6,6 +6,11 @@ use modeplan::diff::{DiffQp, DiffSettings};
 use modeplan::ir::{LinExpr, Problem};
 use serde_json::Value;
 
+/// The `qp_gradients` example's code, called directly by the test below.
+#[cfg(feature = "clarabel")]
+#[path = "../../examples/qp_gradients.rs"]
+mod qp_gradients_example;
+
 const TOL: f64 = 1e-6;
 
 fn reference() -> Value {
@@ -181,35 +186,22 @@ fn trajectory_cases() {
     }
 }
 
-/// Runs the built example on the reference file and compares every answer.
+/// The example's code (included, not built by a nested cargo: its
+/// `answer` is what its binary prints) on the reference file, compared
+/// answer by answer.
 #[cfg(feature = "clarabel")]
 #[test]
 fn example_binary_matches_reference() {
-    // `cargo test` builds examples as test harnesses: build the real binary.
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let build = std::process::Command::new(cargo)
-        .args([
-            "build",
-            "--release",
-            "--example",
-            "qp_gradients",
-            "--manifest-path",
-        ])
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
-        .output()
-        .unwrap();
-    assert!(
-        build.status.success(),
-        "{}",
-        String::from_utf8_lossy(&build.stderr)
-    );
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().unwrap().parent().unwrap().join("examples");
-    let bin = dir.join(format!("qp_gradients{}", std::env::consts::EXE_SUFFIX));
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/qp_gradients.json");
-    let out = std::process::Command::new(&bin).arg(path).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let ours: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    // The answers in the file are blanked first: the example must not read them.
+    for case in doc["cases"].as_array_mut().unwrap() {
+        for key in ["z", "nu", "lam", "grad", "x", "loss", "grad_W"] {
+            case.as_object_mut().unwrap().remove(key);
+        }
+    }
+    qp_gradients_example::answer(&mut doc).unwrap();
+    let ours = doc;
     let theirs = reference();
     let (a, b) = (
         ours["cases"].as_array().unwrap(),

@@ -8,18 +8,17 @@ use modeplan::learn::{reconstruct, TrainSettings};
 /// displacements and the grasp flag has no unit.
 const POSITIONS: [usize; 4] = [0, 1, 4, 5];
 
-/// Mean per-step distance of the positions over 10 held-out demonstrations.
-fn held_out_error(task: &str) -> f64 {
+/// Mean per-step distance of the positions over 10 held-out
+/// demonstrations, for a model trained with `settings`.
+fn held_out_error(task: &str, settings: &TrainSettings) -> f64 {
     let set = experiments::demos(task, 4, 0, None).unwrap();
-    let settings = TrainSettings {
-        fixed: vec![experiments::continuity(&set.features)],
-        ..TrainSettings::default()
-    };
-    let m = experiments::train(&set, &settings).unwrap().model;
+    let m = experiments::train(&set, settings).unwrap().model;
     assert_eq!(m.modes.len(), 2, "{task}");
-    // The first mode's last pair has its own rows (the switch row already
-    // carries the next mode's velocities and grasp flag).
-    assert!(m.modes[0].boundary.is_some() && m.modes[1].boundary.is_none());
+    if settings.boundary_rows {
+        // The first mode's last pair has its own rows (the switch row
+        // already carries the next mode's velocities and grasp flag).
+        assert!(m.modes[0].boundary.is_some() && m.modes[1].boundary.is_none());
+    }
     let held = experiments::demos(task, 10, 1000, None).unwrap();
     let mut err = 0.0;
     for d in &held.demos {
@@ -43,9 +42,23 @@ fn held_out_error(task: &str) -> f64 {
 #[test]
 fn block2d_pick_and_push_reconstruct_held_out_demos() {
     for task in ["block2d-pick", "block2d-push"] {
-        let e = held_out_error(task);
+        let features = modeplan::envs::feature_names(modeplan::envs::Task::parse(task).unwrap());
+        let default = TrainSettings {
+            fixed: vec![experiments::continuity(&features)],
+            ..TrainSettings::default()
+        };
+        let e = held_out_error(task, &default);
         eprintln!("{task}: held-out error {e:.4} m per step (positions)");
         assert!(e < 0.02, "{task}: {e}");
+        // The models `reproduce` plans with (no gradient epochs, one W per
+        // mode, the gap rule) reconstruct 2-D pick worse than the default
+        // does: 2.1 cm per step against 0.7 (push: 1.8 cm for both;
+        // docs/RESULTS.md). Each bound is the shipped model's number plus a
+        // fifth: it fails on a regression of the shipped model.
+        let bound = if task == "block2d-pick" { 0.025 } else { 0.021 };
+        let e = held_out_error(task, &experiments::block2d_train_settings(&features));
+        eprintln!("{task}, reproduce's settings: held-out error {e:.4} m per step (positions)");
+        assert!(e < bound, "{task}, reproduce's settings: {e}");
     }
 }
 

@@ -20,16 +20,9 @@ fn carry_relation() -> Vec<Vec<f64>> {
         .collect()
 }
 
-#[test]
-fn pick_learns_five_modes_and_the_grasp() {
-    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
-    let out = experiments::train(&set, &TrainSettings::default()).unwrap();
-    let m = &out.model;
-    assert_eq!(m.modes.len(), 5);
-    assert_eq!(m.mode_sequence, vec![0, 1, 2, 3, 4]);
-
-    // Held-out demonstrations, with their own switch times: mean per-step
-    // distance over all 7 features.
+/// Mean per-step distance over all 7 features of 10 held-out
+/// demonstrations reconstructed with their own switch times.
+fn held_out_error(m: &modeplan::learn::ModeModel) -> f64 {
     let held = experiments::demos("pick", 10, 1000, Some(5)).unwrap();
     let mut err = 0.0;
     for d in &held.demos {
@@ -42,12 +35,32 @@ fn pick_learns_five_modes_and_the_grasp() {
             / r.len() as f64;
         err += e;
     }
-    err /= held.demos.len() as f64;
+    err / held.demos.len() as f64
+}
+
+#[test]
+fn pick_learns_five_modes_and_the_grasp() {
+    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
+    let out = experiments::train(&set, &TrainSettings::default()).unwrap();
+    let m = &out.model;
+    assert_eq!(m.modes.len(), 5);
+    assert_eq!(m.mode_sequence, vec![0, 1, 2, 3, 4]);
+    let err = held_out_error(m);
     eprintln!(
         "constraints {:?}, held-out error {err:.4} m/step",
         m.modes.iter().map(|c| c.w.len()).collect::<Vec<_>>()
     );
     assert!(err < 0.01, "held-out error {err} m/step");
+    // The model `reproduce` plans with (its training settings) reconstructs
+    // held-out idealised demonstrations almost exactly: 0.1 mm per step
+    // (docs/RESULTS.md); the bound, 1 mm, fails on any regression a plan
+    // would feel.
+    let shipped = experiments::train(&set, &experiments::pick_train_settings())
+        .unwrap()
+        .model;
+    let err = held_out_error(&shipped);
+    eprintln!("reproduce's settings: held-out error {err:.5} m/step");
+    assert!(err < 1e-3, "reproduce's settings: held-out error {err} m/step");
 
     // Carry (mode 2): the block's displacement equals the gripper's,
     // (b_{t+1} - b_t) - (g_{t+1} - g_t) = 0 on each axis, lies in the
