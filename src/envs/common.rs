@@ -116,7 +116,7 @@ pub fn waypoint_path(points: &[Vec<f64>], steps: usize, eased: bool) -> Vec<Vec<
         return out;
     }
     let lens: Vec<f64> = points.windows(2).map(|w| dist(&w[0], &w[1])).collect();
-    let alloc = allocate(&lens, steps);
+    let alloc = allocate(&lens, steps, 1);
     for (leg, &n) in alloc.iter().enumerate() {
         let (a, b) = (&points[leg], &points[leg + 1]);
         for s in 1..=n {
@@ -140,8 +140,10 @@ pub fn dist(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Split `steps` over legs in proportion to `lens` (largest remainder), at
-/// least one step per leg of positive length when there are enough steps.
-fn allocate(lens: &[f64], steps: usize) -> Vec<usize> {
+/// least `min` steps per leg of positive length when there are enough
+/// steps (steps beyond the total are taken from the longest leg above
+/// `min`, or the longest of all when none is).
+pub(super) fn allocate(lens: &[f64], steps: usize, min: usize) -> Vec<usize> {
     let total: f64 = lens.iter().sum();
     let mut alloc = vec![0usize; lens.len()];
     if total <= 0.0 {
@@ -155,8 +157,8 @@ fn allocate(lens: &[f64], steps: usize) -> Vec<usize> {
     for (i, l) in lens.iter().enumerate() {
         let exact = l / total * steps as f64;
         let mut n = exact.floor() as usize;
-        if n == 0 && *l > 0.0 {
-            n = 1;
+        if n < min && *l > 0.0 {
+            n = min;
         }
         alloc[i] = n;
         used += n;
@@ -170,7 +172,10 @@ fn allocate(lens: &[f64], steps: usize) -> Vec<usize> {
         k += 1;
     }
     while used > steps {
-        if let Some(i) = (0..alloc.len()).max_by_key(|&i| alloc[i]) {
+        let above = (0..alloc.len())
+            .filter(|&i| alloc[i] > min)
+            .max_by_key(|&i| alloc[i]);
+        if let Some(i) = above.or_else(|| (0..alloc.len()).max_by_key(|&i| alloc[i])) {
             alloc[i] -= 1;
         }
         used -= 1;

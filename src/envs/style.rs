@@ -85,35 +85,11 @@ impl ExpertStyle {
         if !self.realistic || nominal.is_empty() {
             return nominal.to_vec();
         }
-        let total: usize = nominal.iter().sum();
         let raw: Vec<f64> = nominal
             .iter()
             .map(|&n| n as f64 * rng.random_range(1.0 - DURATION_SPREAD..=1.0 + DURATION_SPREAD))
             .collect();
-        let sum: f64 = raw.iter().sum();
-        let exact: Vec<f64> = raw.iter().map(|r| r / sum * total as f64).collect();
-        let mut out: Vec<usize> = exact.iter().map(|e| (e.floor() as usize).max(min)).collect();
-        let mut order: Vec<usize> = (0..out.len()).collect();
-        order.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())));
-        let mut used: usize = out.iter().sum();
-        let mut i = 0;
-        while used < total {
-            out[order[i % order.len()]] += 1;
-            used += 1;
-            i += 1;
-        }
-        while used > total {
-            // Take from the longest phase that can spare a step.
-            match (0..out.len())
-                .filter(|&j| out[j] > min)
-                .max_by_key(|&j| (out[j], j))
-            {
-                Some(j) => out[j] -= 1,
-                None => break,
-            }
-            used -= 1;
-        }
-        out
+        super::common::allocate(&raw, nominal.iter().sum(), min)
     }
 
     /// Whether the time law of each leg is smooth (realistic) or constant
