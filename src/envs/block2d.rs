@@ -348,6 +348,7 @@ impl Block2dScene {
                 },
             },
             cost: None,
+            warm_start: None,
         }
     }
 

@@ -185,6 +185,7 @@ impl PickScene {
                 sequence: vec![0, 1, 2, 3, 4],
             },
             cost: None,
+            warm_start: None,
         }
     }
 

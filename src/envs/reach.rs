@@ -129,6 +129,7 @@ impl ReachScene {
             obstacles: vec![],
             search: Search::Sequence { sequence: vec![0] },
             cost: None,
+            warm_start: None,
         }
     }
 

@@ -23,6 +23,7 @@ mod error;
 mod lift;
 mod node;
 mod prepare;
+mod replan;
 mod rounds;
 mod search;
 mod settings;
@@ -32,6 +33,7 @@ pub use error::{PlanError, PlanFailure};
 pub use lift::lift;
 pub use node::Verdict;
 pub use prepare::check_segment_lengths;
+pub use replan::{replan, Progress};
 pub use search::{plan, plan_best_effort, sequences};
 pub use settings::{ObstacleForm, PlanSettings};
 

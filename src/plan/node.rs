@@ -165,6 +165,10 @@ pub(super) struct Context<'a> {
     pub layout: Layout,
     /// End of the time budget.
     pub deadline: Option<Instant>,
+    /// The problem's warm start, row-major, when it gives one.
+    pub seed: Option<Vec<f64>>,
+    /// Pair ranges given for a fixed sequence (a replan's held switch times).
+    pub given: Option<Vec<std::ops::Range<usize>>>,
 }
 
 /// One evaluated node.
@@ -184,6 +188,9 @@ pub(super) struct NodeResult {
 impl Context<'_> {
     /// The pair ranges of a sequence's segments.
     pub(super) fn ranges(&self, seq: &[usize]) -> Vec<std::ops::Range<usize>> {
+        if let Some(g) = self.given.as_ref().filter(|g| g.len() == seq.len()) {
+            return g.clone();
+        }
         let d: Vec<Option<f64>> = seq
             .iter()
             .map(|&m| self.prep.durations.get(m).copied().flatten())
@@ -261,6 +268,7 @@ impl Context<'_> {
                 &self.problem.obstacles,
                 (self.settings.obstacle_form, per_move),
                 &solve,
+                self.seed.as_deref(),
             )?;
         }
         // The certificate: our own check of the returned point, whatever

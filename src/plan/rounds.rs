@@ -152,6 +152,18 @@ fn inside_at(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
     o.contains_by(|f| at.value(x, k, f), 0.0)
 }
 
+/// How close (a fraction of each of its extents) a seed's point must come
+/// to an obstacle for the first round to impose it there.
+pub const SEED_MARGIN: f64 = 0.25;
+
+/// Whether a point of the row-major trajectory `x` lies inside `o` grown by
+/// [`SEED_MARGIN`] of its smallest extent.
+fn near_at(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -> bool {
+    let (_, _, ext) = o.axes();
+    let size = ext.iter().copied().fold(f64::INFINITY, f64::min);
+    o.contains_by(|f| at.value(x, k, f), -SEED_MARGIN * size)
+}
+
 /// Whether a point of `x` lies deeper inside `o` than the constraints'
 /// tolerance ([`FEASIBILITY_TOL`]): a point on a face (a gripper touching
 /// the block it pushes) is met to the solver's tolerance, not exactly.
@@ -170,6 +182,13 @@ pub(super) type SolveFn<'a> = dyn Fn(&Problem, Option<&WarmStart>) -> Result<Sol
 /// again, warm-starting from the last trajectory, until no point is inside
 /// any obstacle (at most [`MAX_OBSTACLE_ROUNDS`] rounds). Returns the last
 /// problem and its solution.
+///
+/// With a `seed` (a warm-start trajectory, row-major), the first round also
+/// imposes every obstacle at the points where the seed passes within
+/// [`SEED_MARGIN`] of its extents (where a previous plan went round it),
+/// and the non-convex form starts from the seed rather than from the
+/// obstacle-free solution: a replan from a plan that already avoided the
+/// obstacles then needs one round.
 pub(super) fn impose_lazily(
     base: &Problem,
     mut sol: Solution,
@@ -177,6 +196,7 @@ pub(super) fn impose_lazily(
     obstacles: &[Obstacle],
     (form, per_move): (ObstacleForm, usize),
     solve: &SolveFn<'_>,
+    mut seed: Option<&[f64]>,
 ) -> Result<(Problem, Solution), PlanError> {
     let mut p = base.clone();
     // Obstacles are added lazily: solve without them, then impose each
@@ -195,6 +215,7 @@ pub(super) fn impose_lazily(
             break;
         }
         let mut added = false;
+        let seed_now = seed.take().filter(|x| x.len() >= l.len());
         for (o, obs) in obstacles.iter().enumerate() {
             for t in 1..l.steps {
                 if inside_at(obs, &sol.x, l.features, traj::Along::Step(t)) {
@@ -215,6 +236,18 @@ pub(super) fn impose_lazily(
         if !added {
             break;
         }
+        // A seed adds the points where it went round an obstacle (only
+        // when the rounds run at all: a clear obstacle-free solution is optimal).
+        if let Some(x) = seed_now {
+            for (o, obs) in obstacles.iter().enumerate() {
+                for t in 1..l.steps {
+                    active[o][t] |= near_at(obs, x, l.features, traj::Along::Step(t));
+                }
+                for (i, a) in active_mid[o].iter_mut().enumerate() {
+                    *a |= near_at(obs, x, l.features, between(i, per_move));
+                }
+            }
+        }
         let impose = |faces: &mut Faces, x: &[f64], runs: bool| {
             with_obstacles(
                 base,
@@ -227,8 +260,9 @@ pub(super) fn impose_lazily(
             )
         };
         p = impose(&mut faces, &sol.x, false)?;
-        let warm = (form == ObstacleForm::Nonconvex && !sol.x.is_empty()).then(|| {
-            let mut x = sol.x[..l.len()].to_vec();
+        let from = seed_now.unwrap_or(&sol.x);
+        let warm = (form == ObstacleForm::Nonconvex && from.len() >= l.len()).then(|| {
+            let mut x = from[..l.len()].to_vec();
             for (o, obs) in obstacles.iter().enumerate() {
                 for at in active_points(&active[o], &active_mid[o], per_move) {
                     nudge_off_centre(&mut x, l.features, obs, at);

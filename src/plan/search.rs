@@ -62,6 +62,18 @@ pub fn plan_best_effort(
     problem: &PlanningProblem,
     settings: &PlanSettings,
 ) -> Result<Plan, PlanFailure> {
+    search(models, problem, settings, None)
+}
+
+/// [`plan_best_effort`]; with `given`, a fixed sequence's segments are
+/// these pair ranges (one per mode, consecutive, covering every pair)
+/// instead of the settings' rule.
+pub(super) fn search(
+    models: &[ModeModel],
+    problem: &PlanningProblem,
+    settings: &PlanSettings,
+    given: Option<Vec<std::ops::Range<usize>>>,
+) -> Result<Plan, PlanFailure> {
     settings.validate()?;
     let prep = Prepared::new(models, problem, settings.segment_lengths)?;
     // No single solve may outlast the whole budget.
@@ -76,6 +88,8 @@ pub fn plan_best_effort(
         settings: &node_settings,
         layout,
         deadline: settings.time_budget.map(|b| Instant::now() + b),
+        seed: problem.warm_start.as_ref().map(|w| w.concat()),
+        given,
     };
     let start = Instant::now();
     let (depths, fixed_seq): (Vec<usize>, Option<Vec<usize>>) = match &problem.search {

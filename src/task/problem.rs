@@ -40,6 +40,13 @@ pub struct PlanningProblem {
     /// Trajectory cost; when absent the model's cost is used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost: Option<CostSpec>,
+    /// States to start the node solves from (`horizon` rows of `k`
+    /// numbers; e.g. a previous plan's states after the executed steps).
+    /// A warm start changes where a local solver (the SQP of the obstacle
+    /// rounds) begins, and which obstacle points are imposed from the first
+    /// round; it never changes what is certified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<Vec<Vec<f64>>>,
 }
 
 /// The high-level search.
@@ -76,6 +83,7 @@ impl PlanningProblem {
             obstacles,
             search,
             cost: None,
+            warm_start: None,
         }
     }
 
@@ -190,6 +198,28 @@ impl PlanningProblem {
                     "cost",
                     format!("feature index {f} out of range (k = {k})"),
                 ));
+            }
+        }
+        if let Some(w) = &self.warm_start {
+            if w.len() != self.horizon {
+                return Err(FormatError::invalid(
+                    "warm_start",
+                    format!("expected {} rows (the horizon), got {}", self.horizon, w.len()),
+                ));
+            }
+            for (t, row) in w.iter().enumerate() {
+                if row.len() != k {
+                    return Err(FormatError::invalid(
+                        format!("warm_start[{t}]"),
+                        format!("expected {k} numbers, got {}", row.len()),
+                    ));
+                }
+                if let Some(i) = row.iter().position(|v| !v.is_finite()) {
+                    return Err(FormatError::invalid(
+                        format!("warm_start[{t}][{i}]"),
+                        "number is not finite",
+                    ));
+                }
             }
         }
         Ok(())

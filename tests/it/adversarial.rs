@@ -67,6 +67,7 @@ fn problem() -> PlanningProblem {
         obstacles: vec![],
         search: Search::Bfs { max_depth: 3 },
         cost: None,
+        warm_start: None,
     }
 }
 

@@ -312,6 +312,7 @@ fn infeasible(max_depth: usize) -> PlanningProblem {
         obstacles: vec![],
         search: Search::Bfs { max_depth },
         cost: None,
+        warm_start: None,
     }
 }
 

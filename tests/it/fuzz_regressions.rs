@@ -46,6 +46,7 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
         obstacles: vec![Obstacle::cuboid(vec![0, 2], vec![0.5, 0.0], vec![1.0, 1.0])],
         search: Search::Bfs { max_depth: 1 },
         cost: None,
+        warm_start: None,
     };
     let e = plan(&[model], &problem, &PlanSettings::default()).unwrap_err();
     assert_eq!(

@@ -47,6 +47,7 @@ fn problem(goals: Value) -> PlanningProblem {
         obstacles: vec![],
         search: Search::Bfs { max_depth: 2 },
         cost: None,
+        warm_start: None,
     };
     let mut v = serde_json::to_value(p).expect("a problem serialises");
     v["goals"] = goals;

@@ -25,6 +25,7 @@ fn problem(goal: f64, search: Search) -> PlanningProblem {
         obstacles: vec![],
         search,
         cost: None,
+        warm_start: None,
     }
 }
 
@@ -178,6 +179,7 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
         obstacles: vec![wall],
         search: Search::Sequence { sequence: vec![0] },
         cost: None,
+        warm_start: None,
     };
     let p = plan(&[m], &problem, &PlanSettings::default()).unwrap();
     let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.05 - 1e-6 || y.abs() >= 0.5 - 1e-6;
@@ -291,6 +293,7 @@ fn face_form_keeps_whole_moves_out_of_boxes_also_relative_ones() {
             obstacles: vec![wall.clone()],
             search: Search::Sequence { sequence: vec![0] },
             cost: None,
+            warm_start: None,
         };
         let p = plan(std::slice::from_ref(&m), &problem, &settings)
             .unwrap_or_else(|e| panic!("relative {relative}: {e}"));
@@ -341,6 +344,7 @@ fn free_initial_features_are_chosen_by_the_plan() {
         obstacles: vec![],
         search: Search::Sequence { sequence: vec![0] },
         cost: None,
+        warm_start: None,
     };
     let fixed = plan(std::slice::from_ref(&m), &problem, &PlanSettings::default()).unwrap();
     assert!((fixed.states[0][2] - 3.0).abs() < 1e-6);
