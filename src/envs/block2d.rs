@@ -480,6 +480,19 @@ impl Block2dWorld {
         })
     }
 
+    /// Move block `i` by `dx` along the floor, at rest (a disturbance; a
+    /// held block is not moved).
+    pub fn displace_block(&mut self, i: usize, dx: f64) {
+        if self.held == Some(i) {
+            return;
+        }
+        let b = self.block(i);
+        if let Some(body) = self.blocks.get(i).and_then(|h| self.phys.bodies.get_mut(*h)) {
+            body.set_translation(v2(b[0] + dx, b[1] + 0.5 * BLOCK), true);
+            body.set_linvel(Vector::ZERO, true);
+        }
+    }
+
     /// Whether a block is attached.
     pub fn grasping(&self) -> bool {
         self.held.is_some()

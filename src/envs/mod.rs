@@ -25,6 +25,7 @@
 //! ```
 pub mod block2d;
 pub mod block2d_expert;
+pub mod closed_loop;
 pub mod common;
 mod error;
 pub mod pick;
@@ -34,6 +35,7 @@ mod render;
 pub mod style;
 mod trial;
 
+pub use closed_loop::{execute_loop, Disturbance, LoopOutcome, LoopSettings, Replanner};
 pub use common::World;
 pub use error::EnvError;
 pub use render::render_png;

@@ -317,6 +317,15 @@ impl PickWorld {
         [t.x as f64, t.y as f64, t.z as f64]
     }
 
+    /// Move the block by `(dx, dy)` on the table, at rest (a disturbance).
+    pub fn displace_block(&mut self, dx: f64, dy: f64) {
+        let b = self.block();
+        if let Some(body) = self.phys.bodies.get_mut(self.block) {
+            body.set_translation(v3([b[0] + dx, b[1] + dy, b[2]]), true);
+            body.set_linvel(Vector::ZERO, true);
+        }
+    }
+
     /// Whether the block is held by the fixed joint.
     pub fn grasping(&self) -> bool {
         self.joint.is_some()

@@ -206,18 +206,19 @@ impl ReachScene {
             w.step(&a)?;
             obs.push(w.observe());
         }
-        let states = forward_rows(&obs, &PAIRS);
+        Ok(self.score_rows(forward_rows(&obs, &PAIRS)))
+    }
+
+    /// The outcome of an executed trajectory (`horizon` rows, forward
+    /// velocities): the fraction of goals within [`TOLERANCE`] at their times.
+    pub fn score_rows(&self, states: Vec<Vec<f64>>) -> Outcome {
         let reached = self
             .goals
             .iter()
             .zip(&self.goal_times)
             .filter(|(g, &t)| states.get(t).is_some_and(|s| dist(&s[..3], &g[..]) < TOLERANCE))
             .count();
-        Ok(Outcome::new(
-            reached as f64 / self.goals.len().max(1) as f64,
-            states,
-            false,
-        ))
+        Outcome::new(reached as f64 / self.goals.len().max(1) as f64, states, false)
     }
 }
 
@@ -228,12 +229,19 @@ pub struct ReachWorld {
     pub pos: [f64; 3],
     /// Displacement of the last step (m).
     pub disp: [f64; 3],
+    /// Factor on the controller gain ([`GAIN`]): 1 as the demonstrations
+    /// were made; the `gain` disturbance sets it 20 % off.
+    pub gain_scale: f64,
 }
 
 impl ReachWorld {
     /// A world with the gripper at rest at `pos`.
     pub fn at(pos: [f64; 3]) -> ReachWorld {
-        ReachWorld { pos, disp: [0.0; 3] }
+        ReachWorld {
+            pos,
+            disp: [0.0; 3],
+            gain_scale: 1.0,
+        }
     }
 
     /// The command that makes the next displacement `(goal - pos) / steps`
@@ -274,7 +282,7 @@ impl World for ReachWorld {
     fn step(&mut self, control: &[f64]) -> Result<(), EnvError> {
         check_control(control, &self.control_bounds())?;
         for (i, &a) in control.iter().enumerate() {
-            self.disp[i] = MOMENTUM * self.disp[i] + (1.0 - MOMENTUM) * GAIN * MAX_STEP * a;
+            self.disp[i] = MOMENTUM * self.disp[i] + (1.0 - MOMENTUM) * GAIN * self.gain_scale * MAX_STEP * a;
             self.pos[i] += self.disp[i];
         }
         Ok(())

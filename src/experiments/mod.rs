@@ -15,7 +15,10 @@ use crate::plan::{self, ObstacleForm, PlanSettings, SegmentLengths};
 use crate::segment::{self, SegmentCount, SegmentSettings};
 use crate::task::DemoSet;
 
+mod closed_loop;
 pub mod figures;
+
+pub use closed_loop::{disturbed_conditions, evaluate_loop, loop_table, LoopComparison, REPLAN_BUDGET};
 
 /// Format tag of a results file.
 pub const RESULTS_FORMAT: &str = "modeplan.results/1";
@@ -62,6 +65,12 @@ pub struct ConditionResult {
     /// Trials whose planning failed, with the reason (`seed: reason`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub failures: Vec<String>,
+    /// `"open"` or `"closed"` for a closed-loop comparison's conditions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r#loop: Option<String>,
+    /// The disturbance's name (absent when none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<String>,
 }
 
 /// A results file.
@@ -205,6 +214,8 @@ pub fn evaluate(
         median_plan_ms: median(&mut ms),
         median_nodes: median(&mut nodes),
         failures,
+        r#loop: None,
+        disturbance: None,
     })
 }
 
@@ -382,6 +393,8 @@ pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionRes
         median_plan_ms: f64::NAN,
         median_nodes: f64::NAN,
         failures: vec![format!("not run: {reason}")],
+        r#loop: None,
+        disturbance: None,
     }
 }
 

@@ -241,6 +241,14 @@ impl Context<'_> {
             .with_weight(self.settings.constraint_weight);
         let (mut p, _) = qp.build()?;
         let solve = |p: &Problem, warm: Option<&WarmStart>| -> Result<Solution, PlanError> {
+            // Every solve (each obstacle round's) gets at most the time left.
+            let mut solver = solver.clone();
+            if let Some(d) = self.deadline {
+                let left = d
+                    .saturating_duration_since(Instant::now())
+                    .max(std::time::Duration::from_micros(1));
+                solver.time_limit = Some(solver.time_limit.map_or(left, |t| t.min(left)));
+            }
             // The direct KKT solve is the fast path of equality-only nodes;
             // when its factorisation cannot settle a node (numerical error)
             // and no backend was named, the convex backend decides.
@@ -268,7 +276,9 @@ impl Context<'_> {
                 &self.problem.obstacles,
                 (self.settings.obstacle_form, per_move),
                 &solve,
-                self.seed.as_deref(),
+                (self.seed.as_deref(), &|x: &[f64]| {
+                    qp.mode_residual(x) <= traj::MODE_TOL
+                }),
             )?;
         }
         // The certificate: our own check of the returned point, whatever

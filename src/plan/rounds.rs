@@ -189,7 +189,46 @@ pub(super) type SolveFn<'a> = dyn Fn(&Problem, Option<&WarmStart>) -> Result<Sol
 /// and the non-convex form starts from the seed rather than from the
 /// obstacle-free solution: a replan from a plan that already avoided the
 /// obstacles then needs one round.
+///
+/// With a seed, the non-convex form first tries the face form with the
+/// faces the seed's points chose (the seed's side of every obstacle: a
+/// convex QP per round, exact on those faces); only when its point is not
+/// clear of the obstacles, breaks a constraint or breaks the modes
+/// (`modes_hold` false) does it run its own rounds, from the seed.
 pub(super) fn impose_lazily(
+    base: &Problem,
+    sol: Solution,
+    l: &traj::Layout,
+    obstacles: &[Obstacle],
+    (form, per_move): (ObstacleForm, usize),
+    solve: &SolveFn<'_>,
+    (seed, modes_hold): (Option<&[f64]>, &dyn Fn(&[f64]) -> bool),
+) -> Result<(Problem, Solution), PlanError> {
+    let Some(x) = seed.filter(|x| form == ObstacleForm::Nonconvex && x.len() >= l.len()) else {
+        return rounds(base, sol, l, obstacles, (form, per_move), solve, seed);
+    };
+    let (p, s) = rounds(
+        base,
+        sol.clone(),
+        l,
+        obstacles,
+        (ObstacleForm::Faces, per_move),
+        solve,
+        Some(x),
+    )?;
+    let clear = s.x.len() >= l.len()
+        && s.x.iter().all(|v| v.is_finite())
+        && points_inside(obstacles, &s.x, l, per_move) == 0;
+    let status_ok = crate::task::PlanStatus::certified(s.status).is_some();
+    if status_ok && clear && p.max_violation(&s.x) <= FEASIBILITY_TOL && modes_hold(&s.x) {
+        return Ok((p, s));
+    }
+    rounds(base, sol, l, obstacles, (form, per_move), solve, Some(x))
+}
+
+/// [`impose_lazily`]'s rounds in one form; the seed's points choose the
+/// first round's faces.
+fn rounds(
     base: &Problem,
     mut sol: Solution,
     l: &traj::Layout,
@@ -259,8 +298,8 @@ pub(super) fn impose_lazily(
                 (x, runs),
             )
         };
-        p = impose(&mut faces, &sol.x, false)?;
         let from = seed_now.unwrap_or(&sol.x);
+        p = impose(&mut faces, from, false)?;
         let warm = (form == ObstacleForm::Nonconvex && from.len() >= l.len()).then(|| {
             let mut x = from[..l.len()].to_vec();
             for (o, obs) in obstacles.iter().enumerate() {

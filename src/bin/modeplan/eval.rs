@@ -1,7 +1,8 @@
-//! `modeplan eval --task TASK --model MODEL --trials N --seed S`.
+//! `modeplan eval --task TASK --model MODEL --trials N --seed S
+//! [--closed-loop [--replan-every N]] [--disturbance NAME]`.
 use std::path::PathBuf;
 
-use modeplan::envs::Task;
+use modeplan::envs::{Disturbance, LoopSettings, Task};
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::ModeModel;
 
@@ -29,6 +30,19 @@ pub struct Args {
     /// demonstrated on pick-obstacle, equal elsewhere].
     #[arg(long, value_enum)]
     segment_lengths: Option<SegmentLengthsArg>,
+    /// Replan from the observed state while executing (see `--replan-every`).
+    #[arg(long)]
+    closed_loop: bool,
+    /// With `--closed-loop`: replan every N steps as well [default: every
+    /// step for multireach; for pick-obstacle and block2d-stack only at the
+    /// plan's mode switches, when the goals move and when the observed state
+    /// departs from the plan by more than 1 cm, which every task also does].
+    #[arg(long, requires = "closed_loop")]
+    replan_every: Option<usize>,
+    /// A seeded disturbance: push or gain (multireach), block-shift or
+    /// mat-shift (pick-obstacle), nudge-orange or pink-shift (block2d-stack).
+    #[arg(long)]
+    disturbance: Option<String>,
     /// Output file for the results JSON, `-` for standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE", default_value = "-")]
     output: PathBuf,
@@ -60,7 +74,55 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if let Some(l) = args.segment_lengths {
         settings.segment_lengths = l.into();
     }
-    let r = evaluate_with_progress(task, &models, args.trials, args.seed, &settings, "trials")?;
+    let disturbance = args
+        .disturbance
+        .as_deref()
+        .map(Disturbance::parse)
+        .transpose()
+        .map_err(CliError::msg)?;
+    if let Some(d) = disturbance.filter(|d| !d.applies_to(task)) {
+        let names: Vec<&str> = Disturbance::of_task(task).iter().map(|d| d.name()).collect();
+        return Err(CliError::msg(format!(
+            "disturbance `{}` is not one of {}'s ({})",
+            d.name(),
+            task.name(),
+            names.join(", ")
+        )));
+    }
+    if args.replan_every == Some(0) {
+        return Err(CliError::msg("--replan-every must be at least 1"));
+    }
+    let r = if args.closed_loop || disturbance.is_some() {
+        let mut loop_settings = LoopSettings::for_task(task);
+        if args.replan_every.is_some() {
+            loop_settings.replan_every = args.replan_every;
+        }
+        let bar = progress(args.trials as u64, "trials");
+        let c = experiments::evaluate_loop(
+            task,
+            &models,
+            (args.trials, args.seed),
+            &settings,
+            disturbance,
+            &loop_settings,
+            bar.as_ref(),
+        )
+        .map_err(CliError::msg)?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        if args.closed_loop {
+            eprintln!(
+                "open loop on the same trials: {:.3}; replans per trial (median) {}, median replan {:.2} ms, {} failed (previous plan kept)",
+                c.open.success, c.median_replans, c.median_replan_ms, c.failed_replans
+            );
+            c.closed
+        } else {
+            c.open
+        }
+    } else {
+        evaluate_with_progress(task, &models, args.trials, args.seed, &settings, "trials")?
+    };
     let results = Results {
         format: RESULTS_FORMAT.into(),
         conditions: vec![r],

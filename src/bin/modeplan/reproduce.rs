@@ -46,6 +46,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         format: RESULTS_FORMAT.into(),
         conditions: Vec::new(),
     };
+    let mut ready: Vec<(Task, Vec<modeplan::learn::ModeModel>)> = Vec::new();
     for (task, task_models) in experiments::conditions(&models) {
         let label = match task {
             Task::Multireach { goals } => format!("multireach x{goals}"),
@@ -74,8 +75,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
         )?;
         eprintln!("{label:<18} success {:.3}", r.success);
         results.conditions.push(r);
+        ready.push((task, prepared));
     }
     print!("{}", experiments::table(&results));
+    let loops = disturbed(&ready, &args)?;
+    print!("{}", experiments::loop_table(&loops));
+    for c in &loops {
+        results.conditions.push(c.open.clone());
+        results.conditions.push(c.closed.clone());
+    }
     println!("total time {:.1} s", start.elapsed().as_secs_f64());
     let json = serde_json::to_string_pretty(&results).map_err(CliError::msg)? + "\n";
     write_output(&args.out.join("results.json"), &json)?;
@@ -114,4 +122,38 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     eprintln!("wrote {}", args.out.display());
     Ok(())
+}
+
+/// The disturbed conditions, open loop against closed loop on the same trials.
+fn disturbed(
+    ready: &[(Task, Vec<modeplan::learn::ModeModel>)],
+    args: &Args,
+) -> Result<Vec<experiments::LoopComparison>, CliError> {
+    let mut out = Vec::new();
+    for (task, d) in experiments::disturbed_conditions() {
+        let Some((_, models)) = ready.iter().find(|(t, _)| *t == task) else {
+            continue;
+        };
+        let label = format!("{} / {}", task.name(), d.name());
+        let bar = crate::common::progress(args.trials as u64, &format!("{label:<18}"));
+        let c = experiments::evaluate_loop(
+            task,
+            models,
+            (args.trials, args.seed),
+            &experiments::plan_settings(task),
+            Some(d),
+            &modeplan::envs::LoopSettings::for_task(task),
+            bar.as_ref(),
+        )
+        .map_err(CliError::msg)?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        eprintln!(
+            "{label:<30} open {:.3}  closed {:.3}",
+            c.open.success, c.closed.success
+        );
+        out.push(c);
+    }
+    Ok(out)
 }

@@ -1,0 +1,199 @@
+//! Disturbed conditions, open loop against closed loop on the same trials.
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use super::{bootstrap_ci, median, ConditionResult, ExperimentError};
+use crate::envs::{self, Disturbance, LoopSettings, Task};
+use crate::learn::ModeModel;
+use crate::plan::{self, PlanSettings, Progress};
+use crate::task::{Plan, PlanningProblem};
+
+/// Time budget of one replan in the closed loop.
+pub const REPLAN_BUDGET: Duration = Duration::from_millis(500);
+
+/// One disturbed condition, run open loop and closed loop on the same trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopComparison {
+    /// The open loop: the first plan executed to the end.
+    pub open: ConditionResult,
+    /// The closed loop: the same first plan, replanned from the observed state.
+    pub closed: ConditionResult,
+    /// Median wall time of one replan (ms), over every replan of every trial.
+    pub median_replan_ms: f64,
+    /// Median replans per trial.
+    pub median_replans: f64,
+    /// Replans that failed (the previous plan was kept), over all trials.
+    pub failed_replans: usize,
+}
+
+/// One trial's open and closed runs: (score, plan ms, nodes) each, replan
+/// times, failed replans, a planning failure's reason.
+type LoopRun = ([(f64, f64, f64); 2], Vec<f64>, usize, Option<String>);
+
+/// Plans each of `trials` seeded trials of `task` once, then executes the
+/// plan under `disturbance` (seeded by the trial) open loop and closed loop
+/// (replanning with [`plan::replan`] under [`REPLAN_BUDGET`] as `loop_settings`
+/// say), in parallel, deterministically up to the replans' time budget.
+/// A trial whose first plan fails scores 0 in both.
+pub fn evaluate_loop(
+    task: Task,
+    models: &[ModeModel],
+    (trials, seed): (usize, u64),
+    settings: &PlanSettings,
+    disturbance: Option<Disturbance>,
+    loop_settings: &LoopSettings,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<LoopComparison, ExperimentError> {
+    if trials == 0 {
+        return Err(ExperimentError::Invalid("trials must be at least 1".into()));
+    }
+    loop_settings.validate()?;
+    plan::check_segment_lengths(models, settings.segment_lengths)?;
+    let replan_settings = PlanSettings {
+        time_budget: Some(
+            settings
+                .time_budget
+                .map_or(REPLAN_BUDGET, |b| b.min(REPLAN_BUDGET)),
+        ),
+        ..settings.clone()
+    };
+    let runs: Vec<Result<LoopRun, ExperimentError>> = (0..trials as u64)
+        .into_par_iter()
+        .map(|i| {
+            let s = seed.wrapping_add(i);
+            let trial = envs::sample_trial(task, s)?;
+            let start = Instant::now();
+            let out = match plan::plan(models, &trial.problem, settings) {
+                Ok(p) => {
+                    let ms = start.elapsed().as_secs_f64() * 1e3;
+                    let nodes = p.stats.nodes_expanded as f64;
+                    let open = envs::execute_loop(&trial, &p, disturbance, s, loop_settings, None)?;
+                    let mut extra_nodes = 0usize;
+                    let mut replanner =
+                        |problem: &PlanningProblem, prev: &Plan, t: usize, observed: &[f64]| {
+                            let progress = Progress {
+                                plan: prev,
+                                t,
+                                observed,
+                            };
+                            let r = plan::replan(models, problem, progress, &replan_settings);
+                            if let Ok(p) = &r {
+                                extra_nodes += p.stats.nodes_expanded;
+                            }
+                            r.ok()
+                        };
+                    let closed =
+                        envs::execute_loop(&trial, &p, disturbance, s, loop_settings, Some(&mut replanner))?;
+                    let replan_total: f64 = closed.replan_ms.iter().sum();
+                    (
+                        [
+                            (open.outcome.score, ms, nodes),
+                            (
+                                closed.outcome.score,
+                                ms + replan_total,
+                                nodes + extra_nodes as f64,
+                            ),
+                        ],
+                        closed.replan_ms,
+                        closed.failed_replans,
+                        None,
+                    )
+                }
+                Err(e) => {
+                    let ms = start.elapsed().as_secs_f64() * 1e3;
+                    ([(0.0, ms, f64::NAN); 2], Vec::new(), 0, Some(format!("{s}: {e}")))
+                }
+            };
+            if let Some(b) = progress {
+                b.inc(1);
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut per: [(Vec<f64>, Vec<f64>, Vec<f64>); 2] = Default::default();
+    let (mut replan_ms, mut replans, mut failed, mut failures) = (Vec::new(), Vec::new(), 0, Vec::new());
+    for r in runs {
+        let (both, ms, f, why) = r?;
+        for (j, (score, t, n)) in both.into_iter().enumerate() {
+            per[j].0.push(score);
+            per[j].1.push(t);
+            if n.is_finite() {
+                per[j].2.push(n);
+            }
+        }
+        replans.push(ms.len() as f64);
+        replan_ms.extend(ms);
+        failed += f;
+        failures.extend(why);
+    }
+    let condition = |j: usize, per: &mut (Vec<f64>, Vec<f64>, Vec<f64>)| ConditionResult {
+        task: task.name().to_string(),
+        goals: match task {
+            Task::Multireach { goals } => Some(goals),
+            _ => None,
+        },
+        trials,
+        success: per.0.iter().sum::<f64>() / per.0.len() as f64,
+        ci95: bootstrap_ci(&per.0, seed),
+        median_plan_ms: median(&mut per.1),
+        median_nodes: median(&mut per.2),
+        failures: failures.clone(),
+        r#loop: Some(if j == 0 { "open" } else { "closed" }.to_string()),
+        disturbance: disturbance.map(|d| d.name().to_string()),
+    };
+    let [mut a, mut b] = per;
+    Ok(LoopComparison {
+        open: condition(0, &mut a),
+        closed: condition(1, &mut b),
+        median_replan_ms: median(&mut replan_ms),
+        median_replans: median(&mut replans),
+        failed_replans: failed,
+    })
+}
+
+/// The disturbed conditions `reproduce` runs: each test task's
+/// disturbances, multireach with 8 goals.
+pub fn disturbed_conditions() -> Vec<(Task, Disturbance)> {
+    [
+        Task::Multireach { goals: 8 },
+        Task::PickObstacle,
+        Task::Block2dStack,
+    ]
+    .into_iter()
+    .flat_map(|t| Disturbance::of_task(t).into_iter().map(move |d| (t, d)))
+    .collect()
+}
+
+/// The table of disturbed conditions: open and closed loop side by side.
+pub fn loop_table(rows: &[LoopComparison]) -> String {
+    let mut s = format!(
+        "{:<34} {:>6} {:>22} {:>22} {:>8} {:>10}\n",
+        "disturbed condition", "trials", "open loop [95% CI]", "closed loop [95% CI]", "replans", "replan ms"
+    );
+    for c in rows {
+        let name = match c.closed.goals {
+            Some(g) => format!(
+                "{} ({g} goals) / {}",
+                c.closed.task,
+                c.closed.disturbance.as_deref().unwrap_or("none")
+            ),
+            None => format!(
+                "{} / {}",
+                c.closed.task,
+                c.closed.disturbance.as_deref().unwrap_or("none")
+            ),
+        };
+        let cell = |r: &ConditionResult| format!("{:.3} [{:.3}, {:.3}]", r.success, r.ci95[0], r.ci95[1]);
+        s += &format!(
+            "{:<34} {:>6} {:>22} {:>22} {:>8} {:>10.2}\n",
+            name,
+            c.closed.trials,
+            cell(&c.open),
+            cell(&c.closed),
+            c.median_replans,
+            c.median_replan_ms
+        );
+    }
+    s
+}
