@@ -30,8 +30,9 @@ impl Prepared {
         models: &[ModeModel],
         problem: &PlanningProblem,
         lengths: SegmentLengths,
+        observed_start: bool,
     ) -> Result<Prepared, PlanError> {
-        let k = check_inputs(models, problem)?;
+        let k = check_inputs(models, problem, observed_start)?;
         let scales = models
             .iter()
             .find_map(|m| m.scales.clone())
@@ -85,7 +86,14 @@ impl Prepared {
     }
 }
 
-fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize, PlanError> {
+/// Checks the models and the problem; an `observed_start` (a replan's
+/// observed state) may lie inside an obstacle: only the steps after it are
+/// planned and checked.
+fn check_inputs(
+    models: &[ModeModel],
+    problem: &PlanningProblem,
+    observed_start: bool,
+) -> Result<usize, PlanError> {
     if models.is_empty() {
         return Err(PlanError::Invalid("at least one model is needed".into()));
     }
@@ -120,7 +128,7 @@ fn check_inputs(models: &[ModeModel], problem: &PlanningProblem) -> Result<usize
     problem
         .validate()
         .map_err(|e| PlanError::Invalid(format!("problem: {e}")))?;
-    for (i, o) in problem.obstacles.iter().enumerate() {
+    for (i, o) in problem.obstacles.iter().enumerate().filter(|_| !observed_start) {
         if o.contains_state(&problem.initial) {
             return Err(PlanError::Invalid(format!(
                 "obstacles[{i}] contains the initial state"

@@ -30,7 +30,9 @@ pub struct Progress<'a> {
 /// The sub-problem has the `horizon - t` steps left, the observed state as
 /// its initial state (with the problem's free initial features), the goals
 /// still ahead (steps after `t`), the obstacles and the cost, and the
-/// previous plan's remaining rows as its warm start. The nodes, in order,
+/// previous plan's remaining rows as its warm start (the observed state may
+/// lie inside an obstacle's grown box; only the steps after it are planned
+/// and checked). The nodes, in order,
 /// until one is certified:
 /// 1. the current mode and those after it, with the previous plan's switch
 ///    times held;
@@ -121,7 +123,7 @@ pub fn replan(
             }
             s.time_budget = Some(left.max(Duration::from_micros(1)));
         }
-        match search(models, &p, &s, given) {
+        match search(models, &p, &s, (given, true)) {
             Ok(new) => return Ok(join(prev, t, current, new, &nodes)),
             Err(f) => {
                 if let Some(b) = &f.best_effort {

@@ -171,6 +171,9 @@ fn inside_beyond_tolerance(o: &Obstacle, x: &[f64], k: usize, at: traj::Along) -
     o.contains_by(|f| at.value(x, k, f), FEASIBILITY_TOL)
 }
 
+/// Whether a trajectory meets the node's mode rows.
+pub(super) type ModesHold<'a> = dyn Fn(&[f64]) -> bool + 'a;
+
 /// How a node solves one of its problems (warm-started or not).
 pub(super) type SolveFn<'a> = dyn Fn(&Problem, Option<&WarmStart>) -> Result<Solution, PlanError> + 'a;
 
@@ -202,7 +205,7 @@ pub(super) fn impose_lazily(
     obstacles: &[Obstacle],
     (form, per_move): (ObstacleForm, usize),
     solve: &SolveFn<'_>,
-    (seed, modes_hold): (Option<&[f64]>, &dyn Fn(&[f64]) -> bool),
+    (seed, modes_hold): (Option<&[f64]>, &ModesHold<'_>),
 ) -> Result<(Problem, Solution), PlanError> {
     let Some(x) = seed.filter(|x| form == ObstacleForm::Nonconvex && x.len() >= l.len()) else {
         return rounds(base, sol, l, obstacles, (form, per_move), solve, seed);
@@ -279,8 +282,8 @@ fn rounds(
         // when the rounds run at all: a clear obstacle-free solution is optimal).
         if let Some(x) = seed_now {
             for (o, obs) in obstacles.iter().enumerate() {
-                for t in 1..l.steps {
-                    active[o][t] |= near_at(obs, x, l.features, traj::Along::Step(t));
+                for (t, a) in active[o].iter_mut().enumerate().skip(1) {
+                    *a |= near_at(obs, x, l.features, traj::Along::Step(t));
                 }
                 for (i, a) in active_mid[o].iter_mut().enumerate() {
                     *a |= near_at(obs, x, l.features, between(i, per_move));

@@ -62,20 +62,21 @@ pub fn plan_best_effort(
     problem: &PlanningProblem,
     settings: &PlanSettings,
 ) -> Result<Plan, PlanFailure> {
-    search(models, problem, settings, None)
+    search(models, problem, settings, (None, false))
 }
 
 /// [`plan_best_effort`]; with `given`, a fixed sequence's segments are
 /// these pair ranges (one per mode, consecutive, covering every pair)
-/// instead of the settings' rule.
+/// instead of the settings' rule; with `observed`, the initial state is an
+/// observation, which may lie inside an obstacle (a replan's).
 pub(super) fn search(
     models: &[ModeModel],
     problem: &PlanningProblem,
     settings: &PlanSettings,
-    given: Option<Vec<std::ops::Range<usize>>>,
+    (given, observed): (Option<Vec<std::ops::Range<usize>>>, bool),
 ) -> Result<Plan, PlanFailure> {
     settings.validate()?;
-    let prep = Prepared::new(models, problem, settings.segment_lengths)?;
+    let prep = Prepared::new(models, problem, settings.segment_lengths, observed)?;
     // No single solve may outlast the whole budget.
     let mut node_settings = settings.clone();
     if let Some(b) = settings.time_budget {

@@ -33,6 +33,21 @@ pub fn run(args: Args) -> Result<(), CliError> {
     eprintln!("training the models from the built-in experts...");
     let models = experiments::train_all(args.seed);
     eprintln!("trained in {:.1} s", start.elapsed().as_secs_f64());
+    // The trained models, for `modeplan plan`, `eval` and `serve`.
+    let shipped = [
+        ("reach", models.reach.as_ref().ok()),
+        ("pick", models.pick.as_ref().ok()),
+        ("block2d-pick", models.block2d.as_ref().ok().map(|m| &m.0)),
+        ("block2d-push", models.block2d.as_ref().ok().map(|m| &m.1)),
+    ];
+    for (name, m) in shipped {
+        if let Some(m) = m {
+            write_output(
+                &args.out.join(format!("{name}.model.json")),
+                &(m.to_json() + "\n"),
+            )?;
+        }
+    }
     for (name, r) in [
         ("reach", models.reach.as_ref().err()),
         ("pick", models.pick.as_ref().err()),
@@ -136,6 +151,7 @@ fn disturbed(
         };
         let label = format!("{} / {}", task.name(), d.name());
         let bar = crate::common::progress(args.trials as u64, &format!("{label:<18}"));
+        let started = Instant::now();
         let c = experiments::evaluate_loop(
             task,
             models,
@@ -150,8 +166,10 @@ fn disturbed(
             b.finish_and_clear();
         }
         eprintln!(
-            "{label:<30} open {:.3}  closed {:.3}",
-            c.open.success, c.closed.success
+            "{label:<30} open {:.3}  closed {:.3}  ({:.1} s)",
+            c.open.success,
+            c.closed.success,
+            started.elapsed().as_secs_f64()
         );
         out.push(c);
     }
