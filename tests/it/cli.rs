@@ -587,6 +587,9 @@ fn plan_obstacle_forms_segment_lengths_and_errors() {
         (&[][..], "sqp"),
         (&["--face-obstacles"][..], "clarabel"),
         (&["--disjunctive-obstacles"][..], "bnb"),
+        (&["--obstacle-form", "faces"][..], "clarabel"),
+        (&["--obstacle-form", "disjunctive"][..], "bnb"),
+        (&["--obstacle-form", "nonconvex"][..], "sqp"),
         (&["--backend", "sqp", "--time-budget", "30"][..], "sqp"),
         (&["--segment-lengths", "demonstrated"][..], "sqp"),
     ] {
@@ -718,6 +721,24 @@ fn plan_obstacle_forms_segment_lengths_and_errors() {
         &dir,
         &with(&["--face-obstacles", "--disjunctive-obstacles"]),
         "cannot be used with",
+    );
+    // A shorthand goes alone: not with --obstacle-form, even the same form.
+    for (shorthand, form) in [
+        ("--face-obstacles", "disjunctive"),
+        ("--disjunctive-obstacles", "faces"),
+        ("--face-obstacles", "faces"),
+        ("--disjunctive-obstacles", "nonconvex"),
+    ] {
+        usage_error(
+            &dir,
+            &with(&[shorthand, "--obstacle-form", form]),
+            "cannot be used with",
+        );
+    }
+    usage_error(
+        &dir,
+        &with(&["--obstacle-form", "convex"]),
+        "invalid value 'convex'",
     );
     assert!(!dir.join("x.json").exists());
 }

@@ -9,6 +9,7 @@ mod common;
 mod demos;
 #[cfg(feature = "sim")]
 mod eval;
+mod flags;
 mod plan;
 #[cfg(feature = "sim")]
 mod reproduce;

@@ -6,11 +6,11 @@
 //! `"status": "infeasible"`, and still exits 2.
 use std::path::{Path, PathBuf};
 
-use modeplan::backends::BackendId;
-use modeplan::plan::{self, ObstacleForm, PlanFailure, PlanSettings};
+use modeplan::plan::{self, PlanFailure};
 use modeplan::task::{Plan, PlanningProblem};
 
-use crate::common::{load_models, write_output, CliError, SegmentLengthsArg};
+use crate::common::{load_models, write_output, CliError};
+use crate::flags::PlanFlags;
 
 /// Arguments of `modeplan plan`.
 #[derive(clap::Args)]
@@ -21,23 +21,9 @@ pub struct Args {
     /// Planning problem (modeplan.problem/1).
     #[arg(long)]
     problem: PathBuf,
-    /// Backend for every node [default: chosen from each node's attributes].
-    #[arg(long)]
-    backend: Option<String>,
-    /// Model obstacles with binaries (branch and bound) instead of non-convex constraints (SQP).
-    #[arg(long, conflicts_with = "face_obstacles")]
-    disjunctive_obstacles: bool,
-    /// Model obstacles by the face each point is nearest to leaving through
-    /// (one convex QP per round; the stacking experiment's form).
-    #[arg(long)]
-    face_obstacles: bool,
-    /// Total time budget in seconds.
-    #[arg(long)]
-    time_budget: Option<f64>,
-    /// Segment lengths: equal (as FORMATS.md says), or each mode as long as
-    /// it lasted in the demonstrations (models trained with durations).
-    #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
-    segment_lengths: SegmentLengthsArg,
+    /// Planning options.
+    #[command(flatten)]
+    flags: PlanFlags,
     /// When no plan is certified feasible, write the least-bad node's
     /// trajectory anyway, with `"status": "infeasible"` and its `reason`
     /// (the exit status is non-zero all the same).
@@ -52,34 +38,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), CliError> {
     let models = load_models(&args.models)?;
     let problem = PlanningProblem::from_path(&args.problem)?;
-    let backend = args
-        .backend
-        .as_deref()
-        .map(str::parse::<BackendId>)
-        .transpose()
-        .map_err(CliError::msg)?;
-    let time_budget = match args.time_budget {
-        Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
-        Some(s) => {
-            return Err(CliError::msg(format!(
-                "--time-budget must be a positive number of seconds, got {s}"
-            )))
-        }
-        None => None,
-    };
-    let settings = PlanSettings {
-        backend,
-        time_budget,
-        segment_lengths: args.segment_lengths.into(),
-        obstacle_form: if args.disjunctive_obstacles {
-            ObstacleForm::Disjunctive
-        } else if args.face_obstacles {
-            ObstacleForm::Faces
-        } else {
-            ObstacleForm::Nonconvex
-        },
-        ..PlanSettings::default()
-    };
+    let settings = args.flags.settings()?;
     let p = match plan::plan_best_effort(&models, &problem, &settings) {
         Ok(p) => p,
         Err(f) => return Err(failed(f, args.best_effort, &args.output)),

@@ -1,0 +1,95 @@
+//! The planning flags `plan` and `serve` share ([`PlanFlags`]), and how they
+//! become [`PlanSettings`].
+use modeplan::backends::BackendId;
+use modeplan::plan::{ObstacleForm, PlanSettings};
+
+use crate::common::{CliError, SegmentLengthsArg};
+
+/// `--obstacle-form`: how obstacles enter a node's problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObstacleFormArg {
+    /// Non-convex quadratic constraints, solved by SQP.
+    Nonconvex,
+    /// Big-M disjunctions with binaries, solved by branch and bound.
+    Disjunctive,
+    /// The face each point is nearest to leaving through (one convex QP per round).
+    Faces,
+}
+
+impl From<ObstacleFormArg> for ObstacleForm {
+    fn from(a: ObstacleFormArg) -> Self {
+        match a {
+            ObstacleFormArg::Nonconvex => ObstacleForm::Nonconvex,
+            ObstacleFormArg::Disjunctive => ObstacleForm::Disjunctive,
+            ObstacleFormArg::Faces => ObstacleForm::Faces,
+        }
+    }
+}
+
+/// The planning options of `plan` and `serve` (`#[command(flatten)]`).
+#[derive(clap::Args, Debug)]
+pub struct PlanFlags {
+    /// Backend for every node [default: chosen from each node's attributes].
+    #[arg(long)]
+    backend: Option<String>,
+    /// How obstacles enter a node: non-convex constraints (SQP),
+    /// disjunctions with binaries (branch and bound), or the face each point
+    /// is nearest to leaving through (one convex QP per round; the stacking
+    /// experiment's form).
+    #[arg(long, value_enum, default_value_t = ObstacleFormArg::Nonconvex)]
+    obstacle_form: ObstacleFormArg,
+    /// Shorthand for `--obstacle-form disjunctive`.
+    #[arg(long, conflicts_with_all = ["face_obstacles", "obstacle_form"])]
+    disjunctive_obstacles: bool,
+    /// Shorthand for `--obstacle-form faces`.
+    #[arg(long, conflicts_with = "obstacle_form")]
+    face_obstacles: bool,
+    /// Time budget of the search for one problem, in seconds.
+    #[arg(long)]
+    time_budget: Option<f64>,
+    /// Segment lengths: equal (as FORMATS.md says), or each mode as long as
+    /// it lasted in the demonstrations (models trained with durations).
+    #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
+    segment_lengths: SegmentLengthsArg,
+}
+
+impl PlanFlags {
+    /// The planner settings these flags ask for; a bad backend name or time
+    /// budget is a one-line error.
+    pub fn settings(&self) -> Result<PlanSettings, CliError> {
+        let backend = self
+            .backend
+            .as_deref()
+            .map(str::parse::<BackendId>)
+            .transpose()
+            .map_err(CliError::msg)?;
+        let time_budget = match self.time_budget {
+            Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
+            Some(s) => {
+                return Err(CliError::msg(format!(
+                    "--time-budget must be a positive number of seconds, got {s}"
+                )))
+            }
+            None => None,
+        };
+        Ok(PlanSettings {
+            backend,
+            time_budget,
+            segment_lengths: self.segment_lengths.into(),
+            obstacle_form: self.obstacle_form().into(),
+            ..PlanSettings::default()
+        })
+    }
+
+    /// `--obstacle-form`, or the shorthand given instead (clap refuses
+    /// a shorthand together with `--obstacle-form` or the other shorthand).
+    fn obstacle_form(&self) -> ObstacleFormArg {
+        if self.disjunctive_obstacles {
+            ObstacleFormArg::Disjunctive
+        } else if self.face_obstacles {
+            ObstacleFormArg::Faces
+        } else {
+            self.obstacle_form
+        }
+    }
+}
