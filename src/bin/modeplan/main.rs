@@ -14,6 +14,7 @@ mod plan;
 #[cfg(feature = "sim")]
 mod reproduce;
 mod segment;
+mod serve;
 mod solve;
 mod train;
 
@@ -48,6 +49,8 @@ enum Command {
     /// The paper's three experiments, end to end.
     #[cfg(feature = "sim")]
     Reproduce(reproduce::Args),
+    /// Plan one problem per line of standard input, answering one line each.
+    Serve(serve::Args),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +66,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(args),
         #[cfg(feature = "sim")]
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Serve(args) => serve::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
