@@ -21,7 +21,7 @@ use modeplan::task::DemoSet;
 use serde_json::{json, Value};
 
 /// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
+pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli").join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("a scratch directory");
@@ -84,8 +84,9 @@ fn row_counts(path: &Path) -> Vec<usize> {
         .collect()
 }
 
-/// Five Reach demonstrations (seed 0) and the model `train` makes of them.
-fn reach_model(dir: &Path) {
+/// Five Reach demonstrations (seed 0) and the model `train` makes of them
+/// (`model.json` in `dir`).
+pub(crate) fn reach_model(dir: &Path) {
     ok(
         dir,
         &[

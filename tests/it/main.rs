@@ -29,5 +29,6 @@ mod planner;
 mod realistic;
 mod segment;
 mod segment_experts;
+mod serve;
 mod sqp;
 mod train_progress;
