@@ -2,10 +2,12 @@
 //! through a long stream of good and bad lines, with flat memory; and the
 //! README's Python loop run as written.
 #![cfg(feature = "sim")]
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};
@@ -95,6 +97,33 @@ enum Expect {
     Error(&'static str),
 }
 
+/// Waits for `child` on a thread and kills it after `limit`, so that a
+/// protocol that hangs (an answer never written or never flushed) fails
+/// the test instead of hanging it. The thread gives the exit status and
+/// whether it had to kill.
+fn reap(mut child: Child, limit: Duration) -> JoinHandle<(ExitStatus, bool)> {
+    let start = Instant::now();
+    thread::spawn(move || loop {
+        if let Some(status) = child.try_wait().expect("the child's status") {
+            return (status, false);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            return (child.wait().expect("the killed child's status"), true);
+        }
+        thread::sleep(Duration::from_millis(5));
+    })
+}
+
+/// Reads a pipe to its end on a thread.
+fn drain(mut pipe: impl Read + Send + 'static) -> JoinHandle<String> {
+    thread::spawn(move || {
+        let mut text = String::new();
+        let _ = pipe.read_to_string(&mut text);
+        text
+    })
+}
+
 /// The resident set of a live process, in KiB (Linux only).
 fn rss_kib(pid: u32) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
@@ -128,7 +157,7 @@ fn check_plan(i: usize, answer: &Value, goal: [f64; 3]) -> Value {
 fn serve_answers_every_line_in_order_with_flat_memory() {
     let dir = scratch("serve-stream");
     reach_model(&dir);
-    let started = std::time::Instant::now();
+    let started = Instant::now();
     let mut child = Command::new(env!("CARGO_BIN_EXE_modeplan"))
         .args(["serve", "--model", "model.json"])
         .current_dir(&dir)
@@ -140,6 +169,8 @@ fn serve_answers_every_line_in_order_with_flat_memory() {
     let pid = child.id();
     let mut stdin = std::io::BufWriter::new(child.stdin.take().unwrap());
     let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let stderr = drain(child.stderr.take().unwrap());
+    let exited = reap(child, Duration::from_secs(120));
     // Lines 5j + 4 are bad, 5j + 1 repeat line 5j with its answer's states
     // as warm start, the rest are fresh goals within 0.15 of the start.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
@@ -175,7 +206,7 @@ fn serve_answers_every_line_in_order_with_flat_memory() {
                 Expect::Error(_) => None,
             })
             .collect();
-        std::thread::spawn(move || {
+        thread::spawn(move || {
             for (i, line) in lines.iter().enumerate() {
                 if i % 5 == 1 {
                     stdin.flush().unwrap();
@@ -203,7 +234,10 @@ fn serve_answers_every_line_in_order_with_flat_memory() {
     for (i, e) in expect.iter().enumerate() {
         let mut line = String::new();
         let n = stdout.read_line(&mut line).unwrap();
-        assert!(n > 0 && line.ends_with('\n'), "no answer to line {i}");
+        assert!(
+            n > 0 && line.ends_with('\n'),
+            "no answer to line {i} (the server hung, was killed or exited)"
+        );
         let answer: Value =
             serde_json::from_str(&line).unwrap_or_else(|err| panic!("answer {i} is not JSON: {err}: {line}"));
         match e {
@@ -230,9 +264,10 @@ fn serve_answers_every_line_in_order_with_flat_memory() {
     let mut rest = String::new();
     stdout.read_line(&mut rest).unwrap();
     assert_eq!(rest, "", "output after the last answer");
-    let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let (status, killed) = exited.join().unwrap();
+    let stderr = stderr.join().unwrap();
+    assert!(!killed, "killed after 120 s: {stderr}");
+    assert_eq!(status.code(), Some(0), "{stderr}");
     assert!(
         stderr.contains(&format!(
             "serve: {LINES} lines answered, {errors} errors, median plan "
@@ -285,15 +320,22 @@ fn serve_readme_python_loop_runs() {
     )
     .unwrap();
     std::fs::write(dir.join("loop.py"), code).unwrap();
-    let out = Command::new("python3")
+    let mut python = Command::new("python3")
         .arg("loop.py")
         .current_dir(&dir)
         .env("MODEPLAN", env!("CARGO_BIN_EXE_modeplan"))
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .expect("python3 runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stdout}{stderr}");
+    let (stdout, stderr) = (
+        drain(python.stdout.take().unwrap()),
+        drain(python.stderr.take().unwrap()),
+    );
+    let (status, killed) = reap(python, Duration::from_secs(60)).join().unwrap();
+    let (stdout, stderr) = (stdout.join().unwrap(), stderr.join().unwrap());
+    assert!(!killed, "killed after 60 s: {stdout}{stderr}");
+    assert!(status.success(), "{stdout}{stderr}");
     let distance: f64 = stdout
         .trim()
         .strip_prefix("final distance to the goal: ")
