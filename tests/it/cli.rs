@@ -21,7 +21,7 @@ use modeplan::task::DemoSet;
 use serde_json::{json, Value};
 
 /// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
+pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli").join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("a scratch directory");
@@ -84,8 +84,9 @@ fn row_counts(path: &Path) -> Vec<usize> {
         .collect()
 }
 
-/// Five Reach demonstrations (seed 0) and the model `train` makes of them.
-fn reach_model(dir: &Path) {
+/// Five Reach demonstrations (seed 0) and the model `train` makes of them
+/// (`model.json` in `dir`).
+pub(crate) fn reach_model(dir: &Path) {
     ok(
         dir,
         &[
@@ -587,6 +588,9 @@ fn plan_obstacle_forms_segment_lengths_and_errors() {
         (&[][..], "sqp"),
         (&["--face-obstacles"][..], "clarabel"),
         (&["--disjunctive-obstacles"][..], "bnb"),
+        (&["--obstacle-form", "faces"][..], "clarabel"),
+        (&["--obstacle-form", "disjunctive"][..], "bnb"),
+        (&["--obstacle-form", "nonconvex"][..], "sqp"),
         (&["--backend", "sqp", "--time-budget", "30"][..], "sqp"),
         (&["--segment-lengths", "demonstrated"][..], "sqp"),
     ] {
@@ -718,6 +722,24 @@ fn plan_obstacle_forms_segment_lengths_and_errors() {
         &dir,
         &with(&["--face-obstacles", "--disjunctive-obstacles"]),
         "cannot be used with",
+    );
+    // A shorthand goes alone: not with --obstacle-form, even the same form.
+    for (shorthand, form) in [
+        ("--face-obstacles", "disjunctive"),
+        ("--disjunctive-obstacles", "faces"),
+        ("--face-obstacles", "faces"),
+        ("--disjunctive-obstacles", "nonconvex"),
+    ] {
+        usage_error(
+            &dir,
+            &with(&[shorthand, "--obstacle-form", form]),
+            "cannot be used with",
+        );
+    }
+    usage_error(
+        &dir,
+        &with(&["--obstacle-form", "convex"]),
+        "invalid value 'convex'",
     );
     assert!(!dir.join("x.json").exists());
 }

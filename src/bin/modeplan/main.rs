@@ -9,10 +9,12 @@ mod common;
 mod demos;
 #[cfg(feature = "sim")]
 mod eval;
+mod flags;
 mod plan;
 #[cfg(feature = "sim")]
 mod reproduce;
 mod segment;
+mod serve;
 mod solve;
 mod train;
 
@@ -47,6 +49,8 @@ enum Command {
     /// The paper's three experiments, end to end.
     #[cfg(feature = "sim")]
     Reproduce(reproduce::Args),
+    /// Plan one problem per line of standard input, answering one line each.
+    Serve(serve::Args),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +66,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(args),
         #[cfg(feature = "sim")]
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Serve(args) => serve::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
