@@ -10,6 +10,15 @@
 //! Before timing, each case prints (outside the measurement) the outcome:
 //! the error, or the nodes expanded and whether the plan works when
 //! executed in the simulator.
+//!
+//! The `replan` group measures closed-loop replanning (`plan::replan`):
+//! the replans of one closed-loop execution of trial 0 under a disturbance
+//! (multireach with 8 goals pushed: one replan per step; pick-obstacle with
+//! the block shifted: at the mode switches and on deviations) are recorded,
+//! then replayed, warm-started from the previous plan and cold, in the same
+//! run. One iteration replays every recorded replan; the per-replan time is
+//! the iteration's divided by their number, and the printed line gives the
+//! median of the single replans as well.
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -17,7 +26,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use modeplan::envs::{self, Task, Trial};
 use modeplan::experiments;
 use modeplan::learn::ModeModel;
-use modeplan::plan::{self, PlanSettings};
+use modeplan::plan::{self, PlanSettings, Progress};
+use modeplan::task::{Plan, PlanningProblem};
 
 const SEEDS: [u64; 3] = [0, 1, 2];
 
@@ -87,5 +97,102 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// One recorded replan: the problem, the plan in force, the step and the observation.
+type Call = (PlanningProblem, Plan, usize, Vec<f64>);
+
+fn replay(models: &[ModeModel], calls: &[Call], settings: &PlanSettings, warm: bool) -> usize {
+    calls
+        .iter()
+        .filter(|(problem, prev, t, observed)| {
+            let progress = Progress {
+                plan: prev,
+                t: *t,
+                observed,
+                warm_start: warm,
+            };
+            plan::replan(models, problem, progress, settings).is_ok()
+        })
+        .count()
+}
+
+fn bench_replan(c: &mut Criterion) {
+    let trained = experiments::train_all(0);
+    let mut g = c.benchmark_group("replan");
+    g.sample_size(10);
+    g.warm_up_time(Duration::from_millis(200));
+    g.measurement_time(Duration::from_secs(5));
+    let cases = [
+        (Task::Multireach { goals: 8 }, envs::Disturbance::Push),
+        (Task::PickObstacle, envs::Disturbance::BlockShift),
+    ];
+    for (task, disturbance) in cases {
+        let label = format!("{} {}", task.name(), disturbance.name());
+        let Some(models) = experiments::conditions(&trained)
+            .into_iter()
+            .find(|(t, _)| *t == task)
+            .and_then(|(_, m)| m.ok())
+            .and_then(|m| experiments::prepare_models(task, &m).ok())
+        else {
+            println!("{label}: not run: no model");
+            continue;
+        };
+        let settings = PlanSettings {
+            time_budget: Some(experiments::REPLAN_BUDGET),
+            ..experiments::plan_settings(task)
+        };
+        let trial = envs::sample_trial(task, 0).expect("trial 0");
+        let Ok(first) = plan::plan(&models, &trial.problem, &settings) else {
+            println!("{label}: not run: the first plan failed");
+            continue;
+        };
+        let mut calls: Vec<Call> = Vec::new();
+        let mut record = |problem: &PlanningProblem, prev: &Plan, t: usize, observed: &[f64]| {
+            calls.push((problem.clone(), prev.clone(), t, observed.to_vec()));
+            let progress = Progress {
+                plan: prev,
+                t,
+                observed,
+                warm_start: true,
+            };
+            plan::replan(&models, problem, progress, &settings).ok()
+        };
+        let loop_settings = envs::LoopSettings::for_task(task);
+        let out = envs::execute_loop(
+            &trial,
+            &first,
+            Some(disturbance),
+            0,
+            &loop_settings,
+            Some(&mut record),
+        )
+        .expect("closed loop");
+        for warm in [true, false] {
+            let single: Vec<f64> = calls
+                .iter()
+                .map(|c| {
+                    let start = Instant::now();
+                    replay(&models, std::slice::from_ref(c), &settings, warm);
+                    start.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            let mut sorted = single.clone();
+            sorted.sort_by(f64::total_cmp);
+            println!(
+                "{label} ({}): {} replans, {} certified, median single replan {:.2} ms; closed loop success {}",
+                if warm { "warm" } else { "cold" },
+                calls.len(),
+                replay(&models, &calls, &settings, warm),
+                sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN),
+                out.outcome.success
+            );
+            let name = if warm { "warm" } else { "cold" };
+            g.bench_with_input(BenchmarkId::new(label.clone(), name), &calls, |b, calls| {
+                b.iter(|| replay(black_box(&models), calls, &settings, warm))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_replan);
 criterion_main!(benches);

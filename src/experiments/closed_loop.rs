@@ -76,6 +76,7 @@ pub fn evaluate_loop(
                                 plan: prev,
                                 t,
                                 observed,
+                                warm_start: true,
                             };
                             let r = plan::replan(models, problem, progress, &replan_settings);
                             if let Ok(p) = &r {

@@ -19,6 +19,9 @@ pub struct Progress<'a> {
     pub t: usize,
     /// The observed state at step `t` (`k` numbers).
     pub observed: &'a [f64],
+    /// Start from the previous plan's remaining rows (`true`, the closed
+    /// loop's choice); `false` plans the same nodes cold, for comparison.
+    pub warm_start: bool,
 }
 
 /// Plans the rest of `problem` from the observed state of `progress` and
@@ -55,6 +58,7 @@ pub fn replan(
         plan: prev,
         t,
         observed,
+        warm_start,
     } = progress;
     let horizon = problem.horizon;
     if prev.states.len() != horizon {
@@ -80,7 +84,10 @@ pub fn replan(
             "the previous plan's modes and switch times do not match".into(),
         ));
     }
-    let sub = sub_problem(problem, prev, t, observed);
+    let mut sub = sub_problem(problem, prev, t, observed);
+    if !warm_start {
+        sub.warm_start = None;
+    }
     // The previous plan's segments as pair ranges; the current one holds pair t.
     let bounds: Vec<usize> = std::iter::once(0)
         .chain(prev.switch_times.iter().copied())

@@ -30,6 +30,10 @@ pub struct Args {
     /// demonstrated on pick-obstacle, equal elsewhere].
     #[arg(long, value_enum)]
     segment_lengths: Option<SegmentLengthsArg>,
+    /// Obstacle formulation [default: the task's, as `reproduce` uses it:
+    /// faces on block2d-stack, nonconvex elsewhere].
+    #[arg(long, value_enum)]
+    obstacle_form: Option<crate::flags::ObstacleFormArg>,
     /// Replan from the observed state while executing (see `--replan-every`).
     #[arg(long)]
     closed_loop: bool,
@@ -73,6 +77,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let mut settings = experiments::plan_settings(task);
     if let Some(l) = args.segment_lengths {
         settings.segment_lengths = l.into();
+    }
+    if let Some(f) = args.obstacle_form {
+        settings.obstacle_form = f.into();
     }
     let disturbance = args
         .disturbance
