@@ -27,6 +27,7 @@ mod no_convex_backend;
 mod plan_status;
 mod planner;
 mod realistic;
+mod replan;
 mod segment;
 mod segment_experts;
 mod serve;
