@@ -188,6 +188,9 @@ pub struct LoopOutcome {
     pub replan_ms: Vec<f64>,
     /// The plan in force at the end.
     pub last_plan: Plan,
+    /// The step whose observation the disturbance first changed (`None`:
+    /// none fired; the `gain` disturbance acts from step 0).
+    pub disturbed_at: Option<usize>,
 }
 
 /// Execute `plan` on `trial` under `disturbance` (seeded by `seed`),
@@ -219,6 +222,7 @@ pub fn execute_loop(
     let mut current = plan.clone();
     let (mut replans, mut failed, mut replan_ms) = (0, 0, Vec::new());
     let mut goals_moved = false;
+    let mut disturbed_at = (disturbance == Some(Disturbance::Gain)).then_some(0);
     for t in 0..horizon - 1 {
         if t > 0 {
             if let Some(r) = replanner.as_deref_mut() {
@@ -247,6 +251,7 @@ pub fn execute_loop(
         }
         session.step(&current.states, t)?;
         if trigger.fire(t + 1, &mut session, &mut rng) {
+            disturbed_at.get_or_insert(t + 1);
             if let Some(goals) = session.goals() {
                 problem.goals = goals;
                 goals_moved = true;
@@ -259,6 +264,7 @@ pub fn execute_loop(
         failed_replans: failed,
         replan_ms,
         last_plan: current,
+        disturbed_at,
     })
 }
 

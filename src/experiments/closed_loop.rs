@@ -198,3 +198,71 @@ pub fn loop_table(rows: &[LoopComparison]) -> String {
     }
     s
 }
+
+/// The closed-loop figure: the first of trials `seed .. seed + 20` of
+/// multireach with 8 goals pushed (`push`) that the open loop fails and the
+/// closed loop succeeds, its gripper position over time, open against
+/// closed, with the goals and the step of the push. `Ok(false)`: no such trial.
+pub fn closed_loop_png(
+    models: &[ModeModel],
+    seed: u64,
+    path: &std::path::Path,
+) -> Result<bool, ExperimentError> {
+    let task = Task::Multireach { goals: 8 };
+    let settings = super::plan_settings(task);
+    let replan_settings = PlanSettings {
+        time_budget: Some(REPLAN_BUDGET),
+        ..settings.clone()
+    };
+    let loop_settings = LoopSettings::for_task(task);
+    let d = Some(Disturbance::Push);
+    for s in seed..seed + 20 {
+        let trial = envs::sample_trial(task, s)?;
+        let Ok(p) = plan::plan(models, &trial.problem, &settings) else {
+            continue;
+        };
+        let open = envs::execute_loop(&trial, &p, d, s, &loop_settings, None)?;
+        let mut replanner = |problem: &PlanningProblem, prev: &Plan, t: usize, observed: &[f64]| {
+            let progress = Progress {
+                plan: prev,
+                t,
+                observed,
+                warm_start: true,
+            };
+            plan::replan(models, problem, progress, &replan_settings).ok()
+        };
+        let closed = envs::execute_loop(&trial, &p, d, s, &loop_settings, Some(&mut replanner))?;
+        if open.outcome.success || !closed.outcome.success {
+            continue;
+        }
+        let marks: Vec<(usize, usize, f64)> = trial
+            .problem
+            .goals
+            .iter()
+            .filter_map(|g| match g {
+                crate::task::Goal::Point { t, value, .. } => Some((*t as usize, value.clone())),
+                _ => None,
+            })
+            .flat_map(|(t, v)| (0..3).map(move |axis| (axis, t, v[axis])))
+            .collect();
+        let orange = plotters::style::RGBColor(230, 140, 30);
+        let blue = plotters::style::RGBColor(40, 90, 200);
+        super::figures::trajectories_png(
+            &format!(
+                "Multireach, 8 goals, gripper pushed at step {} (trial {s}): open loop {:.3}, closed loop {:.3}",
+                open.disturbed_at.unwrap_or(0),
+                open.outcome.score,
+                closed.outcome.score
+            ),
+            &[
+                ("open loop", &open.outcome.states, orange),
+                ("closed loop (replanned every step)", &closed.outcome.states, blue),
+            ],
+            &[(0, "grip_x (m)"), (1, "grip_y (m)"), (2, "grip_z (m)")],
+            (&marks, open.disturbed_at),
+            path,
+        )?;
+        return Ok(true);
+    }
+    Ok(false)
+}

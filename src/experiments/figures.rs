@@ -129,14 +129,16 @@ pub fn constraints_png(model: &ModeModel, path: &Path, title: &str) -> Result<()
     Ok(())
 }
 
-/// Figure 5: success per condition with the bootstrapped 95% intervals.
+/// Figure 5: success per condition with the bootstrapped 95% intervals
+/// (the undisturbed conditions: those without a `loop`).
 pub fn success_png(results: &Results, path: &Path) -> Result<(), ExperimentError> {
     crate::plot::register_font();
     let root = BitMapBackend::new(path, (900, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let n = results.conditions.len();
-    let labels: Vec<String> = results
-        .conditions
+    let conditions: Vec<&super::ConditionResult> =
+        results.conditions.iter().filter(|c| c.r#loop.is_none()).collect();
+    let n = conditions.len();
+    let labels: Vec<String> = conditions
         .iter()
         .map(|c| match c.goals {
             Some(g) => format!("reach x{g}"),
@@ -170,7 +172,7 @@ pub fn success_png(results: &Results, path: &Path) -> Result<(), ExperimentError
         .map_err(err)?;
     let blue = RGBColor(70, 110, 200);
     chart
-        .draw_series(results.conditions.iter().enumerate().map(|(i, c)| {
+        .draw_series(conditions.iter().enumerate().map(|(i, c)| {
             Rectangle::new(
                 [(i as f64 - 0.3, 0.0), (i as f64 + 0.3, c.success)],
                 blue.filled(),
@@ -178,7 +180,7 @@ pub fn success_png(results: &Results, path: &Path) -> Result<(), ExperimentError
         }))
         .map_err(err)?;
     chart
-        .draw_series(results.conditions.iter().enumerate().map(|(i, c)| {
+        .draw_series(conditions.iter().enumerate().map(|(i, c)| {
             ErrorBar::new_vertical(
                 i as f64,
                 c.ci95[0],
@@ -189,6 +191,91 @@ pub fn success_png(results: &Results, path: &Path) -> Result<(), ExperimentError
             )
         }))
         .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// One trajectory of a comparison figure: its name, rows and colour.
+pub type Series<'a> = (&'a str, &'a [Vec<f64>], RGBColor);
+
+/// A figure of trajectories over time, one panel per feature (`(index,
+/// name)`), with marks (`(panel, step, value)`, e.g. goals) and a vertical
+/// line at `event` (e.g. the step a disturbance struck).
+pub fn trajectories_png(
+    title: &str,
+    series: &[Series<'_>],
+    features: &[(usize, &str)],
+    (marks, event): (&[(usize, usize, f64)], Option<usize>),
+    path: &Path,
+) -> Result<(), ExperimentError> {
+    crate::plot::register_font();
+    let rows = features.len().max(1);
+    let root = BitMapBackend::new(path, (900, 220 * rows as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (top, body) = root.split_vertically(40);
+    top.titled(title, ("sans-serif", 22)).map_err(err)?;
+    let steps = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(2);
+    for (panel, (area, &(f, name))) in body.split_evenly((rows, 1)).iter().zip(features).enumerate() {
+        let values = series
+            .iter()
+            .flat_map(|s| s.1.iter().filter_map(|r| r.get(f).copied()))
+            .chain(marks.iter().filter(|m| m.0 == panel).map(|m| m.2));
+        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let pad = ((hi - lo) * 0.1).max(1e-3);
+        let mut chart = ChartBuilder::on(area)
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0f64..(steps - 1) as f64, (lo - pad)..(hi + pad))
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("step")
+            .y_desc(name)
+            .draw()
+            .map_err(err)?;
+        if let Some(t) = event {
+            chart
+                .draw_series(LineSeries::new(
+                    [(t as f64, lo - pad), (t as f64, hi + pad)],
+                    RGBColor(200, 60, 60).stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+        for &(label, rows, colour) in series {
+            let s = chart
+                .draw_series(LineSeries::new(
+                    rows.iter()
+                        .enumerate()
+                        .filter_map(|(t, r)| r.get(f).map(|v| (t as f64, *v))),
+                    colour.stroke_width(2),
+                ))
+                .map_err(err)?;
+            if panel == 0 {
+                s.label(label).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+        }
+        chart
+            .draw_series(
+                marks
+                    .iter()
+                    .filter(|m| m.0 == panel)
+                    .map(|m| Circle::new((m.1 as f64, m.2), 5, RGBColor(200, 60, 60).filled())),
+            )
+            .map_err(err)?;
+        if panel == 0 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+    }
     root.present().map_err(err)?;
     Ok(())
 }

@@ -18,7 +18,9 @@ use crate::task::DemoSet;
 mod closed_loop;
 pub mod figures;
 
-pub use closed_loop::{disturbed_conditions, evaluate_loop, loop_table, LoopComparison, REPLAN_BUDGET};
+pub use closed_loop::{
+    closed_loop_png, disturbed_conditions, evaluate_loop, loop_table, LoopComparison, REPLAN_BUDGET,
+};
 
 /// Format tag of a results file.
 pub const RESULTS_FORMAT: &str = "modeplan.results/1";

@@ -135,6 +135,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
             }
         }
     }
+    // Figure 7: a pushed multireach trial, open loop against closed loop.
+    if let Some((_, reach)) = ready.iter().find(|(t, _)| *t == (Task::Multireach { goals: 8 })) {
+        experiments::closed_loop_png(reach, args.seed, &args.out.join("fig7_closed_loop.png"))
+            .map_err(CliError::msg)?;
+    }
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }
