@@ -925,15 +925,43 @@ fn reproduce_writes_the_table_results_and_figures() {
     let v = json_file(&dir.join("repro/results.json"));
     assert_eq!(v["format"], "modeplan.results/1");
     let conditions = v["conditions"].as_array().unwrap();
-    assert_eq!(conditions.len(), 6);
-    for c in conditions {
+    // Six undisturbed conditions, then each of the six disturbances open
+    // loop and closed loop.
+    assert_eq!(conditions.len(), 18);
+    for c in &conditions[..6] {
         assert_eq!(c["trials"], 1, "{c}");
+        assert!(c.get("loop").is_none() && c.get("disturbance").is_none(), "{c}");
         assert_eq!(c["success"], 1.0, "trial 0 of every condition succeeds: {c}");
+    }
+    let mut names = Vec::new();
+    for pair in conditions[6..].chunks(2) {
+        assert_eq!(pair[0]["loop"], "open", "{}", pair[0]);
+        assert_eq!(pair[1]["loop"], "closed", "{}", pair[1]);
+        assert_eq!(pair[0]["disturbance"], pair[1]["disturbance"]);
+        assert_eq!(pair[0]["task"], pair[1]["task"]);
+        names.push(pair[0]["disturbance"].as_str().unwrap().to_string());
+    }
+    assert_eq!(
+        names,
+        [
+            "push",
+            "gain",
+            "block-shift",
+            "mat-shift",
+            "nudge-orange",
+            "pink-shift"
+        ]
+    );
+    assert!(out.contains("closed loop [95% CI]"), "{out}");
+    for m in ["reach", "pick", "block2d-pick", "block2d-push"] {
+        let v = json_file(&dir.join(format!("repro/{m}.model.json")));
+        assert_eq!(v["format"], "modeplan.model/1", "{m}");
     }
     for fig in [
         "fig4_reach_constraints.png",
         "fig5_success.png",
         "fig6_pick_push.png",
+        "fig7_closed_loop.png",
     ] {
         let bytes = std::fs::read(dir.join("repro").join(fig)).unwrap_or_else(|e| panic!("{fig}: {e}"));
         assert_eq!(&bytes[1..4], b"PNG", "{fig}");
