@@ -128,6 +128,10 @@ pub fn evaluate_loop(
         failed += f;
         failures.extend(why);
     }
+    let (search, form) = (
+        Some(super::search_name(task)?),
+        super::obstacle_form_name(task, settings)?,
+    );
     let condition = |j: usize, per: &mut (Vec<f64>, Vec<f64>, Vec<f64>)| ConditionResult {
         task: task.name().to_string(),
         goals: match task {
@@ -138,8 +142,11 @@ pub fn evaluate_loop(
         success: per.0.iter().sum::<f64>() / per.0.len() as f64,
         ci95: bootstrap_ci(&per.0, seed),
         median_plan_ms: median(&mut per.1),
+        max_nodes: per.2.iter().copied().reduce(f64::max),
         median_nodes: median(&mut per.2),
         failures: failures.clone(),
+        search: search.clone(),
+        obstacle_form: form.clone(),
         r#loop: Some(if j == 0 { "open" } else { "closed" }.to_string()),
         disturbance: disturbance.map(|d| d.name().to_string()),
     };

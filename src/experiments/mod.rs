@@ -67,6 +67,15 @@ pub struct ConditionResult {
     /// Trials whose planning failed, with the reason (`seed: reason`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub failures: Vec<String>,
+    /// How the mode sequence was obtained: `"breadth-first"` or `"sequence"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<String>,
+    /// The obstacle formulation (for tasks with obstacles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacle_form: Option<String>,
+    /// Most nodes one trial expanded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_nodes: Option<f64>,
     /// `"open"` or `"closed"` for a closed-loop comparison's conditions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r#loop: Option<String>,
@@ -214,11 +223,29 @@ pub fn evaluate(
         success,
         ci95: bootstrap_ci(&scores, seed),
         median_plan_ms: median(&mut ms),
+        max_nodes: nodes.iter().copied().reduce(f64::max),
         median_nodes: median(&mut nodes),
         failures,
+        search: Some(search_name(task)?),
+        obstacle_form: obstacle_form_name(task, settings)?,
         r#loop: None,
         disturbance: None,
     })
+}
+
+/// How a task's problems obtain their mode sequence, as results name it.
+pub fn search_name(task: Task) -> Result<String, ExperimentError> {
+    Ok(match envs::sample_trial(task, 0)?.problem.search {
+        crate::task::Search::Bfs { .. } => "breadth-first",
+        crate::task::Search::Sequence { .. } => "sequence",
+    }
+    .to_string())
+}
+
+/// The obstacle form's name when the task's problems have obstacles.
+pub fn obstacle_form_name(task: Task, settings: &PlanSettings) -> Result<Option<String>, ExperimentError> {
+    let has = !envs::sample_trial(task, 0)?.problem.obstacles.is_empty();
+    Ok(has.then(|| settings.obstacle_form.name().to_string()))
 }
 
 /// The planner settings each test task uses.
@@ -395,6 +422,9 @@ pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionRes
         median_plan_ms: f64::NAN,
         median_nodes: f64::NAN,
         failures: vec![format!("not run: {reason}")],
+        search: None,
+        obstacle_form: None,
+        max_nodes: None,
         r#loop: None,
         disturbance: None,
     }

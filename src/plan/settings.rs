@@ -26,6 +26,18 @@ pub enum ObstacleForm {
     Faces,
 }
 
+impl ObstacleForm {
+    /// The name used on the command line and in results: `nonconvex`,
+    /// `disjunctive` or `faces`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObstacleForm::Nonconvex => "nonconvex",
+            ObstacleForm::Disjunctive => "disjunctive",
+            ObstacleForm::Faces => "faces",
+        }
+    }
+}
+
 /// Planner settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanSettings {

@@ -932,7 +932,17 @@ fn reproduce_writes_the_table_results_and_figures() {
         assert_eq!(c["trials"], 1, "{c}");
         assert!(c.get("loop").is_none() && c.get("disturbance").is_none(), "{c}");
         assert_eq!(c["success"], 1.0, "trial 0 of every condition succeeds: {c}");
+        // How each was planned: the tasks give their sequences today.
+        assert_eq!(c["search"], "sequence", "{c}");
+        assert_eq!(c["max_nodes"], 1.0, "{c}");
     }
+    let forms: Vec<&serde_json::Value> = conditions[..6].iter().map(|c| &c["obstacle_form"]).collect();
+    assert!(
+        forms[..4].iter().all(|f| f.is_null()),
+        "multireach has no obstacles: {forms:?}"
+    );
+    assert_eq!(forms[4], "nonconvex");
+    assert_eq!(forms[5], "faces");
     let mut names = Vec::new();
     for pair in conditions[6..].chunks(2) {
         assert_eq!(pair[0]["loop"], "open", "{}", pair[0]);
