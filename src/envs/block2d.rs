@@ -349,6 +349,14 @@ impl Block2dScene {
             },
             cost: None,
             warm_start: None,
+            // Stacking plans with one-block models, lifted to both blocks.
+            features: stack.then(|| feature_names(2)),
+            lift: stack.then(|| {
+                std::collections::BTreeMap::from([(
+                    "block".to_string(),
+                    vec!["orange".to_string(), "pink".to_string()],
+                )])
+            }),
         }
     }
 

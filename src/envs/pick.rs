@@ -186,6 +186,8 @@ impl PickScene {
             },
             cost: None,
             warm_start: None,
+            features: None,
+            lift: None,
         }
     }
 

@@ -130,6 +130,8 @@ impl ReachScene {
             search: Search::Sequence { sequence: vec![0] },
             cost: None,
             warm_start: None,
+            features: None,
+            lift: None,
         }
     }
 

@@ -272,28 +272,26 @@ pub fn plan_settings(task: Task) -> PlanSettings {
     s
 }
 
-/// The models a test task plans with: models whose features differ from the
-/// task's world are lifted to it (one copy of every mode per block, the
-/// other block held stationary).
+/// The models a test task plans with, matched to its problems' features
+/// by [`plan::match_models`]: the block2d-stack problems name their
+/// features and lift one-block models to both blocks (`"lift": {"block":
+/// ["orange", "pink"]}`), as any user's problem file can; a model whose
+/// features differ from the task's world otherwise is an error.
 pub fn prepare_models(task: Task, models: &[ModeModel]) -> Result<Vec<ModeModel>, ExperimentError> {
+    let mut problem = envs::sample_trial(task, 0)?.problem;
     let target = envs::feature_names(task);
-    models
-        .iter()
-        .map(|m| {
-            if m.features == target {
-                Ok(m.clone())
-            } else if task == Task::Block2dStack {
-                Ok(plan::lift(m, &target, "block", &["orange", "pink"])?)
-            } else {
-                Err(ExperimentError::Invalid(format!(
-                    "the model's features {:?} do not match the {} world's {:?}",
-                    m.features,
-                    task.name(),
-                    target
-                )))
-            }
-        })
-        .collect()
+    if problem.lift.is_none() {
+        if let Some(m) = models.iter().find(|m| m.features != target) {
+            return Err(ExperimentError::Invalid(format!(
+                "the model's features {:?} do not match the {} world's {:?}",
+                m.features,
+                task.name(),
+                target
+            )));
+        }
+    }
+    problem.features.get_or_insert(target);
+    Ok(plan::match_models(models, &problem)?.into_owned())
 }
 
 /// Settings of a full reproduction.

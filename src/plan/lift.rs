@@ -9,7 +9,10 @@
 //! objects use each target feature `{other}_{s}`: `s` naming a velocity
 //! (starting with `v`) is pinned to 0 at `x_{t+1}`, anything else keeps
 //! `x_{t+1} = x_t`.
+use std::borrow::Cow;
+
 use crate::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};
+use crate::task::PlanningProblem;
 
 use super::PlanError;
 
@@ -32,6 +35,52 @@ fn map_row(
         out[kk + j] += row[k + i];
     }
     Ok(out)
+}
+
+/// The models as a problem's features name them (`modeplan.problem/1`'s
+/// `features` and `lift`): without `features`, unchanged; a model whose
+/// features are the problem's, unchanged; a model with a feature named
+/// `{prefix}_*` for a `prefix` of the problem's `lift`, lifted to the
+/// problem's features with one copy of each mode per listed object
+/// ([`lift`]); any other model is an error naming the features that differ.
+/// Mode indices then count the models' modes in order, each lifted model's
+/// modes object by object.
+pub fn match_models<'a>(
+    models: &'a [ModeModel],
+    problem: &PlanningProblem,
+) -> Result<Cow<'a, [ModeModel]>, PlanError> {
+    let Some(target) = &problem.features else {
+        return Ok(Cow::Borrowed(models));
+    };
+    if models.iter().all(|m| m.features == *target) {
+        return Ok(Cow::Borrowed(models));
+    }
+    let lifts = problem.lift.clone().unwrap_or_default();
+    models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            if m.features == *target {
+                return Ok(m.clone());
+            }
+            let by = lifts
+                .iter()
+                .find(|(p, _)| m.features.iter().any(|f| f.starts_with(&format!("{p}_"))));
+            match by {
+                Some((prefix, objects)) => {
+                    let objects: Vec<&str> = objects.iter().map(String::as_str).collect();
+                    lift(m, target, prefix, &objects).map_err(|e| PlanError::Lift(format!("model {i}: {e}")))
+                }
+                None => {
+                    let missing: Vec<&String> = m.features.iter().filter(|f| !target.contains(f)).collect();
+                    Err(PlanError::Invalid(format!(
+                        "model {i}'s features {missing:?} are not the problem's, and no `lift` entry names their object"
+                    )))
+                }
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Cow::Owned)
 }
 
 /// Lifts `model` (whose object features start with `prefix_`) to the

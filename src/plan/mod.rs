@@ -30,7 +30,7 @@ mod settings;
 
 pub use crate::traj::SegmentLengths;
 pub use error::{PlanError, PlanFailure};
-pub use lift::lift;
+pub use lift::{lift, match_models};
 pub use node::Verdict;
 pub use prepare::check_segment_lengths;
 pub use replan::{replan, Progress};

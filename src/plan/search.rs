@@ -76,6 +76,10 @@ pub(super) fn search(
     (given, observed): (Option<Vec<std::ops::Range<usize>>>, bool),
 ) -> Result<Plan, PlanFailure> {
     settings.validate()?;
+    problem
+        .validate()
+        .map_err(|e| PlanError::Invalid(format!("problem: {e}")))?;
+    let models = &*super::match_models(models, problem)?;
     let prep = Prepared::new(models, problem, settings.segment_lengths, observed)?;
     // No single solve may outlast the whole budget.
     let mut node_settings = settings.clone();

@@ -47,6 +47,16 @@ pub struct PlanningProblem {
     /// round; it never changes what is certified.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<Vec<Vec<f64>>>,
+    /// The names of the `k` features (required with `lift`); when given,
+    /// each model's features are matched to them by name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub features: Option<Vec<String>>,
+    /// `{"block": ["orange", "pink"]}`: every model whose object features
+    /// are named `block_*` is lifted to one copy of each of its modes per
+    /// listed object (`orange_*`, `pink_*`), every other object held
+    /// stationary (the paper's footnote 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift: Option<std::collections::BTreeMap<String, Vec<String>>>,
 }
 
 /// The high-level search.
@@ -84,6 +94,8 @@ impl PlanningProblem {
             search,
             cost: None,
             warm_start: None,
+            features: None,
+            lift: None,
         }
     }
 
@@ -198,6 +210,46 @@ impl PlanningProblem {
                     "cost",
                     format!("feature index {f} out of range (k = {k})"),
                 ));
+            }
+        }
+        if let Some(names) = &self.features {
+            if names.len() != k {
+                return Err(FormatError::invalid(
+                    "features",
+                    format!("expected {k} names (one per initial number), got {}", names.len()),
+                ));
+            }
+            if let Some((i, n)) = names
+                .iter()
+                .enumerate()
+                .find(|(i, n)| n.is_empty() || names[..*i].contains(n))
+            {
+                return Err(FormatError::invalid(
+                    format!("features[{i}]"),
+                    format!("name `{n}` is empty or repeated"),
+                ));
+            }
+        }
+        if let Some(lift) = &self.lift {
+            let Some(names) = &self.features else {
+                return Err(FormatError::invalid(
+                    "lift",
+                    "needs `features` (the names to lift to)",
+                ));
+            };
+            for (prefix, objects) in lift {
+                let at = format!("lift.{prefix}");
+                if prefix.is_empty() || objects.is_empty() {
+                    return Err(FormatError::invalid(at, "needs a name and at least one object"));
+                }
+                for (j, o) in objects.iter().enumerate() {
+                    if objects[..j].contains(o) {
+                        return Err(FormatError::invalid(at, format!("object `{o}` is listed twice")));
+                    }
+                    if !names.iter().any(|n| n.starts_with(&format!("{o}_"))) {
+                        return Err(FormatError::invalid(at, format!("no feature is named `{o}_*`")));
+                    }
+                }
             }
         }
         if let Some(w) = &self.warm_start {

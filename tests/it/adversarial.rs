@@ -68,6 +68,8 @@ fn problem() -> PlanningProblem {
         search: Search::Bfs { max_depth: 3 },
         cost: None,
         warm_start: None,
+        features: None,
+        lift: None,
     }
 }
 
@@ -179,7 +181,7 @@ fn cases() -> Vec<Case> {
         (
             "problem: NaN initial state (built in code)",
             Box::new(move || plan_with(|p| p.initial[1] = nan)),
-            "problem initial state has a non-finite number",
+            "problem: initial[1]: number is not finite",
         ),
         (
             "problem file: 1e400 in the initial state",

@@ -313,6 +313,8 @@ fn infeasible(max_depth: usize) -> PlanningProblem {
         search: Search::Bfs { max_depth },
         cost: None,
         warm_start: None,
+        features: None,
+        lift: None,
     }
 }
 

@@ -28,12 +28,12 @@ pub(crate) fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn run(dir: &Path, args: &[&str]) -> Output {
+pub(crate) fn run(dir: &Path, args: &[&str]) -> Output {
     crate::common::modeplan(Some(dir), &[], args)
 }
 
 /// Runs a command that must succeed; its standard output.
-fn ok(dir: &Path, args: &[&str]) -> String {
+pub(crate) fn ok(dir: &Path, args: &[&str]) -> String {
     let out = run(dir, args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "modeplan {args:?} failed: {err}");
@@ -43,7 +43,7 @@ fn ok(dir: &Path, args: &[&str]) -> String {
 
 /// Runs a command that must be refused: exit code 2, nothing on standard
 /// output, exactly one line on standard error that names `reason`.
-fn rejected(dir: &Path, args: &[&str], reason: &str) {
+pub(crate) fn rejected(dir: &Path, args: &[&str], reason: &str) {
     let out = run(dir, args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "modeplan {args:?}: {err}");
@@ -69,7 +69,7 @@ fn usage_error(dir: &Path, args: &[&str], reason: &str) {
     );
 }
 
-fn json_file(path: &Path) -> Value {
+pub(crate) fn json_file(path: &Path) -> Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }

@@ -47,6 +47,8 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
         search: Search::Bfs { max_depth: 1 },
         cost: None,
         warm_start: None,
+        features: None,
+        lift: None,
     };
     let e = plan(&[model], &problem, &PlanSettings::default()).unwrap_err();
     assert_eq!(

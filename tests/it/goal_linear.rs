@@ -48,6 +48,8 @@ fn problem(goals: Value) -> PlanningProblem {
         search: Search::Bfs { max_depth: 2 },
         cost: None,
         warm_start: None,
+        features: None,
+        lift: None,
     };
     let mut v = serde_json::to_value(p).expect("a problem serialises");
     v["goals"] = goals;

@@ -21,6 +21,7 @@ mod learn_block2d;
 mod learn_init;
 mod learn_pick;
 mod learn_reach;
+mod lift_cli;
 mod lp;
 mod miqp;
 mod no_convex_backend;

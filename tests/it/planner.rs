@@ -26,6 +26,8 @@ fn problem(goal: f64, search: Search) -> PlanningProblem {
         search,
         cost: None,
         warm_start: None,
+        features: None,
+        lift: None,
     }
 }
 
@@ -180,6 +182,8 @@ fn moves_between_steps_do_not_cut_through_obstacles() {
         search: Search::Sequence { sequence: vec![0] },
         cost: None,
         warm_start: None,
+        features: None,
+        lift: None,
     };
     let p = plan(&[m], &problem, &PlanSettings::default()).unwrap();
     let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.05 - 1e-6 || y.abs() >= 0.5 - 1e-6;
@@ -294,6 +298,8 @@ fn face_form_keeps_whole_moves_out_of_boxes_also_relative_ones() {
             search: Search::Sequence { sequence: vec![0] },
             cost: None,
             warm_start: None,
+            features: None,
+            lift: None,
         };
         let p = plan(std::slice::from_ref(&m), &problem, &settings)
             .unwrap_or_else(|e| panic!("relative {relative}: {e}"));
@@ -345,6 +351,8 @@ fn free_initial_features_are_chosen_by_the_plan() {
         search: Search::Sequence { sequence: vec![0] },
         cost: None,
         warm_start: None,
+        features: None,
+        lift: None,
     };
     let fixed = plan(std::slice::from_ref(&m), &problem, &PlanSettings::default()).unwrap();
     assert!((fixed.states[0][2] - 3.0).abs() < 1e-6);
