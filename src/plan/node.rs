@@ -183,6 +183,8 @@ pub(super) struct NodeResult {
     pub objective: f64,
     pub status: Status,
     pub backend: &'static str,
+    /// Branch and bound's relative gap, when the last solve was one.
+    pub mip_gap: Option<f64>,
 }
 
 impl Context<'_> {
@@ -219,6 +221,7 @@ impl Context<'_> {
                     objective: f64::NAN,
                     status: Status::TimeLimit,
                     backend: "none",
+                    mip_gap: None,
                 });
             }
             solver.time_limit = Some(solver.time_limit.map_or(left, |t| t.min(left)));
@@ -240,6 +243,14 @@ impl Context<'_> {
             .with_boundary(&prep.boundary)
             .with_weight(self.settings.constraint_weight);
         let (mut p, _) = qp.build()?;
+        let options = backends::BackendOptions {
+            bnb: backends::BnbOptions {
+                mip_gap_rel: self.settings.mip_gap,
+                node_limit: self.settings.mip_node_limit,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
         let solve = |p: &Problem, warm: Option<&WarmStart>| -> Result<Solution, PlanError> {
             // Every solve (each obstacle round's) gets at most the time left.
             let mut solver = solver.clone();
@@ -255,6 +266,7 @@ impl Context<'_> {
             Ok(backends::SolveRequest::new(p)
                 .backend(self.settings.backend)
                 .settings(&solver)
+                .options(&options)
                 .warm_start(warm)
                 .fallback(backends::Fallback::ConvexAfterKkt)
                 .solve()?)
@@ -299,6 +311,12 @@ impl Context<'_> {
         };
         let verdict = check.verdict();
         let certified = PlanStatus::certified(sol.status).filter(|_| verdict.is_feasible());
+        let mip_gap = match sol.details {
+            crate::solver::SolutionDetails::BranchAndBound { gap: Some(g), .. } => {
+                Some(g.max(0.0) / sol.objective.abs().max(1e-12))
+            }
+            _ => None,
+        };
         let mut states = sol.x;
         states.truncate(l.len());
         Ok(NodeResult {
@@ -310,6 +328,7 @@ impl Context<'_> {
             objective: sol.objective,
             status: sol.status,
             backend: sol.backend,
+            mip_gap,
         })
     }
 }

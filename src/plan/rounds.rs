@@ -207,6 +207,9 @@ pub(super) fn impose_lazily(
     solve: &SolveFn<'_>,
     (seed, modes_hold): (Option<&[f64]>, &ModesHold<'_>),
 ) -> Result<(Problem, Solution), PlanError> {
+    if form == ObstacleForm::Disjunctive {
+        return disjunctive(base, sol, l, obstacles, per_move, solve, (seed, modes_hold));
+    }
     let Some(x) = seed.filter(|x| form == ObstacleForm::Nonconvex && x.len() >= l.len()) else {
         return rounds(base, sol, l, obstacles, (form, per_move), solve, seed);
     };
@@ -219,14 +222,127 @@ pub(super) fn impose_lazily(
         solve,
         Some(x),
     )?;
-    let clear = s.x.len() >= l.len()
-        && s.x.iter().all(|v| v.is_finite())
-        && points_inside(obstacles, &s.x, l, per_move) == 0;
-    let status_ok = crate::task::PlanStatus::certified(s.status).is_some();
-    if status_ok && clear && p.max_violation(&s.x) <= FEASIBILITY_TOL && modes_hold(&s.x) {
+    if passes(&p, &s, l, obstacles, per_move, modes_hold) {
         return Ok((p, s));
     }
     rounds(base, sol, l, obstacles, (form, per_move), solve, Some(x))
+}
+
+/// Whether `s` (a solve of `p`) would be certified: a status that leaves a
+/// point, a complete finite point clear of the obstacles that meets every
+/// constraint and the modes.
+fn passes(
+    p: &Problem,
+    s: &Solution,
+    l: &traj::Layout,
+    obstacles: &[Obstacle],
+    per_move: usize,
+    modes_hold: &ModesHold<'_>,
+) -> bool {
+    let clear = s.x.len() >= l.len()
+        && s.x.iter().all(|v| v.is_finite())
+        && points_inside(obstacles, &s.x, l, per_move) == 0;
+    crate::task::PlanStatus::certified(s.status).is_some()
+        && clear
+        && p.max_violation(&s.x) <= FEASIBILITY_TOL
+        && modes_hold(&s.x)
+}
+
+/// The disjunctive form, seeded by the face form: the face rounds give a
+/// clear trajectory; the disjunctions (one binary per face) are imposed at
+/// every checked point that trajectory passes within [`SEED_MARGIN`] of an
+/// obstacle, on the workspace box ([`bound_workspace`]: finite big-M), and
+/// branch and bound starts from that trajectory with the faces it took as
+/// its incumbent, so it only improves on it and states its gap. When the
+/// face form finds no certified point, the lazy disjunctive rounds run
+/// as before.
+fn disjunctive(
+    base: &Problem,
+    sol: Solution,
+    l: &traj::Layout,
+    obstacles: &[Obstacle],
+    per_move: usize,
+    solve: &SolveFn<'_>,
+    (seed, modes_hold): (Option<&[f64]>, &ModesHold<'_>),
+) -> Result<(Problem, Solution), PlanError> {
+    let faces = (ObstacleForm::Faces, per_move);
+    let (pf, sf) = rounds(base, sol.clone(), l, obstacles, faces, solve, seed)?;
+    if !passes(&pf, &sf, l, obstacles, per_move, modes_hold) {
+        return rounds(
+            base,
+            sol,
+            l,
+            obstacles,
+            (ObstacleForm::Disjunctive, per_move),
+            solve,
+            seed,
+        );
+    }
+    let x = &sf.x[..l.len()];
+    let mut p = base.clone();
+    bound_workspace(&mut p, l, obstacles, x);
+    let mut warm = x.to_vec();
+    for obs in obstacles {
+        let (_, center, half) = obs.axes();
+        for at in checked_points(l.steps, per_move).filter(|&at| near_at(obs, x, l.features, at)) {
+            let (zs, _) = traj::add_obstacle_bigm_at(&mut p, l, obs, at)?;
+            let q = obs.point(|f| at.value(x, l.features, f)).unwrap_or_default();
+            // The face the trajectory is furthest outside of: z = 1 there.
+            let margin = |i: usize| {
+                let (j, side) = (i / 2, if i % 2 == 0 { -1.0 } else { 1.0 });
+                side * (q.get(j).copied().unwrap_or(0.0) - center[j]) - half[j]
+            };
+            let best = (0..zs.len())
+                .max_by(|&a, &b| margin(a).total_cmp(&margin(b)))
+                .unwrap_or(0);
+            warm.resize(p.num_vars(), 0.0);
+            for (i, z) in zs.iter().enumerate() {
+                warm[z.index()] = if i == best { 1.0 } else { 0.0 };
+            }
+        }
+    }
+    warm.resize(p.num_vars(), 0.0);
+    let start = WarmStart {
+        x: warm,
+        duals: Default::default(),
+    };
+    let s = solve(&p, Some(&start))?;
+    Ok((p, s))
+}
+
+/// Bounds every variable of a feature that an obstacle's point uses
+/// (its features and those it is relative to) by the workspace box: the
+/// range of `x` over the steps, grown by half its size and by twice the
+/// obstacles' largest extent on each side. The disjunctive form's big-M
+/// then come out finite and tight.
+pub(super) fn bound_workspace(p: &mut Problem, l: &traj::Layout, obstacles: &[Obstacle], x: &[f64]) {
+    let grow = 2.0 * obstacles.iter().flat_map(|o| o.axes().2).fold(0.0, f64::max);
+    let mut features: Vec<usize> = obstacles
+        .iter()
+        .flat_map(|o| {
+            o.axes()
+                .0
+                .iter()
+                .chain(o.relative_to())
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    features.sort_unstable();
+    features.dedup();
+    for f in features.into_iter().filter(|&f| f < l.features) {
+        let values = (0..l.steps).filter_map(|t| x.get(t * l.features + f).copied());
+        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        if !(lo.is_finite() && hi.is_finite()) {
+            continue;
+        }
+        let pad = 0.5 * (hi - lo) + grow;
+        for t in 0..l.steps {
+            p.set_bounds(crate::ir::VarId(t * l.features + f), lo - pad, hi + pad);
+        }
+    }
 }
 
 /// [`impose_lazily`]'s rounds in one form; the seed's points choose the

@@ -250,6 +250,7 @@ fn to_plan(
             solve_ms: node_ms.iter().sum(),
             backend: r.backend.parse().map_err(PlanError::Solve)?,
             node_ms,
+            mip_gap: r.mip_gap,
         },
         reason,
     })

@@ -74,6 +74,12 @@ pub struct PlanSettings {
     pub constraint_weight: Option<f64>,
     /// How long each mode's segment is (default: equal, as FORMATS.md says).
     pub segment_lengths: SegmentLengths,
+    /// Relative optimality gap at which branch and bound stops (the
+    /// disjunctive form's nodes; default 1 %).
+    pub mip_gap: f64,
+    /// Most relaxations branch and bound solves per node problem (default
+    /// 200); a stopped tree returns its incumbent with status `node_limit`.
+    pub mip_node_limit: usize,
 }
 
 impl Default for PlanSettings {
@@ -94,6 +100,8 @@ impl Default for PlanSettings {
             parallel: true,
             constraint_weight: Some(traj::CONSTRAINT_WEIGHT),
             segment_lengths: SegmentLengths::Equal,
+            mip_gap: 0.01,
+            mip_node_limit: 200,
         }
     }
 }
@@ -117,6 +125,12 @@ impl PlanSettings {
         }
         if !(self.regularization.is_finite() && self.regularization >= 0.0) {
             return bad("regularization must be finite and >= 0");
+        }
+        if !(self.mip_gap.is_finite() && self.mip_gap >= 0.0) {
+            return bad("mip_gap must be finite and >= 0");
+        }
+        if self.mip_node_limit == 0 {
+            return bad("mip_node_limit must be at least 1");
         }
         if let Some(w) = self.constraint_weight {
             if !(w.is_finite() && w > 0.0) {

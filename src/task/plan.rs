@@ -117,6 +117,11 @@ pub struct PlanStats {
     /// Solve time of each expanded node, in milliseconds.
     #[serde(default)]
     pub node_ms: Vec<f64>,
+    /// Branch and bound's relative gap on the winning node,
+    /// `(objective - bound) / max(|objective|, 1e-12)` (0 when proven
+    /// optimal within the gap requested; absent for other backends).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mip_gap: Option<f64>,
 }
 
 /// A plan, as written to `modeplan.plan/1`.
@@ -232,6 +237,7 @@ mod tests {
                 solve_ms: 0.1,
                 backend: BackendId::Kkt,
                 node_ms: vec![0.1],
+                mip_gap: None,
             },
             reason: None,
         }

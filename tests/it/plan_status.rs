@@ -65,6 +65,33 @@ mod iteration_limit {
         }
     }
 
+    /// The disjunctive form, seeded by the face form: branch and bound on
+    /// the workspace box starts from a clear incumbent, so the node is a
+    /// plan that really goes round the box, with its gap stated; a tree
+    /// cut at one relaxation still returns the incumbent, certified.
+    #[test]
+    fn the_disjunctive_form_starts_from_an_incumbent_and_states_its_gap() {
+        use modeplan::plan::ObstacleForm;
+        let m = [free_point()];
+        let s = PlanSettings {
+            obstacle_form: ObstacleForm::Disjunctive,
+            ..PlanSettings::default()
+        };
+        let p = plan(&m, &around_a_box(), &s).unwrap();
+        assert_eq!(p.stats.backend.to_string(), "bnb");
+        let gap = p.stats.mip_gap.expect("branch and bound states its gap");
+        assert!((0.0..=1.0).contains(&gap), "gap {gap}");
+        really_around_the_box(&p.states);
+        let cut = PlanSettings {
+            mip_node_limit: 1,
+            ..s
+        };
+        let q = plan(&m, &around_a_box(), &cut).unwrap();
+        assert!(q.status.is_certified(), "{:?}", q.status);
+        really_around_the_box(&q.states);
+        assert!(q.objective >= p.objective - 1e-6 * p.objective.abs().max(1.0));
+    }
+
     /// The reported case: an SQP node stopped at its iteration limit. Its
     /// point fails the planner's check (one iteration leaves it inside the
     /// box's constraint), so it is no plan; with the default limit the point

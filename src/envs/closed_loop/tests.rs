@@ -17,6 +17,7 @@ fn as_plan(states: Vec<Vec<f64>>, switch_times: Vec<usize>) -> Plan {
             solve_ms: 0.0,
             backend: BackendId::Kkt,
             node_ms: vec![],
+            mip_gap: None,
         },
         reason: None,
     }
