@@ -281,32 +281,81 @@ fn disjunctive(
     let x = &sf.x[..l.len()];
     let mut p = base.clone();
     bound_workspace(&mut p, l, obstacles, x);
-    let mut warm = x.to_vec();
-    for obs in obstacles {
+    // Every imposed point's binaries, and the face of each that `x` takes.
+    type Chosen = (
+        std::collections::HashSet<(usize, traj::Along)>,
+        Vec<(crate::ir::VarId, f64)>,
+    );
+    let mut chosen: Chosen = Default::default();
+    let impose = |p: &mut Problem,
+                  (imposed, chosen): &mut Chosen,
+                  o: usize,
+                  at: traj::Along|
+     -> Result<(), PlanError> {
+        if !imposed.insert((o, at)) {
+            return Ok(());
+        }
+        let obs = &obstacles[o];
         let (_, center, half) = obs.axes();
+        let (zs, _) = traj::add_obstacle_bigm_at(p, l, obs, at)?;
+        let q = obs.point(|f| at.value(x, l.features, f)).unwrap_or_default();
+        // The face the trajectory is furthest outside of: z = 1 there.
+        let margin = |i: usize| {
+            let (j, side) = (i / 2, if i % 2 == 0 { -1.0 } else { 1.0 });
+            side * (q.get(j).copied().unwrap_or(0.0) - center[j]) - half[j]
+        };
+        let best = (0..zs.len())
+            .max_by(|&a, &b| margin(a).total_cmp(&margin(b)))
+            .unwrap_or(0);
+        chosen.extend(
+            zs.iter()
+                .enumerate()
+                .map(|(i, z)| (*z, if i == best { 1.0 } else { 0.0 })),
+        );
+        Ok(())
+    };
+    for (o, obs) in obstacles.iter().enumerate() {
         for at in checked_points(l.steps, per_move).filter(|&at| near_at(obs, x, l.features, at)) {
-            let (zs, _) = traj::add_obstacle_bigm_at(&mut p, l, obs, at)?;
-            let q = obs.point(|f| at.value(x, l.features, f)).unwrap_or_default();
-            // The face the trajectory is furthest outside of: z = 1 there.
-            let margin = |i: usize| {
-                let (j, side) = (i / 2, if i % 2 == 0 { -1.0 } else { 1.0 });
-                side * (q.get(j).copied().unwrap_or(0.0) - center[j]) - half[j]
-            };
-            let best = (0..zs.len())
-                .max_by(|&a, &b| margin(a).total_cmp(&margin(b)))
-                .unwrap_or(0);
-            warm.resize(p.num_vars(), 0.0);
-            for (i, z) in zs.iter().enumerate() {
-                warm[z.index()] = if i == best { 1.0 } else { 0.0 };
-            }
+            impose(&mut p, &mut chosen, o, at)?;
         }
     }
-    warm.resize(p.num_vars(), 0.0);
-    let start = WarmStart {
-        x: warm,
-        duals: Default::default(),
-    };
-    let s = solve(&p, Some(&start))?;
+    let mut s;
+    let mut round = 0;
+    loop {
+        // The incumbent: the face trajectory with the faces it takes.
+        let mut warm = x.to_vec();
+        warm.resize(p.num_vars(), 0.0);
+        for &(z, v) in &chosen.1 {
+            warm[z.index()] = v;
+        }
+        let start = WarmStart {
+            x: warm,
+            duals: Default::default(),
+        };
+        s = solve(&p, Some(&start))?;
+        round += 1;
+        if s.x.len() < l.len() || round >= MAX_OBSTACLE_ROUNDS {
+            break;
+        }
+        // Points the improved trajectory moved into an obstacle get their
+        // disjunctions too, and the tree runs again.
+        let inside: Vec<(usize, traj::Along)> = obstacles
+            .iter()
+            .enumerate()
+            .flat_map(|(o, obs)| {
+                let sx = &s.x;
+                checked_points(l.steps, per_move)
+                    .filter(move |&at| inside_beyond_tolerance(obs, sx, l.features, at))
+                    .map(move |at| (o, at))
+            })
+            .collect();
+        if inside.is_empty() {
+            break;
+        }
+        for (o, at) in inside {
+            impose(&mut p, &mut chosen, o, at)?;
+        }
+    }
     Ok((p, s))
 }
 
