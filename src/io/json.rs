@@ -10,6 +10,21 @@ pub fn parse(text: &str) -> Result<Value, FormatError> {
     serde_json::from_str(text).map_err(|e| FormatError::Json(e.to_string()))
 }
 
+/// [`parse`], for a file whose document is one object (`what` names it in
+/// the error): an array of the fields in order, which serde would read as
+/// the struct, is refused.
+pub fn parse_object(text: &str, what: &str) -> Result<Value, FormatError> {
+    let v = parse(text)?;
+    if v.is_object() {
+        Ok(v)
+    } else {
+        Err(FormatError::Json(format!(
+            "{what} is a JSON object, got {}",
+            kind(&v)
+        )))
+    }
+}
+
 /// A short description of a value's JSON type, for error messages.
 pub fn kind(v: &Value) -> &'static str {
     match v {

@@ -5,6 +5,9 @@ use crate::learn::ModeModel;
 impl ModeModel {
     /// Parses and validates a model file.
     pub fn from_json(text: &str) -> Result<ModeModel, FormatError> {
+        // An object, not its fields in order; then parsed from the text, so
+        // that errors keep their line and column.
+        super::json::parse_object(text, "a model")?;
         let m: ModeModel = serde_json::from_str(text).map_err(|e| FormatError::Json(e.to_string()))?;
         m.validate()?;
         Ok(m)

@@ -8,7 +8,7 @@ use crate::task::{Plan, PlanStatus};
 impl Plan {
     /// Parses and validates a plan file (errors name the field and index).
     pub fn from_json(text: &str) -> Result<Plan, FormatError> {
-        let value = json::parse(text)?;
+        let value = json::parse_object(text, "a plan")?;
         // The enums' own messages would not name their field.
         if let Some(s) = value.get("status").and_then(|v| v.as_str()) {
             if serde_json::from_value::<PlanStatus>(s.into()).is_err() {

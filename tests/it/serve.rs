@@ -82,7 +82,10 @@ fn bad_line(kind: usize) -> (Vec<u8>, &'static str) {
             with("goals", json!([{"t": 25, "features": [0], "value": [1.0]}])),
             "goals[0]",
         ),
-        14 => ("42".to_string(), "invalid type"),
+        14 => (
+            "42".to_string(),
+            "a planning problem is a JSON object, got a number",
+        ),
         _ => return (vec![0xff, b'{', 0xfe], "UTF-8"),
     };
     (line.into_bytes(), reason)
