@@ -148,12 +148,7 @@ fn bench_replan(c: &mut Criterion) {
         let mut calls: Vec<Call> = Vec::new();
         let mut record = |problem: &PlanningProblem, prev: &Plan, t: usize, observed: &[f64]| {
             calls.push((problem.clone(), prev.clone(), t, observed.to_vec()));
-            let progress = Progress {
-                plan: prev,
-                t,
-                observed,
-                warm_start: true,
-            };
+            let progress = Progress::warm(prev, t, observed);
             plan::replan(&models, problem, progress, &settings).ok()
         };
         let loop_settings = envs::LoopSettings::for_task(task);

@@ -376,22 +376,28 @@ impl Block2dScene {
         }
     }
 
+    /// The control of step `t`: the gripper velocity `v_t` (saturated at
+    /// [`MAX_SPEED`]) and the grasp signal of row `t + 1`.
+    pub fn control(&self, plan: &[Vec<f64>], t: usize) -> [f64; 3] {
+        let g = self.grasp_index();
+        [
+            plan[t][2].clamp(-MAX_SPEED, MAX_SPEED),
+            plan[t][3].clamp(-MAX_SPEED, MAX_SPEED),
+            if plan[t + 1][g] >= 0.5 { 1.0 } else { 0.0 },
+        ]
+    }
+
     /// Execute a plan: step `t` moves the gripper by the plan's velocity
     /// `v_t` (saturated at [`MAX_SPEED`]) and then sets the grasp signal of
     /// row `t + 1` (thresholded at 0.5).
     pub fn execute(&self, plan: &[Vec<f64>]) -> Result<Outcome, EnvError> {
         self.check()?;
-        let (n, g) = (self.horizon(), self.grasp_index());
+        let n = self.horizon();
         check_rows(plan, n, self.k())?;
         let mut w = Block2dWorld::new(self);
         let mut obs = vec![w.observe()];
         for t in 0..n - 1 {
-            let c = [
-                plan[t][2].clamp(-MAX_SPEED, MAX_SPEED),
-                plan[t][3].clamp(-MAX_SPEED, MAX_SPEED),
-                if plan[t + 1][g] >= 0.5 { 1.0 } else { 0.0 },
-            ];
-            w.step(&c)?;
+            w.step(&self.control(plan, t))?;
             obs.push(w.observe());
         }
         let states = w.rows(&obs);

@@ -23,10 +23,10 @@ use std::time::Instant;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::block2d::{Block2dScene, Block2dWorld, MAX_SPEED};
+use super::block2d::{Block2dScene, Block2dWorld};
 use super::common::{check_rows, forward_rows, rng, World};
 use super::pick::{PickScene, PickWorld};
-use super::reach::{ReachScene, ReachWorld, GAIN, MAX_STEP};
+use super::reach::{ReachScene, ReachWorld};
 use super::{EnvError, Outcome, Scene, Task, Trial};
 use crate::task::{Plan, PlanningProblem};
 
@@ -358,28 +358,15 @@ impl Session {
     fn step(&mut self, plan: &[Vec<f64>], t: usize) -> Result<(), EnvError> {
         match self {
             Session::Reach { world, obs, .. } => {
-                let a: Vec<f64> = (3..6)
-                    .map(|i| (plan[t][i] / (MAX_STEP * GAIN)).clamp(-1.0, 1.0))
-                    .collect();
-                world.step(&a)?;
+                world.step(&ReachScene::control(plan, t))?;
                 obs.push(world.observe());
             }
             Session::Pick { world, states, .. } => {
-                let row = &plan[t + 1];
-                let c = [row[0], row[1], row[2], row[6]];
-                let bounds = world.control_bounds();
-                let c: Vec<f64> = (0..4).map(|i| c[i].clamp(bounds[i].0, bounds[i].1)).collect();
-                world.step(&c)?;
+                world.step(&PickScene::control(plan, t))?;
                 states.push(world.observe());
             }
             Session::Block2d { scene, world, obs } => {
-                let g = scene.grasp_index();
-                let c = [
-                    plan[t][2].clamp(-MAX_SPEED, MAX_SPEED),
-                    plan[t][3].clamp(-MAX_SPEED, MAX_SPEED),
-                    if plan[t + 1][g] >= 0.5 { 1.0 } else { 0.0 },
-                ];
-                world.step(&c)?;
+                world.step(&scene.control(plan, t))?;
                 obs.push(world.observe());
             }
         }

@@ -211,6 +211,15 @@ impl PickScene {
             && block[2] < BLOCK_HALF + 0.01
     }
 
+    /// The control of step `t` (the position controller's target): row
+    /// `t + 1`'s gripper position and opening, clamped to the workspace and
+    /// the finger range.
+    pub fn control(plan: &[Vec<f64>], t: usize) -> [f64; 4] {
+        let row = &plan[t + 1];
+        let c = [row[0], row[1], row[2], row[6]];
+        std::array::from_fn(|i| c[i].clamp(BOUNDS[i].0, BOUNDS[i].1))
+    }
+
     /// Execute a plan as a position controller: step `t` targets the plan's
     /// gripper position and opening of row `t + 1` (clamped to the workspace
     /// and the finger range). Score 1 when the block
@@ -220,10 +229,8 @@ impl PickScene {
         check_rows(plan, HORIZON, 7)?;
         let mut w = PickWorld::new(self);
         let mut states = vec![w.observe()];
-        for row in &plan[1..] {
-            let c = [row[0], row[1], row[2], row[6]];
-            let c: [f64; 4] = std::array::from_fn(|i| c[i].clamp(BOUNDS[i].0, BOUNDS[i].1));
-            w.step(&c)?;
+        for t in 0..HORIZON - 1 {
+            w.step(&Self::control(plan, t))?;
             states.push(w.observe());
         }
         let ok = states.last().is_some_and(|s| self.on_mat(&s[3..6]));

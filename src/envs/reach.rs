@@ -201,14 +201,17 @@ impl ReachScene {
         check_rows(plan, self.horizon, 6)?;
         let mut w = ReachWorld::at(self.start);
         let mut obs = vec![w.observe()];
-        for row in plan.iter().take(self.horizon.saturating_sub(1)) {
-            let a: Vec<f64> = (3..6)
-                .map(|i| (row[i] / (MAX_STEP * GAIN)).clamp(-1.0, 1.0))
-                .collect();
-            w.step(&a)?;
+        for t in 0..self.horizon.saturating_sub(1) {
+            w.step(&Self::control(plan, t))?;
             obs.push(w.observe());
         }
         Ok(self.score_rows(forward_rows(&obs, &PAIRS)))
+    }
+
+    /// The control of step `t`: row `t`'s velocity as the velocity
+    /// controller's command (the nominal gain, clipped to `[-1, 1]`).
+    pub fn control(plan: &[Vec<f64>], t: usize) -> [f64; 3] {
+        std::array::from_fn(|i| (plan[t][3 + i] / (MAX_STEP * GAIN)).clamp(-1.0, 1.0))
     }
 
     /// The outcome of an executed trajectory (`horizon` rows, forward

@@ -72,12 +72,7 @@ pub fn evaluate_loop(
                     let mut extra_nodes = 0usize;
                     let mut replanner =
                         |problem: &PlanningProblem, prev: &Plan, t: usize, observed: &[f64]| {
-                            let progress = Progress {
-                                plan: prev,
-                                t,
-                                observed,
-                                warm_start: true,
-                            };
+                            let progress = Progress::warm(prev, t, observed);
                             let r = plan::replan(models, problem, progress, &replan_settings);
                             if let Ok(p) = &r {
                                 extra_nodes += p.stats.nodes_expanded;
@@ -134,10 +129,7 @@ pub fn evaluate_loop(
     );
     let condition = |j: usize, per: &mut (Vec<f64>, Vec<f64>, Vec<f64>)| ConditionResult {
         task: task.name().to_string(),
-        goals: match task {
-            Task::Multireach { goals } => Some(goals),
-            _ => None,
-        },
+        goals: super::goals_of(task),
         trials,
         success: per.0.iter().sum::<f64>() / per.0.len() as f64,
         ci95: bootstrap_ci(&per.0, seed),
@@ -230,12 +222,7 @@ pub fn closed_loop_png(
         };
         let open = envs::execute_loop(&trial, &p, d, s, &loop_settings, None)?;
         let mut replanner = |problem: &PlanningProblem, prev: &Plan, t: usize, observed: &[f64]| {
-            let progress = Progress {
-                plan: prev,
-                t,
-                observed,
-                warm_start: true,
-            };
+            let progress = Progress::warm(prev, t, observed);
             plan::replan(models, problem, progress, &replan_settings).ok()
         };
         let closed = envs::execute_loop(&trial, &p, d, s, &loop_settings, Some(&mut replanner))?;

@@ -215,10 +215,7 @@ pub fn evaluate(
     let success = scores.iter().sum::<f64>() / scores.len() as f64;
     Ok(ConditionResult {
         task: task.name().to_string(),
-        goals: match task {
-            Task::Multireach { goals } => Some(goals),
-            _ => None,
-        },
+        goals: goals_of(task),
         trials,
         success,
         ci95: bootstrap_ci(&scores, seed),
@@ -231,6 +228,14 @@ pub fn evaluate(
         r#loop: None,
         disturbance: None,
     })
+}
+
+/// A condition's `goals` field: the number of goals for multireach.
+fn goals_of(task: Task) -> Option<usize> {
+    match task {
+        Task::Multireach { goals } => Some(goals),
+        _ => None,
+    }
 }
 
 /// How a task's problems obtain their mode sequence, as results name it.
@@ -410,10 +415,7 @@ pub fn conditions(models: &TrainedModels) -> Vec<(Task, Result<Vec<ModeModel>, S
 pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionResult {
     ConditionResult {
         task: task.name().to_string(),
-        goals: match task {
-            Task::Multireach { goals } => Some(goals),
-            _ => None,
-        },
+        goals: goals_of(task),
         trials,
         success: 0.0,
         ci95: [0.0, 0.0],

@@ -24,6 +24,19 @@ pub struct Progress<'a> {
     pub warm_start: bool,
 }
 
+impl<'a> Progress<'a> {
+    /// Progress at step `t` with the observed state, warm-started from `plan`
+    /// (what the closed loop does).
+    pub fn warm(plan: &'a Plan, t: usize, observed: &'a [f64]) -> Progress<'a> {
+        Progress {
+            plan,
+            t,
+            observed,
+            warm_start: true,
+        }
+    }
+}
+
 /// Plans the rest of `problem` from the observed state of `progress` and
 /// returns a plan over the whole horizon: the previous plan's rows before
 /// step `t` (the work already done), then the new trajectory from the
@@ -160,36 +173,21 @@ fn invalid(m: String) -> PlanFailure {
 /// warm start.
 fn sub_problem(problem: &PlanningProblem, prev: &Plan, t: usize, observed: &[f64]) -> PlanningProblem {
     let horizon = problem.horizon;
-    let ahead = |g_t: i64| {
-        let abs = if g_t < 0 { horizon as i64 + g_t } else { g_t };
-        (abs > t as i64).then(|| if g_t < 0 { g_t } else { g_t - t as i64 })
-    };
+    // Goals after step t, their steps counted from t (those counted from
+    // the end stay as they are: the end is the same).
     let goals = problem
         .goals
         .iter()
-        .filter_map(|g| match g {
-            Goal::Point {
-                t: gt,
-                features,
-                value,
-            } => ahead(*gt).map(|nt| Goal::Point {
-                t: nt,
-                features: features.clone(),
-                value: value.clone(),
-            }),
-            Goal::Linear {
-                t: gt,
-                terms,
-                equals,
-                lower,
-                upper,
-            } => ahead(*gt).map(|nt| Goal::Linear {
-                t: nt,
-                terms: terms.clone(),
-                equals: *equals,
-                lower: *lower,
-                upper: *upper,
-            }),
+        .filter(|g| g.resolved_step(horizon).is_some_and(|at| at > t))
+        .map(|g| {
+            let mut g = g.clone();
+            let step = match &mut g {
+                Goal::Point { t, .. } | Goal::Linear { t, .. } => t,
+            };
+            if *step >= 0 {
+                *step -= t as i64;
+            }
+            g
         })
         .collect();
     let mut warm: Vec<Vec<f64>> = prev.states[t..].to_vec();
