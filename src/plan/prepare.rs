@@ -86,7 +86,8 @@ impl Prepared {
     }
 }
 
-/// Checks the models and the problem; an `observed_start` (a replan's
+/// Checks the models against the problem (which the search has already
+/// validated on its own); an `observed_start` (a replan's
 /// observed state) may lie inside an obstacle: only the steps after it are
 /// planned and checked.
 fn check_inputs(
@@ -125,9 +126,6 @@ fn check_inputs(
             "problem initial state has a non-finite number".into(),
         ));
     }
-    problem
-        .validate()
-        .map_err(|e| PlanError::Invalid(format!("problem: {e}")))?;
     for (i, o) in problem.obstacles.iter().enumerate().filter(|_| !observed_start) {
         if o.contains_state(&problem.initial) {
             return Err(PlanError::Invalid(format!(
