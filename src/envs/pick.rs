@@ -172,7 +172,8 @@ impl PickScene {
         ]
     }
 
-    /// The planning problem: the five training modes in order.
+    /// The planning problem: breadth-first search over the model's modes
+    /// up to depth 5 (the five training modes; the search finds their order).
     pub fn problem(&self) -> PlanningProblem {
         PlanningProblem {
             free_initial: Vec::new(),
@@ -181,9 +182,7 @@ impl PickScene {
             initial: self.initial(),
             goals: self.goals(),
             obstacles: self.obstacles(),
-            search: Search::Sequence {
-                sequence: vec![0, 1, 2, 3, 4],
-            },
+            search: Search::Bfs { max_depth: 5 },
             cost: None,
             warm_start: None,
             features: None,

@@ -9,6 +9,11 @@
 //! objects use each target feature `{other}_{s}`: `s` naming a velocity
 //! (starting with `v`) is pinned to 0 at `x_{t+1}`, anything else keeps
 //! `x_{t+1} = x_t`.
+//!
+//! The lifted model's modes come in one block per object, in the order the
+//! objects are listed, each named `<mode>@<object>`; its `mode_sequence` is
+//! the source's (the first block's indices). The search's demonstrated
+//! transitions ([`super::Transitions`]) read the blocks from these names.
 use std::borrow::Cow;
 
 use crate::learn::{ModeConstraints, ModeModel, MODEL_FORMAT};

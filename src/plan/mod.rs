@@ -27,6 +27,7 @@ mod replan;
 mod rounds;
 mod search;
 mod settings;
+mod transitions;
 
 pub use crate::traj::SegmentLengths;
 pub use error::{PlanError, PlanFailure};
@@ -36,6 +37,7 @@ pub use prepare::check_segment_lengths;
 pub use replan::{replan, Progress};
 pub use search::{plan, plan_best_effort, sequences};
 pub use settings::{ObstacleForm, PlanSettings};
+pub use transitions::{Graph, Transitions};
 
 /// Largest constraint violation of a feasible node's trajectory (in the
 /// features' own units).

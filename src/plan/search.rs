@@ -1,11 +1,13 @@
 //! The search over mode sequences: breadth-first by depth (the paper), or
 //! a fixed sequence; the first feasible node in breadth-first order wins.
+//! Which sequences a depth holds is the settings' [`Transitions`](super::Transitions) rule.
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 use super::node::{Context, NodeResult, Verdict};
 use super::prepare::Prepared;
+use super::transitions::Graph;
 use super::{PlanError, PlanFailure, PlanSettings, MAX_SEQUENCES_PER_DEPTH};
 use crate::learn::ModeModel;
 use crate::task::{Plan, PlanStats, PlanStatus, PlanningProblem, Search, PLAN_FORMAT};
@@ -97,6 +99,8 @@ pub(super) fn search(
         given,
     };
     let start = Instant::now();
+    // A replan resumes a task: it may start with any mode.
+    let graph = Graph::new(models, settings.transitions, observed);
     let (depths, fixed_seq): (Vec<usize>, Option<Vec<usize>>) = match &problem.search {
         Search::Sequence { sequence } => {
             if sequence.is_empty() {
@@ -126,11 +130,8 @@ pub(super) fn search(
             let d = settings.max_depth.unwrap_or(*max_depth);
             // A segment needs at least one step pair: deeper is never searched.
             let d = d.min(problem.horizon - 1);
-            let (m, mut count) = (ctx.prep.modes.len(), ctx.prep.modes.len());
             for depth in 1..=d {
-                if depth > 1 {
-                    count = count.saturating_mul(m - 1);
-                }
+                let count = graph.count(depth);
                 if count > MAX_SEQUENCES_PER_DEPTH {
                     return Err(PlanError::SearchTooLarge {
                         depth,
@@ -154,7 +155,7 @@ pub(super) fn search(
         }
         let mut seqs = match &fixed_seq {
             Some(s) => vec![s.clone()],
-            None => sequences(ctx.prep.modes.len(), d),
+            None => graph.sequences(d),
         };
         let capped = settings.node_budget.is_some_and(|b| {
             let left = b.saturating_sub(node_ms.len());

@@ -1,7 +1,7 @@
 //! Planner settings and the obstacle formulations.
 use std::time::Duration;
 
-use super::PlanError;
+use super::{PlanError, Transitions};
 use crate::backends::BackendId;
 use crate::solver::Settings;
 use crate::traj::{self, SegmentLengths};
@@ -80,6 +80,9 @@ pub struct PlanSettings {
     /// Most relaxations branch and bound solves per node problem (default
     /// 200); a stopped tree returns its incumbent with status `node_limit`.
     pub mip_node_limit: usize,
+    /// Which mode may follow which in a searched sequence (default: as the
+    /// demonstrations went; [`Transitions::Any`] is the paper's search).
+    pub transitions: Transitions,
 }
 
 impl Default for PlanSettings {
@@ -102,6 +105,7 @@ impl Default for PlanSettings {
             segment_lengths: SegmentLengths::Equal,
             mip_gap: 0.01,
             mip_node_limit: 200,
+            transitions: Transitions::Demonstrated,
         }
     }
 }

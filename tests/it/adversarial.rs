@@ -7,7 +7,7 @@ use modeplan::backends::{self, BackendId, SolveRequest};
 use modeplan::io::read_lp;
 use modeplan::ir::{LinExpr, Problem};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanSettings};
+use modeplan::plan::{plan, PlanSettings, Transitions};
 use modeplan::task::Plan;
 use modeplan::task::{DemoSet, Goal};
 use modeplan::task::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
@@ -82,7 +82,7 @@ fn problem_json_with(edit: impl FnOnce(&mut Value)) -> String {
     }
 }
 
-/// Plans `problem()` after `edit` (sequentially, default settings) and
+/// Plans `problem()` after `edit` (sequentially, the paper's search) and
 /// reports the error, or the status, mode sequence and final position.
 fn plan_with(edit: impl FnOnce(&mut PlanningProblem)) -> String {
     plan_models(&[model()], edit)
@@ -91,8 +91,10 @@ fn plan_with(edit: impl FnOnce(&mut PlanningProblem)) -> String {
 fn plan_models(models: &[ModeModel], edit: impl FnOnce(&mut PlanningProblem)) -> String {
     let mut p = problem();
     edit(&mut p);
+    // The paper's search: the counts below are its counts.
     let settings = PlanSettings {
         parallel: false,
+        transitions: Transitions::Any,
         ..PlanSettings::default()
     };
     match plan(models, &p, &settings) {

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use modeplan::backends::{BackendId, BackendOptions, BnbOptions, SolveRequest};
 use modeplan::ir::{LinExpr, Problem, QuadExpr};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanError, PlanSettings};
+use modeplan::plan::{plan, PlanError, PlanSettings, Transitions};
 use modeplan::solver::{Settings, Solution, Status};
 use modeplan::task::{CostSpec, Goal};
 use modeplan::task::{PlanningProblem, Search, PROBLEM_FORMAT};
@@ -296,6 +296,14 @@ fn model(m: usize) -> ModeModel {
     model
 }
 
+/// The paper's search (any mode after any other): the node counts below are its.
+fn papers() -> PlanSettings {
+    PlanSettings {
+        transitions: Transitions::Any,
+        ..PlanSettings::default()
+    }
+}
+
 /// Contradictory final goals: no node is feasible, so only a limit ends the search.
 fn infeasible(max_depth: usize) -> PlanningProblem {
     let goal = |v: f64| Goal::Point {
@@ -320,7 +328,7 @@ fn infeasible(max_depth: usize) -> PlanningProblem {
 
 #[test]
 fn planner_honours_its_depth_and_says_so() {
-    let e = plan(&[model(3)], &infeasible(2), &PlanSettings::default()).unwrap_err();
+    let e = plan(&[model(3)], &infeasible(2), &papers()).unwrap_err();
     // 3 sequences of depth 1, 6 of depth 2.
     assert!(
         matches!(&e, PlanError::NoFeasiblePlan { depth: 2, nodes: 9, last } if !last.is_empty()),
@@ -329,7 +337,7 @@ fn planner_honours_its_depth_and_says_so() {
     // The settings' depth overrides the problem's.
     let s = PlanSettings {
         max_depth: Some(1),
-        ..PlanSettings::default()
+        ..papers()
     };
     let e = plan(&[model(3)], &infeasible(2), &s).unwrap_err();
     assert!(
@@ -352,7 +360,7 @@ fn planner_honours_its_time_budget_and_says_so() {
         let s = PlanSettings {
             time_budget: Some(Duration::ZERO),
             parallel,
-            ..PlanSettings::default()
+            ..papers()
         };
         let e = plan(&[model(6)], &infeasible(4), &s).unwrap_err();
         assert_eq!(
@@ -367,7 +375,7 @@ fn planner_honours_its_time_budget_and_says_so() {
         let s = PlanSettings {
             time_budget: Some(Duration::from_millis(5)),
             parallel,
-            ..PlanSettings::default()
+            ..papers()
         };
         let start = Instant::now();
         let e = plan(&[model(6)], &infeasible(4), &s).unwrap_err();

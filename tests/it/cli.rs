@@ -932,9 +932,16 @@ fn reproduce_writes_the_table_results_and_figures() {
         assert_eq!(c["trials"], 1, "{c}");
         assert!(c.get("loop").is_none() && c.get("disturbance").is_none(), "{c}");
         assert_eq!(c["success"], 1.0, "trial 0 of every condition succeeds: {c}");
-        // How each was planned: the tasks give their sequences today.
-        assert_eq!(c["search"], "sequence", "{c}");
-        assert_eq!(c["max_nodes"], 1.0, "{c}");
+        // How each was planned: pick-obstacle by breadth-first search (its
+        // five training modes, one node per depth in the demonstrated
+        // order); multireach and stacking by their given sequences.
+        if c["task"] == "pick-obstacle" {
+            assert_eq!(c["search"], "breadth-first", "{c}");
+            assert_eq!(c["max_nodes"], 5.0, "{c}");
+        } else {
+            assert_eq!(c["search"], "sequence", "{c}");
+            assert_eq!(c["max_nodes"], 1.0, "{c}");
+        }
     }
     let forms: Vec<&serde_json::Value> = conditions[..6].iter().map(|c| &c["obstacle_form"]).collect();
     assert!(

@@ -4,6 +4,8 @@
 use modeplan::envs::Task;
 use modeplan::experiments;
 use modeplan::learn::TrainSettings;
+use modeplan::plan::{PlanSettings, Transitions};
+use modeplan::task::Search;
 
 #[test]
 fn multireach_pipeline_succeeds_in_simulation() {
@@ -214,4 +216,48 @@ fn block2d_stack_pipeline_runs_in_simulation() {
     assert_eq!(r.trials, 5);
     assert_eq!(r.success, 1.0, "{:?}", r.failures);
     assert!(r.failures.is_empty(), "{:?}", r.failures);
+}
+
+#[test]
+fn parallel_search_returns_the_sequential_plan() {
+    // The 2-D push and pick models (push's modes first) searched by the
+    // paper's breadth-first order to depth 2 on 2-D pick scenes (4 + 12
+    // sequences, several feasible), the nodes of a depth evaluated in
+    // parallel or one after another: the same first feasible node in
+    // breadth-first order, the same trajectory.
+    use modeplan::envs::block2d::{Block2dKind, Block2dScene};
+    let models = experiments::train_all(0);
+    let (pick, push) = models.block2d.unwrap();
+    let both = [push, pick];
+    let base = PlanSettings {
+        transitions: Transitions::Any,
+        ..experiments::plan_settings(Task::Block2dStack)
+    };
+    let mut found = Vec::new();
+    for seed in 0..3 {
+        let mut problem = Block2dScene::sample(seed, 0, Block2dKind::Pick).problem();
+        problem.search = Search::Bfs { max_depth: 2 };
+        let run = |parallel| {
+            modeplan::plan::plan(
+                &both,
+                &problem,
+                &PlanSettings {
+                    parallel,
+                    ..base.clone()
+                },
+            )
+        };
+        let (a, b) = (run(false).unwrap(), run(true).unwrap());
+        assert_eq!(a.mode_sequence, b.mode_sequence);
+        assert_eq!(a.stats.nodes_expanded, b.stats.nodes_expanded);
+        assert_eq!(a.states, b.states);
+        assert_eq!(a.objective, b.objective);
+        found.push((a.mode_sequence, a.stats.nodes_expanded));
+    }
+    // Pick's own sequence, [2, 3]: the 13th node (4 of depth 1, then the
+    // 9th of depth 2), after every push node before it failed.
+    assert!(
+        found.iter().all(|(s, n)| *s == vec![2, 3] && *n == 13),
+        "{found:?}"
+    );
 }

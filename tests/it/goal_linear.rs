@@ -3,7 +3,7 @@
 //! file's form, met by the planned trajectory.
 use modeplan::backends;
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanSettings};
+use modeplan::plan::{plan, PlanSettings, Transitions};
 use modeplan::task::{CostSpec, Goal, PlanStatus, PlanningProblem, Search, PROBLEM_FORMAT};
 use serde_json::{json, Value};
 
@@ -63,7 +63,12 @@ fn last_state(goals: Value) -> Vec<f64> {
         "{:?}",
         p.goals
     );
-    let r = plan(&[model()], &p, &PlanSettings::default()).unwrap_or_else(|e| panic!("{e}"));
+    // The paper's search: the move mode alone is the shortest plan.
+    let settings = PlanSettings {
+        transitions: Transitions::Any,
+        ..PlanSettings::default()
+    };
+    let r = plan(&[model()], &p, &settings).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         matches!(r.status, PlanStatus::Optimal | PlanStatus::AlmostOptimal),
         "{}",

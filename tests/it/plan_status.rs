@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::common::{modeplan, point_mass};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, plan_best_effort, PlanError, PlanSettings};
+use modeplan::plan::{plan, plan_best_effort, PlanError, PlanSettings, Transitions};
 use modeplan::task::{Goal, Plan, PlanStatus, PlanningProblem, Search};
 
 /// Obstacles make the node non-convex: SQP, which needs a convex backend.
@@ -146,7 +146,13 @@ fn stay_only() -> (ModeModel, PlanningProblem) {
 #[test]
 fn the_best_effort_plan_is_the_least_bad_node_and_an_error() {
     let (m, p) = stay_only();
-    let f = plan_best_effort(std::slice::from_ref(&m), &p, &PlanSettings::default()).unwrap_err();
+    // The paper's search: [0] is its only sequence (the default would
+    // also try [0, 0], the demonstrated task twice).
+    let papers = PlanSettings {
+        transitions: Transitions::Any,
+        ..PlanSettings::default()
+    };
+    let f = plan_best_effort(std::slice::from_ref(&m), &p, &papers).unwrap_err();
     assert!(
         matches!(f.error, PlanError::NoFeasiblePlan { depth: 2, .. }),
         "{}",
@@ -165,7 +171,7 @@ fn the_best_effort_plan_is_the_least_bad_node_and_an_error() {
     let text = serde_json::to_string(&*best).unwrap();
     assert_eq!(Plan::from_json(&text).unwrap(), *best);
     // `plan` says the same, without the trajectory.
-    assert_eq!(plan(&[m], &p, &PlanSettings::default()).unwrap_err(), f.error);
+    assert_eq!(plan(&[m], &p, &papers).unwrap_err(), f.error);
 }
 
 #[test]
@@ -288,8 +294,9 @@ fn cli_writes_a_certified_plan_as_before() {
     let (_, p) = stay_only();
     let dir = files("certified", &point_mass(), &p);
     for extra in [&[][..], &["--best-effort"][..]] {
+        // The paper's search: the move mode alone is the shortest plan.
         let mut args = extra.to_vec();
-        args.extend(["-o", "plan.json"]);
+        args.extend(["--transitions", "any", "-o", "plan.json"]);
         let (code, _, err) = plan_cli(&dir, &args);
         assert_eq!(code, Some(0), "{err}");
         assert_eq!(err.lines().count(), 1, "{err}");

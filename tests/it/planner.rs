@@ -2,7 +2,7 @@
 //! (features: position p, velocity v).
 use crate::common::{self, free_point};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths};
+use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths, Transitions};
 use modeplan::task::{CostSpec, Goal};
 use modeplan::task::{PlanningProblem, Search, PROBLEM_FORMAT};
 
@@ -31,43 +31,53 @@ fn problem(goal: f64, search: Search) -> PlanningProblem {
     }
 }
 
+/// The paper's search: any mode after any other.
+fn papers() -> PlanSettings {
+    PlanSettings {
+        transitions: Transitions::Any,
+        ..PlanSettings::default()
+    }
+}
+
 #[test]
 fn bfs_returns_the_shortest_feasible_sequence() {
     let m = [model()];
     // Reaching p = 1 needs the move mode: [0] alone cannot, [1] can.
+    let p = plan(&m, &problem(1.0, Search::Bfs { max_depth: 3 }), &papers()).unwrap();
+    assert_eq!(p.mode_sequence, vec![1]);
+    assert_eq!(p.stats.nodes_expanded, 2); // [0] tried first, then [1]
+    assert!((p.states[20][0] - 1.0).abs() < 1e-6);
+    // Staying at 0 is feasible with the first node already.
+    let p = plan(&m, &problem(0.0, Search::Bfs { max_depth: 3 }), &papers()).unwrap();
+    assert_eq!(p.mode_sequence, vec![0]);
+    assert_eq!(p.stats.nodes_expanded, 1);
+}
+
+#[test]
+fn the_default_search_starts_as_the_demonstrations_did() {
+    // The model was trained on stay then move ([0, 1]): a plan starts with
+    // stay, so reaching p = 1 takes [0, 1], after [0] failed.
+    let m = [model()];
+    assert_eq!(m[0].mode_sequence, vec![0, 1]);
     let p = plan(
         &m,
         &problem(1.0, Search::Bfs { max_depth: 3 }),
         &PlanSettings::default(),
     )
     .unwrap();
-    assert_eq!(p.mode_sequence, vec![1]);
-    assert_eq!(p.stats.nodes_expanded, 2); // [0] tried first, then [1]
+    assert_eq!(p.mode_sequence, vec![0, 1]);
+    assert_eq!(p.stats.nodes_expanded, 2);
     assert!((p.states[20][0] - 1.0).abs() < 1e-6);
-    // Staying at 0 is feasible with the first node already.
-    let p = plan(
-        &m,
-        &problem(0.0, Search::Bfs { max_depth: 3 }),
-        &PlanSettings::default(),
-    )
-    .unwrap();
-    assert_eq!(p.mode_sequence, vec![0]);
-    assert_eq!(p.stats.nodes_expanded, 1);
 }
 
 #[test]
 fn fixed_sequence_agrees_with_bfs() {
     let m = [model()];
-    let bfs = plan(
-        &m,
-        &problem(1.0, Search::Bfs { max_depth: 2 }),
-        &PlanSettings::default(),
-    )
-    .unwrap();
+    let bfs = plan(&m, &problem(1.0, Search::Bfs { max_depth: 2 }), &papers()).unwrap();
     let fixed = plan(
         &m,
         &problem(1.0, Search::Sequence { sequence: vec![1] }),
-        &PlanSettings::default(),
+        &papers(),
     )
     .unwrap();
     assert_eq!(bfs.mode_sequence, fixed.mode_sequence);
@@ -80,7 +90,7 @@ fn fixed_sequence_agrees_with_bfs() {
         &problem(1.0, Search::Bfs { max_depth: 2 }),
         &PlanSettings {
             parallel: false,
-            ..PlanSettings::default()
+            ..papers()
         },
     )
     .unwrap();

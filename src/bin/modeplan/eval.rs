@@ -34,6 +34,9 @@ pub struct Args {
     /// faces on block2d-stack, nonconvex elsewhere].
     #[arg(long, value_enum)]
     obstacle_form: Option<crate::flags::ObstacleFormArg>,
+    /// Which mode may follow which in a searched sequence (as `plan`).
+    #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Demonstrated)]
+    transitions: crate::flags::TransitionsArg,
     /// Replan from the observed state while executing (see `--replan-every`).
     #[arg(long)]
     closed_loop: bool,
@@ -81,6 +84,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if let Some(f) = args.obstacle_form {
         settings.obstacle_form = f.into();
     }
+    settings.transitions = args.transitions.into();
     let disturbance = args
         .disturbance
         .as_deref()

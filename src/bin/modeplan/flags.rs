@@ -1,7 +1,7 @@
 //! The planning flags `plan` and `serve` share ([`PlanFlags`]), and how they
 //! become [`PlanSettings`].
 use modeplan::backends::BackendId;
-use modeplan::plan::{ObstacleForm, PlanSettings};
+use modeplan::plan::{ObstacleForm, PlanSettings, Transitions};
 
 use crate::common::{CliError, SegmentLengthsArg};
 
@@ -51,6 +51,30 @@ pub struct PlanFlags {
     /// it lasted in the demonstrations (models trained with durations).
     #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
     segment_lengths: SegmentLengthsArg,
+    /// Which mode may follow which in a searched sequence: as the
+    /// demonstrations went (each model's training order, one model's last
+    /// mode before any model's first), or any other mode (the paper's
+    /// breadth-first search).
+    #[arg(long, value_enum, default_value_t = TransitionsArg::Demonstrated)]
+    transitions: TransitionsArg,
+}
+
+/// `--transitions`: which mode may follow which in a searched sequence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TransitionsArg {
+    /// Any mode after any other, never the same twice in a row.
+    Any,
+    /// In the order the demonstrations went.
+    Demonstrated,
+}
+
+impl From<TransitionsArg> for Transitions {
+    fn from(a: TransitionsArg) -> Self {
+        match a {
+            TransitionsArg::Any => Transitions::Any,
+            TransitionsArg::Demonstrated => Transitions::Demonstrated,
+        }
+    }
 }
 
 impl PlanFlags {
@@ -77,6 +101,7 @@ impl PlanFlags {
             time_budget,
             segment_lengths: self.segment_lengths.into(),
             obstacle_form: self.obstacle_form().into(),
+            transitions: self.transitions.into(),
             ..PlanSettings::default()
         })
     }
