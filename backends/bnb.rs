@@ -110,19 +110,32 @@ pub(crate) fn capabilities_over(inner: Capabilities) -> Capabilities {
     let mut supported = Attributes::empty();
     if needed.iter().all(|a| inner.supported.contains(*a)) {
         supported = inner.supported;
-        for a in [
-            Attribute::BinaryVariables,
-            Attribute::Complementarity,
-            Attribute::Indicators,
-        ] {
+        for a in DISCRETE {
             supported.insert(a);
+        }
+    }
+    // The relaxations have no discrete attributes: what the inner backend
+    // takes only with a linear cost, bnb takes with any (convex) cost.
+    let mut linear_cost_only = Attributes::empty();
+    for a in inner.linear_cost_only.iter() {
+        if !DISCRETE.contains(&a) {
+            linear_cost_only.insert(a);
         }
     }
     Capabilities {
         supported,
         needs_convex_cost: inner.needs_convex_cost,
+        linear_cost_only,
     }
 }
+
+/// The attributes that branch and bound handles itself (its relaxations
+/// have none of them).
+const DISCRETE: [Attribute; 3] = [
+    Attribute::BinaryVariables,
+    Attribute::Complementarity,
+    Attribute::Indicators,
+];
 
 /// Branch and bound over the convex backend `S`.
 #[derive(Debug, Clone)]

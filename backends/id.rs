@@ -32,6 +32,9 @@ impl BackendId {
     pub const Clarabel: BackendId = BackendId("clarabel");
     /// ADMM for convex QPs, via the osqp crate (needs cmake).
     pub const Osqp: BackendId = BackendId("osqp");
+    /// Simplex, active-set QP and MIP solver for LPs, convex QPs and MILPs,
+    /// via the highs crate (needs cmake and libclang).
+    pub const Highs: BackendId = BackendId("highs");
     /// Sequential QP (trust region, l1 merit) for non-convex quadratic
     /// constraints, over the convex backend ([`convex_backend_id`]).
     pub const Sqp: BackendId = BackendId("sqp");

@@ -21,7 +21,9 @@
 //! # The chooser
 //!
 //! [`choose`] takes the first line, in table order, whose declared
-//! capabilities contain every attribute of the problem and, when the line
+//! capabilities accept the problem's attributes ([`Capabilities::accepts`]:
+//! each is supported, and the cost is linear when the problem has one that
+//! the line takes only with a linear cost) and, when the line
 //! names attributes it is chosen for, that the problem has one of them
 //! (`sqp` and `bnb` are specialists: a local method and a tree search are
 //! only worth it for the attributes that need them). A usable backend
@@ -31,14 +33,17 @@
 //! specialist chosen for one of the problem's attributes is returned (its
 //! solve then names the attribute it lacks, [`SolveError::Unsupported`]),
 //! else the error is `Unsupported` from the first backend. With the order
-//! `kkt, clarabel, osqp, bnb, sqp` this gives: equality-constrained QPs to
-//! `kkt`; binaries, complementarity or indicators to `bnb`; non-convex
-//! quadratic constraints to `sqp`; other convex problems to `clarabel`,
-//! else `osqp` when they have no quadratic constraints.
+//! `kkt, clarabel, osqp, highs, bnb, sqp` this gives: equality-constrained
+//! QPs to `kkt`; MILPs (binaries, a linear cost, linear rows and bounds) to
+//! `highs` when it is compiled in; other problems with binaries,
+//! complementarity or indicators to `bnb`; non-convex quadratic
+//! constraints to `sqp`; other convex problems to `clarabel`, else `osqp`
+//! when they have no quadratic constraints, else `highs`. Without `highs`
+//! every choice is the one of the order `kkt, clarabel, osqp, bnb, sqp`.
 //!
 //! The declared capabilities of `sqp` and `bnb` are those over `clarabel`
-//! (over `osqp`, `bnb` loses convex quadratic constraints, which its solve
-//! then reports as unsupported).
+//! (over `osqp` or `highs`, `bnb` loses convex quadratic constraints, which
+//! its solve then reports as unsupported).
 //!
 //! # Adding a backend
 //!
@@ -52,7 +57,9 @@
 //! 2. Add its one line to `REGISTRY` at its place in the order of preference:
 //!    `line(BackendId("NAME"), gated!("FEATURE", NAME::build), caps(&[QC, LE, ...], true), ANY),`
 //!    (`always(NAME::build)` when it is always compiled, a set of
-//!    attributes in place of `ANY` for a specialist).
+//!    attributes in place of `ANY` for a specialist,
+//!    `linear_cost_only(caps(...), &[...])` for attributes it takes only
+//!    with a linear cost).
 //!
 //! Names, parsing, [`BackendId::ALL`], "not compiled in" errors, the
 //! chooser and the conformance tests (`tests/conformance.rs`, which run on
@@ -65,6 +72,8 @@ use crate::solver::{Capabilities, SolveError, Solver};
 mod bnb;
 #[cfg(feature = "clarabel")]
 mod clarabel;
+#[cfg(feature = "highs")]
+mod highs;
 mod id;
 mod kkt;
 mod options;
@@ -75,7 +84,7 @@ mod sqp;
 
 pub use bnb::{BnbOptions, BranchAndBound};
 pub use id::BackendId;
-pub use options::{BackendOptions, ClarabelOptions, OsqpOptions};
+pub use options::{BackendOptions, ClarabelOptions, HighsOptions, OsqpOptions};
 pub use request::{solve, Fallback, SolveRequest};
 pub use sqp::{Sqp, SqpOptions};
 
@@ -179,6 +188,16 @@ const fn caps(supported: &[Attribute], needs_convex_cost: bool) -> Capabilities 
     Capabilities {
         supported: Attributes::of(supported),
         needs_convex_cost,
+        linear_cost_only: Attributes::empty(),
+    }
+}
+
+/// `caps` with attributes taken only with a linear cost
+/// ([`Capabilities::linear_cost_only`]).
+const fn linear_cost_only(c: Capabilities, only: &[Attribute]) -> Capabilities {
+    Capabilities {
+        linear_cost_only: Attributes::of(only),
+        ..c
     }
 }
 
@@ -198,6 +217,7 @@ const REGISTRY: &[Registration] = &[
     line(BackendId::Kkt,      always(kkt::build),                  caps(&[QC, LE], true),                              ANY),
     line(BackendId::Clarabel, gated!("clarabel", clarabel::build), caps(&[QC, LE, LI, VB, CQC], true),                 ANY),
     line(BackendId::Osqp,     gated!("osqp", osqp::build),         caps(&[QC, LE, LI, VB], true),                      ANY),
+    line(BackendId::Highs,    gated!("highs", highs::build),       linear_cost_only(caps(&[QC, LE, LI, VB, BIN], true), &[BIN]), ANY),
     line(BackendId::Bnb,      over_convex(bnb::build),             caps(&[QC, LE, LI, VB, CQC, BIN, COMP, IND], true), Attributes::of(&[BIN, COMP, IND])),
     line(BackendId::Sqp,      over_convex(sqp::build),             caps(&[QC, LE, LI, VB, CQC, NCQC], false),          Attributes::of(&[NCQC])),
 ];
@@ -232,15 +252,11 @@ const CONVEX_QP: Attributes = Attributes::of(&[QC, LE, LI, VB]);
 /// The best convex QP backend compiled in (for inequality-constrained
 /// convex subproblems): the first compiled line of the registry that
 /// accepts every convex QP and does not itself run over the convex
-/// backend (clarabel, then osqp).
+/// backend (clarabel, then osqp, then highs).
 pub fn convex_backend_id() -> Option<BackendId> {
     REGISTRY
         .iter()
-        .find(|r| {
-            !r.compiled.over_convex
-                && r.compiled.build.is_some()
-                && CONVEX_QP.is_subset(&r.capabilities.supported)
-        })
+        .find(|r| !r.compiled.over_convex && r.compiled.build.is_some() && r.capabilities.accepts(&CONVEX_QP))
         .map(|r| r.id)
 }
 
@@ -252,7 +268,7 @@ pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let wanted = |r: &Registration| r.chosen_for == ANY || attrs.intersects(&r.chosen_for);
     let mut missing: Option<&Registration> = None;
     for r in REGISTRY.iter().filter(|r| wanted(r)) {
-        if attrs.is_subset(&r.capabilities.supported) {
+        if r.capabilities.accepts(&attrs) {
             if r.usable() {
                 return Ok(r.id);
             }
@@ -275,8 +291,9 @@ pub fn choose(problem: &Problem) -> Result<BackendId, SolveError> {
     let first = &REGISTRY[0];
     Err(SolveError::Unsupported {
         backend: first.id.name(),
-        attribute: attrs
-            .first_missing(&first.capabilities.supported)
+        attribute: first
+            .capabilities
+            .first_missing(&attrs)
             .unwrap_or(Attribute::QuadraticCost),
     })
 }
@@ -293,6 +310,7 @@ mod tests {
             BackendId::Kkt,
             BackendId::Clarabel,
             BackendId::Osqp,
+            BackendId::Highs,
             BackendId::Bnb,
             BackendId::Sqp,
         ];
@@ -335,8 +353,9 @@ mod tests {
     }
 
     /// The choices of the rule the registry replaces: kkt for equality
-    /// QPs, bnb for discrete attributes, sqp for non-convex quadratic
-    /// rows, clarabel then osqp (not for quadratic rows) otherwise.
+    /// QPs, highs (when compiled in) for MILPs, bnb for other discrete
+    /// attributes, sqp for non-convex quadratic rows, clarabel then osqp
+    /// (not for quadratic rows) then highs (likewise) otherwise.
     fn expected(p: &Problem) -> Result<BackendId, SolveError> {
         let a = p.attributes();
         let no_convex = |b: BackendId| SolveError::NotCompiled {
@@ -345,6 +364,12 @@ mod tests {
         };
         if a.is_subset(&Attributes::of(&[QC, LE])) {
             return Ok(BackendId::Kkt);
+        }
+        if BackendId::Highs.is_compiled()
+            && a.contains(BIN)
+            && a.is_subset(&Attributes::of(&[LE, LI, VB, BIN]))
+        {
+            return Ok(BackendId::Highs);
         }
         if [BIN, COMP, IND].iter().any(|x| a.contains(*x)) {
             return convex_backend_id()
@@ -359,7 +384,7 @@ mod tests {
         let candidates: &[BackendId] = if a.contains(CQC) {
             &[BackendId::Clarabel]
         } else {
-            &[BackendId::Clarabel, BackendId::Osqp]
+            &[BackendId::Clarabel, BackendId::Osqp, BackendId::Highs]
         };
         candidates
             .iter()

@@ -30,6 +30,8 @@ pub struct BackendOptions {
     pub clarabel: ClarabelOptions,
     /// The `osqp` ADMM backend.
     pub osqp: OsqpOptions,
+    /// The `highs` backend.
+    pub highs: HighsOptions,
     /// The `sqp` backend.
     pub sqp: SqpOptions,
     /// The `bnb` backend (node limit and gaps included).
@@ -42,6 +44,7 @@ impl BackendOptions {
         self.kkt.validate()?;
         self.clarabel.validate()?;
         self.osqp.validate()?;
+        self.highs.validate()?;
         self.sqp.validate()?;
         self.bnb.validate()
     }
@@ -131,6 +134,42 @@ impl OsqpOptions {
     }
 }
 
+/// Options of the `highs` backend (the rest of HiGHS's options follow
+/// [`crate::solver::Settings`] or HiGHS's defaults).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HighsOptions {
+    /// Run HiGHS's presolve (HiGHS's default: on).
+    pub presolve: bool,
+    /// Absolute gap of a MILP (`mip_abs_gap`; 1e-6, HiGHS's default and bnb's).
+    pub mip_gap_abs: f64,
+    /// Relative gap of a MILP (`mip_rel_gap`; 1e-6 as bnb's, where HiGHS's
+    /// own default is 1e-4).
+    pub mip_gap_rel: f64,
+}
+
+impl Default for HighsOptions {
+    fn default() -> Self {
+        HighsOptions {
+            presolve: true,
+            mip_gap_abs: 1e-6,
+            mip_gap_rel: 1e-6,
+        }
+    }
+}
+
+impl HighsOptions {
+    /// Checks that every option is in range.
+    pub fn validate(&self) -> Result<(), SolveError> {
+        let gap_ok = |g: f64| g.is_finite() && g >= 0.0;
+        if !gap_ok(self.mip_gap_abs) || !gap_ok(self.mip_gap_rel) {
+            return Err(SolveError::InvalidSettings(
+                "highs: MIP gaps must be finite and >= 0".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -175,6 +214,13 @@ mod tests {
                 osqp: OsqpOptions {
                     alpha: Some(2.0),
                     ..OsqpOptions::default()
+                },
+                ..BackendOptions::default()
+            },
+            BackendOptions {
+                highs: HighsOptions {
+                    mip_gap_rel: f64::INFINITY,
+                    ..HighsOptions::default()
                 },
                 ..BackendOptions::default()
             },

@@ -354,12 +354,16 @@ impl<S: Solver> Sqp<S> {
 }
 
 /// What SQP accepts over a convex backend that accepts `inner`: the inner
-/// attributes but the discrete ones, plus convex and non-convex quadratic
+/// attributes but the discrete ones (and any the inner backend takes only
+/// with a linear cost), plus convex and non-convex quadratic
 /// constraints (linearised in the subproblems), when the inner backend
 /// takes a quadratic cost, linear inequalities and bounds (which the
 /// subproblems need); nothing otherwise. The cost need not be convex.
-pub(crate) fn capabilities_over(inner: Capabilities) -> Capabilities {
-    let inner = inner.supported;
+pub(crate) fn capabilities_over(inner_caps: Capabilities) -> Capabilities {
+    let inner = inner_caps.supported;
+    // The subproblems have a quadratic cost: what the inner backend takes
+    // only with a linear one is left out.
+    let linear_only = inner_caps.linear_cost_only;
     let needed = [
         Attribute::QuadraticCost,
         Attribute::LinearInequalities,
@@ -371,7 +375,8 @@ pub(crate) fn capabilities_over(inner: Capabilities) -> Capabilities {
             if !matches!(
                 a,
                 Attribute::BinaryVariables | Attribute::Complementarity | Attribute::Indicators
-            ) {
+            ) && !linear_only.contains(a)
+            {
                 supported.insert(a);
             }
         }
@@ -381,6 +386,7 @@ pub(crate) fn capabilities_over(inner: Capabilities) -> Capabilities {
     Capabilities {
         supported,
         needs_convex_cost: false,
+        linear_cost_only: Attributes::empty(),
     }
 }
 

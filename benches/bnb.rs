@@ -1,10 +1,16 @@
 //! Branch and bound on random convex MIQPs with 12, 16 and 20 binaries
 //! (`tests/it/miqp.rs`, the problems of `tests/it/bnb.rs`): time per solve,
 //! and the node counts printed once per problem.
+//!
+//! `bnb/relaxations`: the same tree over each compiled convex backend
+//! (clarabel; HiGHS with `--features highs`) on the 16-binary problems,
+//! the node count printed per backend: nodes per second is that count over
+//! the median time.
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use modeplan::backends::{BackendId, SolveRequest};
+use modeplan::backends::{backend, BackendId, BranchAndBound, SolveRequest};
+use modeplan::solver::{Settings, Solver};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -31,5 +37,35 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+fn relaxations(c: &mut Criterion) {
+    let mut rng = ChaCha8Rng::seed_from_u64(16);
+    let problems: Vec<_> = (0..3)
+        .map(|_| miqp::build(&miqp::random_data(&mut rng, 16, 0, 0), None, None))
+        .collect();
+    let inner: Vec<BackendId> = [BackendId::Clarabel, BackendId::Highs]
+        .into_iter()
+        .filter(|b| b.is_compiled())
+        .collect();
+    let mut g = c.benchmark_group("bnb/relaxations");
+    g.sample_size(10);
+    let settings = Settings::default();
+    for id in inner {
+        let tree = BranchAndBound::new(backend(id).expect("compiled"));
+        for (case, p) in problems.iter().enumerate() {
+            match tree.solve(p, &settings, None) {
+                Ok(s) => eprintln!(
+                    "over {id}, case {case}: {} {} nodes, objective {:.6}",
+                    s.status, s.iterations, s.objective
+                ),
+                Err(e) => eprintln!("over {id}, case {case}: {e}"),
+            }
+            g.bench_function(BenchmarkId::new(id.name(), case), |b| {
+                b.iter(|| black_box(tree.solve(p, &settings, None)))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, relaxations);
 criterion_main!(benches);

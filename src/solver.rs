@@ -325,6 +325,42 @@ pub struct Capabilities {
     pub supported: Attributes,
     /// Whether the objective must be convex.
     pub needs_convex_cost: bool,
+    /// Attributes of `supported` that the backend accepts only with a
+    /// linear objective (no [`Attribute::QuadraticCost`]): HiGHS solves
+    /// MILPs but not MIQPs. Empty for most backends.
+    pub linear_cost_only: Attributes,
+}
+
+impl Capabilities {
+    /// The first attribute of `attributes` that keeps the backend from
+    /// taking a problem with them: the first one outside `supported`, else
+    /// the quadratic cost when it comes with an attribute of
+    /// `linear_cost_only`; `None` when the backend takes them.
+    ///
+    /// ```
+    /// use modeplan::ir::{Attribute, Attributes};
+    /// use modeplan::solver::Capabilities;
+    /// use Attribute::{BinaryVariables as BIN, LinearInequalities as LI, QuadraticCost as QC};
+    /// let caps = Capabilities {
+    ///     supported: Attributes::of(&[QC, LI, BIN]),
+    ///     needs_convex_cost: true,
+    ///     linear_cost_only: Attributes::of(&[BIN]),
+    /// };
+    /// assert_eq!(caps.first_missing(&Attributes::of(&[LI, BIN])), None); // a MILP
+    /// assert_eq!(caps.first_missing(&Attributes::of(&[QC, LI])), None); // a QP
+    /// assert_eq!(caps.first_missing(&Attributes::of(&[QC, BIN])), Some(QC)); // a MIQP
+    /// ```
+    pub fn first_missing(&self, attributes: &Attributes) -> Option<Attribute> {
+        attributes.first_missing(&self.supported).or_else(|| {
+            (attributes.contains(Attribute::QuadraticCost) && attributes.intersects(&self.linear_cost_only))
+                .then_some(Attribute::QuadraticCost)
+        })
+    }
+
+    /// Whether the backend takes a problem with these attributes.
+    pub fn accepts(&self, attributes: &Attributes) -> bool {
+        self.first_missing(attributes).is_none()
+    }
 }
 
 /// A solver backend.
@@ -345,7 +381,8 @@ pub trait Solver: Send + Sync {
 }
 
 /// Validation every backend runs before solving: settings, problem data,
-/// attributes against capabilities, convexity when required, warm start size.
+/// attributes against capabilities ([`Capabilities::first_missing`]),
+/// convexity when required, warm start size.
 pub fn check_problem(
     solver: &dyn Solver,
     problem: &Problem,
@@ -355,7 +392,7 @@ pub fn check_problem(
     settings.validate()?;
     problem.validate()?;
     let caps = solver.capabilities();
-    if let Some(attribute) = problem.attributes().first_missing(&caps.supported) {
+    if let Some(attribute) = caps.first_missing(&problem.attributes()) {
         return Err(SolveError::Unsupported {
             backend: solver.name(),
             attribute,

@@ -194,7 +194,13 @@ fn infeasible_and_unbounded() {
     let b = p.add_binary("b");
     p.add_constraint((a + b).eq(1.5));
     let sol = backends::solve(&p).unwrap();
-    assert_eq!((sol.backend, sol.status), ("bnb", Status::PrimalInfeasible));
+    // A MILP: HiGHS's when it is compiled in.
+    let milp = if BackendId::Highs.is_compiled() {
+        "highs"
+    } else {
+        "bnb"
+    };
+    assert_eq!((sol.backend, sol.status), (milp, Status::PrimalInfeasible));
     let mut p = Problem::new();
     let z = p.add_binary("z");
     let x = p.add_free_var();

@@ -42,6 +42,9 @@ fn may_report_instead(id: BackendId, expected: Status) -> &'static [Status] {
     match (id.name(), expected) {
         ("osqp", Status::PrimalInfeasible) => &[Status::IterationLimit],
         ("sqp", Status::DualInfeasible) => &[Status::IterationLimit],
+        // HiGHS's QP solver calls some unbounded QPs optimal; the backend's
+        // stationarity check turns that into a numerical error.
+        ("highs", Status::DualInfeasible) => &[Status::NumericalError],
         _ => &[],
     }
 }
