@@ -7,6 +7,7 @@ use crate::task::features;
 
 pub mod init;
 pub mod model;
+mod optimise;
 pub mod qp;
 mod reconstruct;
 mod select;
@@ -17,7 +18,7 @@ pub use init::NullRule;
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 pub use reconstruct::{reconstruct, reconstruct_with};
 pub use select::{Selection, SelectionReport, MIN_GAIN};
-pub use settings::{Init, TrainOutcome, TrainSettings};
+pub use settings::{Init, Optimiser, TrainOutcome, TrainSettings};
 pub use train::train;
 
 /// Continuity `p_{t+1} - p_t - v_t = 0` for every feature pair named

@@ -15,6 +15,21 @@ pub enum Init {
     Random,
 }
 
+/// The optimiser of the gradient descent through the argmin
+/// (`src/learn/optimise.rs` describes both).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Optimiser {
+    /// Adam with step size [`TrainSettings::learning_rate`] (the default:
+    /// the shipped models).
+    #[default]
+    Adam,
+    /// L-BFGS with a backtracking line search, on argmin's executor
+    /// (`learning_rate` unused). It lowers the training and held-out
+    /// losses where Adam does not, and the models it gives plan worse on
+    /// multireach (docs/RESULTS.md).
+    Lbfgs,
+}
+
 /// Trainer settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainSettings {
@@ -22,6 +37,8 @@ pub struct TrainSettings {
     pub epochs: usize,
     /// Adam step size (on unit-norm rows in scaled feature space).
     pub learning_rate: f64,
+    /// The optimiser (default Adam).
+    pub optimiser: Optimiser,
     /// Constraints per mode; `None`: chosen from the singular-value gap.
     pub constraints_per_mode: Option<usize>,
     /// Weight of the smoothness regulariser ([`super::qp::add_smoothness`]).
@@ -87,6 +104,7 @@ impl Default for TrainSettings {
         TrainSettings {
             epochs: 300,
             learning_rate: 2e-3,
+            optimiser: Optimiser::Adam,
             constraints_per_mode: None,
             regularization: crate::traj::DEFAULT_REGULARIZATION,
             init: Init::DataDriven,

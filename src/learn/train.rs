@@ -1,5 +1,5 @@
-//! The training loop: data-driven (or random) start, Adam on the scaled
-//! constraint rows, rows kept at unit norm, best model kept, early stop.
+//! Training: the data-driven (or random) start, the row counts, then
+//! gradient descent through the argmin ([`super::optimise`]).
 use rayon::prelude::*;
 
 use super::init::{choose_count, random_rows, spectrum};
@@ -151,7 +151,7 @@ impl Problem<'_> {
         Ok((loss, g))
     }
 
-    fn total(&self, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<LossGrad, LearnError> {
+    pub(super) fn total(&self, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<LossGrad, LearnError> {
         let parts: Vec<Result<LossGrad, LearnError>> = (0..self.demos.len())
             .into_par_iter()
             .map(|d| self.demo_loss(d, modes, grad))
@@ -372,73 +372,17 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         drop_timing_rows(&prob, &mut w_s, &scales, &durations, settings)?;
     }
 
-    let bar = progress_bar(settings);
-    let (b1, b2, eps) = (0.9, 0.999, 1e-8);
-    let mut mom: Vec<Vec<Vec<f64>>> = w_s
-        .iter()
-        .map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect())
-        .collect();
-    let mut vel = mom.clone();
-    let mut curve = Vec::new();
-    let mut best = (f64::INFINITY, w_s.clone());
-    let mut since_best = 0;
-    let mut lr = settings.learning_rate;
-    for epoch in 0..=settings.epochs {
-        // A step that makes a training QP infeasible is undone and the step
-        // size cut tenfold (the moments restart); training stops when the
-        // step size falls below 1e-6 of the setting.
-        let (loss, g) = match prob.total(&unscaled(&w_s), epoch < settings.epochs) {
-            Ok(v) => v,
-            Err(LearnError::Infeasible { .. }) if epoch > 0 => {
-                w_s = best.1.clone();
-                lr *= 0.1;
-                mom.iter_mut()
-                    .chain(vel.iter_mut())
-                    .flatten()
-                    .flatten()
-                    .for_each(|v| *v = 0.0);
-                if lr < 1e-6 * settings.learning_rate {
-                    break;
-                }
-                continue;
-            }
-            Err(e) => return Err(e),
-        };
-        curve.push(loss);
-        if let Some(b) = &bar {
-            b.set_message(format!("loss {loss:.5}"));
-            b.inc(1);
-        }
-        if loss < best.0 * (1.0 - settings.min_improvement) {
-            best = (loss, w_s.clone());
-            since_best = 0;
-        } else {
-            since_best += 1;
-            if loss < best.0 {
-                best = (loss, w_s.clone());
-            }
-        }
-        if epoch == settings.epochs || since_best > settings.patience || !loss.is_finite() {
-            break;
-        }
-        let t = (epoch + 1) as i32;
-        for (j, gm) in g.iter().enumerate() {
-            for (c, gr) in gm.iter().enumerate() {
-                for (i, &gi) in gr.iter().enumerate() {
-                    let gs = gi / scales[i % k]; // chain to the scaled rows
-                    mom[j][c][i] = b1 * mom[j][c][i] + (1.0 - b1) * gs;
-                    vel[j][c][i] = b2 * vel[j][c][i] + (1.0 - b2) * gs * gs;
-                    let mh = mom[j][c][i] / (1.0 - b1.powi(t));
-                    let vh = vel[j][c][i] / (1.0 - b2.powi(t));
-                    w_s[j][c][i] -= lr * mh / (vh.sqrt() + eps);
-                }
-            }
-            normalise(&mut w_s[j]);
-        }
-    }
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    // The starting loss (a start whose training QPs are infeasible is an
+    // error), then L-BFGS through the argmin ([`super::optimise`]).
+    let (start_loss, _) = prob.total(&unscaled(&w_s), false)?;
+    let start = super::optimise::Start {
+        prob: &prob,
+        rows: w_s,
+        loss: start_loss,
+    };
+    let descent = super::optimise::descend(start, settings, progress_bar(settings))?;
+    let curve = descent.curve;
+    let best = (descent.loss, descent.rows);
     let final_w = unscaled(&best.1);
     let model = ModeModel {
         format: MODEL_FORMAT.to_string(),
@@ -642,6 +586,26 @@ mod tests {
             }
         }
         assert!(worst < 1e-6, "{weight:?}: worst relative error {worst:e}");
+    }
+
+    #[test]
+    fn lbfgs_lowers_the_training_loss_and_keeps_the_best_iterate() {
+        let settings = TrainSettings {
+            optimiser: super::super::Optimiser::Lbfgs,
+            constraints_per_mode: Some(2),
+            epochs: 30,
+            ..TrainSettings::default()
+        };
+        let o = train(&set(), &settings).unwrap();
+        let c = &o.loss_curve;
+        assert!(c.len() > 2, "{c:?}");
+        // Every accepted iterate lowers the loss (Armijo), but perhaps the last.
+        assert!(c[..c.len() - 1].windows(2).all(|w| w[1] < w[0]), "{c:?}");
+        let best = c.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(best < 0.5 * c[0], "{c:?}");
+        assert_eq!(o.model.training.as_ref().unwrap().final_loss, best);
+        // Deterministic.
+        assert_eq!(train(&set(), &settings).unwrap().model, o.model);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! `modeplan train FILE [--constraints-per-mode C] [--epochs E] -o MODEL`.
 use std::path::PathBuf;
 
-use modeplan::learn::{self, Init, TrainSettings};
+use modeplan::learn::{self, Init, Optimiser, TrainSettings};
 use modeplan::segment::{segment_set, SegmentCount, SegmentSettings};
 use modeplan::task::DemoSet;
 
@@ -21,6 +21,9 @@ pub struct Args {
     /// Adam step size.
     #[arg(long, default_value_t = 2e-3)]
     learning_rate: f64,
+    /// The optimiser: Adam, or L-BFGS with a line search (argmin).
+    #[arg(long, value_enum, default_value_t = OptimiserArg::Adam)]
+    optimiser: OptimiserArg,
     /// Start from random rows instead of the data-driven start.
     #[arg(long)]
     random_init: bool,
@@ -53,6 +56,15 @@ pub struct Args {
     /// Output model file, `-` for standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     output: PathBuf,
+}
+
+/// `--optimiser`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OptimiserArg {
+    /// Adam with `--learning-rate`.
+    Adam,
+    /// L-BFGS with a backtracking line search.
+    Lbfgs,
 }
 
 /// `--null-rule`.
@@ -104,6 +116,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let settings = TrainSettings {
         epochs: args.epochs,
         learning_rate: args.learning_rate,
+        optimiser: match args.optimiser {
+            OptimiserArg::Adam => Optimiser::Adam,
+            OptimiserArg::Lbfgs => Optimiser::Lbfgs,
+        },
         constraints_per_mode: args.constraints_per_mode,
         init: if args.random_init {
             Init::Random
