@@ -15,6 +15,12 @@
 //!   demonstration did; a replan from an observed state may start with any
 //!   mode (it resumes a task in the middle).
 //!
+//! [`Transitions::Approaches`] adds one rule to these: a first mode (the
+//! approach that began a demonstration, before it touched anything) may
+//! hand over to any first mode, itself included (a repeat is a change of
+//! velocity). Recombinations that approach one task, do it, back off and
+//! approach another (push, then pick) need it.
+//!
 //! A lifted model ([`super::lift`]) has one copy of its source's modes
 //! per object and keeps its source's `mode_sequence` (the first copy's
 //! indices): the rule applies to each copy. Modes that no sequence names
@@ -29,6 +35,8 @@ pub enum Transitions {
     /// In the order the demonstrations went (module docs).
     #[default]
     Demonstrated,
+    /// As demonstrated, and any first mode after any first mode (module docs).
+    Approaches,
 }
 
 impl Transitions {
@@ -37,6 +45,7 @@ impl Transitions {
         match self {
             Transitions::Any => "any",
             Transitions::Demonstrated => "demonstrated",
+            Transitions::Approaches => "approaches",
         }
     }
 }
@@ -62,6 +71,13 @@ impl Graph {
                 (0..m).map(|a| (0..m).filter(|&b| b != a).collect()).collect(),
             ),
             Transitions::Demonstrated => demonstrated(models, m),
+            Transitions::Approaches => {
+                let (starts, mut next) = demonstrated(models, m);
+                for &a in &starts {
+                    next[a].extend(starts.iter().copied());
+                }
+                (starts, next)
+            }
         };
         if any_start {
             starts = (0..m).collect();
@@ -227,6 +243,25 @@ mod tests {
         // A replan may start anywhere.
         let r = Graph::new(&[model(2, vec![0, 1])], Transitions::Demonstrated, true);
         assert_eq!(r.sequences(1), vec![vec![0], vec![1]]);
+    }
+
+    #[test]
+    fn approaches_may_hand_over_to_any_first_mode() {
+        // Pick [0, 1] and push [2, 3]: approach push, push, back off,
+        // approach pick, carry.
+        let g = Graph::new(&[model(2, vec![0, 1]), model(2, vec![0, 1])], Transitions::Approaches, false);
+        assert_eq!(g.next[0], vec![0, 1, 2]);
+        assert_eq!(g.next[2], vec![0, 2, 3]);
+        assert_eq!(g.next[1], vec![0, 2]);
+        assert!(g.sequences(5).contains(&vec![2, 3, 2, 0, 1]));
+        let d = Graph::new(&[model(2, vec![0, 1]), model(2, vec![0, 1])], Transitions::Demonstrated, false);
+        assert!(!d.sequences(5).contains(&vec![2, 3, 2, 0, 1]));
+        // Starts 2, then per depth: a start goes to 2 starts or its end, an
+        // end to 2 starts.
+        assert_eq!((1..=4).map(|n| g.count(n)).collect::<Vec<_>>(), vec![2, 6, 16, 44]);
+        for n in 1..=4 {
+            assert_eq!(g.sequences(n).len(), g.count(n));
+        }
     }
 
     #[test]

@@ -66,6 +66,8 @@ pub enum TransitionsArg {
     Any,
     /// In the order the demonstrations went.
     Demonstrated,
+    /// As demonstrated, and any first mode after any first mode.
+    Approaches,
 }
 
 impl From<TransitionsArg> for Transitions {
@@ -73,6 +75,7 @@ impl From<TransitionsArg> for Transitions {
         match a {
             TransitionsArg::Any => Transitions::Any,
             TransitionsArg::Demonstrated => Transitions::Demonstrated,
+            TransitionsArg::Approaches => Transitions::Approaches,
         }
     }
 }
