@@ -261,3 +261,31 @@ fn parallel_search_returns_the_sequential_plan() {
         "{found:?}"
     );
 }
+
+#[test]
+fn the_transition_rules_count_what_the_readme_says() {
+    use modeplan::plan::Graph;
+    let models = experiments::train_all(0);
+    // Pick: one sequence at depth 5 in the demonstrated order, the paper's
+    // 5 * 4^4 with any order.
+    let pick = [models.pick.unwrap()];
+    let count = |m: &[modeplan::learn::ModeModel], rule| Graph::new(m, rule, false).count(5);
+    assert_eq!(count(&pick, Transitions::Demonstrated), 1);
+    assert_eq!(
+        Graph::new(&pick, Transitions::Demonstrated, false).sequences(5),
+        vec![vec![0, 1, 2, 3, 4]]
+    );
+    assert_eq!(count(&pick, Transitions::Any), 1280);
+    // Stacking over the 8 lifted modes: the plan the search finds is there
+    // with `approaches` only.
+    let (p, q) = models.block2d.unwrap();
+    let lifted = experiments::prepare_models(Task::Block2dStack, &[p, q]).unwrap();
+    assert_eq!(count(&lifted, Transitions::Approaches), 2240);
+    let found = vec![4, 5, 4, 0, 1];
+    assert!(Graph::new(&lifted, Transitions::Approaches, false)
+        .sequences(5)
+        .contains(&found));
+    assert!(!Graph::new(&lifted, Transitions::Demonstrated, false)
+        .sequences(5)
+        .contains(&found));
+}
