@@ -39,7 +39,10 @@ pub struct TrainSettings {
     pub learning_rate: f64,
     /// The optimiser (default Adam).
     pub optimiser: Optimiser,
-    /// Constraints per mode; `None`: chosen from the singular-value gap.
+    /// Constraints per mode; `None`: chosen from the singular-value gap, and
+    /// none beyond the fixed rows for a mode with fewer step pairs (over
+    /// all demonstrations) than the `2k` coefficients of a row, which its
+    /// data cannot identify.
     pub constraints_per_mode: Option<usize>,
     /// Weight of the smoothness regulariser ([`super::qp::add_smoothness`]).
     pub regularization: f64,

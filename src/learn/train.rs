@@ -296,6 +296,10 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
                 }
             }
         }
+        // A mode with fewer pairs than the 2k coefficients of a row cannot
+        // identify any: it keeps the fixed rows only (unless a count is given).
+        let few = pairs.len() + last_pairs.len() < 2 * k && !held_out;
+        let with_boundary = with_boundary && !few;
         // Boundary rows: what every pair of the mode obeys, its last one included.
         boundary.push(if with_boundary {
             let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();
@@ -305,20 +309,18 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         } else {
             None
         });
-        if pairs.len() < 2 * k && !held_out {
-            return Err(LearnError::Invalid(format!(
-                "mode {j} has {} step pairs over all demonstrations, fewer than 2k = {}: its constraints \
-                 cannot be identified (use fewer segments or more demonstrations)",
-                pairs.len(),
-                2 * k
-            )));
+        if few {
+            // Every pair, the last one included, is the mode's data.
+            pairs.append(&mut last_pairs);
         }
         let (s, v) = spectrum(&pairs, &fixed_scaled, 2 * k);
         // An explicit count above 2k was refused by `validate_for`.
-        let c = settings
-            .constraints_per_mode
-            .unwrap_or_else(|| choose_count(&s, fixed_scaled.len(), settings.null_rule))
-            .min(2 * k);
+        let c = match settings.constraints_per_mode {
+            Some(c) => c,
+            None if few => 0,
+            None => choose_count(&s, fixed_scaled.len(), settings.null_rule),
+        }
+        .min(2 * k);
         let rows = match settings.init {
             Init::DataDriven => v[..c].to_vec(),
             Init::Random => random_rows(c, 2 * k, settings.seed.wrapping_add(j as u64)),
@@ -586,6 +588,22 @@ mod tests {
             }
         }
         assert!(worst < 1e-6, "{weight:?}: worst relative error {worst:e}");
+    }
+
+    #[test]
+    fn a_mode_too_short_to_identify_a_row_keeps_the_fixed_rows_only() {
+        // Mode 1 has 1 step pair per demonstration: 2 < 2k = 6.
+        let mut few = set();
+        few.demos.iter_mut().for_each(|d| d.switch_times = Some(vec![10]));
+        let o = train(&few, &TrainSettings::default()).unwrap();
+        assert!(!o.model.modes[0].w.is_empty());
+        assert!(o.model.modes[1].w.is_empty(), "{:?}", o.model.modes[1].w);
+        // A count that is asked for is kept.
+        let one = TrainSettings {
+            constraints_per_mode: Some(1),
+            ..TrainSettings::default()
+        };
+        assert_eq!(train(&few, &one).unwrap().model.modes[1].w.len(), 1);
     }
 
     #[test]
