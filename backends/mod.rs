@@ -353,7 +353,7 @@ mod tests {
     }
 
     /// The choices of the rule the registry replaces: kkt for equality
-    /// QPs, highs (when compiled in) for MILPs, bnb for other discrete
+    /// QPs, highs (when compiled in, else bnb) for MILPs, bnb for other discrete
     /// attributes, sqp for non-convex quadratic rows, clarabel then osqp
     /// (not for quadratic rows) then highs (likewise) otherwise.
     fn expected(p: &Problem) -> Result<BackendId, SolveError> {
@@ -365,11 +365,18 @@ mod tests {
         if a.is_subset(&Attributes::of(&[QC, LE])) {
             return Ok(BackendId::Kkt);
         }
-        if BackendId::Highs.is_compiled()
-            && a.contains(BIN)
-            && a.is_subset(&Attributes::of(&[LE, LI, VB, BIN]))
-        {
-            return Ok(BackendId::Highs);
+        if a.contains(BIN) && a.is_subset(&Attributes::of(&[LE, LI, VB, BIN])) {
+            // A MILP: highs, else bnb; with neither usable, the refusal
+            // names highs (the first line that takes it).
+            if BackendId::Highs.is_compiled() {
+                return Ok(BackendId::Highs);
+            }
+            return convex_backend_id()
+                .map(|_| BackendId::Bnb)
+                .ok_or(SolveError::NotCompiled {
+                    backend: "highs",
+                    feature: "highs",
+                });
         }
         if [BIN, COMP, IND].iter().any(|x| a.contains(*x)) {
             return convex_backend_id()
