@@ -249,16 +249,27 @@ mod tests {
     fn approaches_may_hand_over_to_any_first_mode() {
         // Pick [0, 1] and push [2, 3]: approach push, push, back off,
         // approach pick, carry.
-        let g = Graph::new(&[model(2, vec![0, 1]), model(2, vec![0, 1])], Transitions::Approaches, false);
+        let g = Graph::new(
+            &[model(2, vec![0, 1]), model(2, vec![0, 1])],
+            Transitions::Approaches,
+            false,
+        );
         assert_eq!(g.next[0], vec![0, 1, 2]);
         assert_eq!(g.next[2], vec![0, 2, 3]);
         assert_eq!(g.next[1], vec![0, 2]);
         assert!(g.sequences(5).contains(&vec![2, 3, 2, 0, 1]));
-        let d = Graph::new(&[model(2, vec![0, 1]), model(2, vec![0, 1])], Transitions::Demonstrated, false);
+        let d = Graph::new(
+            &[model(2, vec![0, 1]), model(2, vec![0, 1])],
+            Transitions::Demonstrated,
+            false,
+        );
         assert!(!d.sequences(5).contains(&vec![2, 3, 2, 0, 1]));
         // Starts 2, then per depth: a start goes to 2 starts or its end, an
         // end to 2 starts.
-        assert_eq!((1..=4).map(|n| g.count(n)).collect::<Vec<_>>(), vec![2, 6, 16, 44]);
+        assert_eq!(
+            (1..=4).map(|n| g.count(n)).collect::<Vec<_>>(),
+            vec![2, 6, 16, 44]
+        );
         for n in 1..=4 {
             assert_eq!(g.sequences(n).len(), g.count(n));
         }
