@@ -1,6 +1,6 @@
 //! Without a convex backend compiled in, `sqp` and `bnb` (always compiled)
 //! are typed "not compiled" errors naming the feature that would enable them.
-#![cfg(not(any(feature = "clarabel", feature = "osqp")))]
+#![cfg(not(any(feature = "clarabel", feature = "osqp", feature = "highs")))]
 
 use modeplan::backends::{self, BackendId};
 use modeplan::ir::{Problem, QuadExpr};
@@ -19,13 +19,25 @@ fn sqp_and_bnb_need_a_convex_backend() {
             }
         );
     }
+    // A MIQP needs bnb over a convex backend.
     let mut p = Problem::new();
-    p.add_binary("z");
+    let z = p.add_binary("z");
+    p.add_squared_cost(z - 0.5, 1.0);
     assert_eq!(
         backends::choose(&p).unwrap_err(),
         SolveError::NotCompiled {
             backend: "bnb",
             feature: "clarabel"
+        }
+    );
+    // A MILP is HiGHS's first (bnb would take it too).
+    let mut p = Problem::new();
+    p.add_binary("z");
+    assert_eq!(
+        backends::choose(&p).unwrap_err(),
+        SolveError::NotCompiled {
+            backend: "highs",
+            feature: "highs"
         }
     );
     let mut p = Problem::new();
