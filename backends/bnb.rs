@@ -425,19 +425,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
         check_problem(self, problem, settings, warm)?;
         let o = &self.options;
         o.validate()?;
-        if let Some(v) = problem
-            .vars()
-            .iter()
-            .find(|v| v.kind == VarKind::Binary && !(v.lower >= 0.0 && v.upper <= 1.0))
-        {
-            return Err(SolveError::Setup {
-                backend: NAME,
-                reason: format!(
-                    "binary variable with bounds [{}, {}] (must lie within [0, 1])",
-                    v.lower, v.upper
-                ),
-            });
-        }
+        crate::solver::check_binary_bounds(problem, NAME)?;
         let start = Instant::now();
         let deadline = settings.time_limit.map(|t| start + t);
         let mut base = problem.clone();

@@ -257,16 +257,7 @@ impl Solver for HighsSolver {
         check_problem(self, problem, settings, warm)?;
         self.options.validate()?;
         let start = Instant::now();
-        if let Some(v) = problem
-            .vars()
-            .iter()
-            .find(|v| v.kind == VarKind::Binary && !(v.lower >= 0.0 && v.upper <= 1.0))
-        {
-            return Err(setup(format!(
-                "binary variable with bounds [{}, {}] (must lie within [0, 1])",
-                v.lower, v.upper
-            )));
-        }
+        crate::solver::check_binary_bounds(problem, NAME)?;
         let n = problem.num_vars();
         let mip = !problem.binaries().is_empty();
         let done = |status: Status| {

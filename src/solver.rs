@@ -380,6 +380,25 @@ pub trait Solver: Send + Sync {
     ) -> Result<Solution, SolveError>;
 }
 
+/// For backends that branch on binaries (or hand them to a MIP solver):
+/// every binary's bounds lie within `[0, 1]`, else a setup error of `backend`.
+pub fn check_binary_bounds(problem: &Problem, backend: &'static str) -> Result<(), SolveError> {
+    match problem
+        .vars()
+        .iter()
+        .find(|v| v.kind == crate::ir::VarKind::Binary && !(v.lower >= 0.0 && v.upper <= 1.0))
+    {
+        Some(v) => Err(SolveError::Setup {
+            backend,
+            reason: format!(
+                "binary variable with bounds [{}, {}] (must lie within [0, 1])",
+                v.lower, v.upper
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Validation every backend runs before solving: settings, problem data,
 /// attributes against capabilities ([`Capabilities::first_missing`]),
 /// convexity when required, warm start size.
