@@ -2,8 +2,9 @@
 //! exactly as `modeplan reproduce` trains them (`experiments::train_all(0)`)
 //! and prepared for each task by `experiments::prepare_models` with
 //! `experiments::plan_settings`: Multireach with 8 goals, Pick with an
-//! obstacle (SQP per node) and Pick+Push stacking (lifted models, the fixed
-//! six-mode sequence, obstacles in the face form: convex QPs).
+//! obstacle (SQP per node, best-first search to depth 5) and Pick+Push
+//! stacking (lifted models, best-first search with the screens over
+//! sequences of up to 5 modes, obstacles in the face form: convex QPs).
 //! Each iteration is one `plan::plan` on a fixed trial, whether it
 //! succeeds or not (a failed search is the search's real cost).
 //!
@@ -76,7 +77,7 @@ fn bench(c: &mut Criterion) {
         };
         let settings = experiments::plan_settings(task);
         g.measurement_time(Duration::from_secs(match task {
-            Task::Block2dStack => 15,
+            Task::Block2dStack => 30,
             Task::PickObstacle => 5,
             _ => 3,
         }));

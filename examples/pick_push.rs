@@ -1,10 +1,10 @@
 //! Experiment VI-C: train separately on 4 pick and 4 push demonstrations of
 //! the 2-D world (continuity given as a fixed constraint,
 //! `experiments::block2d_train_settings`), lift both models to two blocks,
-//! and test on stacking under an overhang: the fixed six-mode sequence of
-//! `envs::block2d::STACK_SEQUENCE`, obstacles in the face form (convex QPs),
-//! 100 seeded trials executed in the simulator (see the README for why not
-//! breadth-first search).
+//! and test on stacking under an overhang: the mode sequence found by a
+//! best-first search over sequences of up to 5 modes (no sequence given),
+//! obstacles in the face form (convex QPs), 100 seeded trials executed in
+//! the simulator.
 //!
 //! `cargo run --release --example pick_push [-- TRIALS]`
 use modeplan::envs::Task;

@@ -69,19 +69,6 @@ pub const STACK_HORIZON: usize = 40;
 pub const TOLERANCE: f64 = 0.05;
 /// Overhang box of the stacking task: centre and half extents (m).
 pub const OVERHANG: ([f64; 2], [f64; 2]) = ([0.4, 0.2], [0.2, 0.06]);
-/// The stacking problem's high-level plan, in the modes of the 2-D pick and
-/// push models lifted to two blocks (`0, 1`: pick approach and carry of the
-/// orange block; `2, 3` the same for the pink one; `4, 5`: push approach
-/// and push of the orange block; `6, 7` for the pink one): two approach
-/// legs (down under the overhang, then to the orange block's side), the
-/// push, a third leg up and back, the pick approach onto the block, and
-/// the carry onto the pink block. The approach modes move in a straight
-/// line at constant velocity, as their demonstrations do, so going around
-/// the overhang and the block takes separate legs. The planner's
-/// breadth-first search never repeats a mode back to back, so it cannot
-/// produce this sequence, and with repeats there are 8^6 = 262,144
-/// six-mode sequences over the lifted modes (see the README).
-pub const STACK_SEQUENCE: [usize; 6] = [4, 4, 5, 4, 0, 1];
 /// How far below the floor a held block may go before the run counts as
 /// collided (m): contact softness, not a collision.
 const HELD_FLOOR_SLACK: f64 = 0.005;
@@ -325,8 +312,8 @@ impl Block2dScene {
     }
 
     /// The planning problem. Pick and push: their two training modes.
-    /// Stack: the goals and the floor, the obstacles, and the mode sequence
-    /// [`STACK_SEQUENCE`].
+    /// Stack: the goals and the floor, the obstacles, and a search over
+    /// sequences of up to 5 modes (no sequence is given).
     pub fn problem(&self) -> PlanningProblem {
         let stack = self.kind == Block2dKind::Stack;
         let mut goals = self.goals();
@@ -340,12 +327,10 @@ impl Block2dScene {
             free_initial: self.velocity_features(),
             goals,
             obstacles: self.obstacles(),
-            search: Search::Sequence {
-                sequence: if stack {
-                    STACK_SEQUENCE.to_vec()
-                } else {
-                    vec![0, 1]
-                },
+            search: if stack {
+                Search::Bfs { max_depth: 5 }
+            } else {
+                Search::Sequence { sequence: vec![0, 1] }
             },
             cost: None,
             warm_start: None,

@@ -124,7 +124,7 @@ pub fn evaluate_loop(
         failures.extend(why);
     }
     let (search, form) = (
-        Some(super::search_name(task)?),
+        Some(super::search_name(task, settings)?),
         super::obstacle_form_name(task, settings)?,
     );
     let condition = |j: usize, per: &mut (Vec<f64>, Vec<f64>, Vec<f64>)| ConditionResult {

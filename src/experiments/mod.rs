@@ -67,7 +67,7 @@ pub struct ConditionResult {
     /// Trials whose planning failed, with the reason (`seed: reason`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub failures: Vec<String>,
-    /// How the mode sequence was obtained: `"breadth-first"` or `"sequence"`.
+    /// How the mode sequence was obtained: `"breadth-first"`, `"best-first"` or `"sequence"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub search: Option<String>,
     /// The obstacle formulation (for tasks with obstacles).
@@ -223,7 +223,7 @@ pub fn evaluate(
         max_nodes: nodes.iter().copied().reduce(f64::max),
         median_nodes: median(&mut nodes),
         failures,
-        search: Some(search_name(task)?),
+        search: Some(search_name(task, settings)?),
         obstacle_form: obstacle_form_name(task, settings)?,
         r#loop: None,
         disturbance: None,
@@ -238,10 +238,12 @@ fn goals_of(task: Task) -> Option<usize> {
     }
 }
 
-/// How a task's problems obtain their mode sequence, as results name it.
-pub fn search_name(task: Task) -> Result<String, ExperimentError> {
+/// How a task's problems obtain their mode sequence, as results name it:
+/// `sequence` (given), else the settings' order (`breadth-first` or
+/// `best-first`).
+pub fn search_name(task: Task, settings: &PlanSettings) -> Result<String, ExperimentError> {
     Ok(match envs::sample_trial(task, 0)?.problem.search {
-        crate::task::Search::Bfs { .. } => "breadth-first",
+        crate::task::Search::Bfs { .. } => settings.order.name(),
         crate::task::Search::Sequence { .. } => "sequence",
     }
     .to_string())

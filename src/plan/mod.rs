@@ -25,6 +25,7 @@ mod node;
 mod prepare;
 mod replan;
 mod rounds;
+mod screen;
 mod search;
 mod settings;
 mod transitions;
@@ -36,7 +37,7 @@ pub use node::Verdict;
 pub use prepare::check_segment_lengths;
 pub use replan::{replan, Progress};
 pub use search::{plan, plan_best_effort, sequences};
-pub use settings::{ObstacleForm, PlanSettings};
+pub use settings::{ObstacleForm, PlanSettings, SearchOrder};
 pub use transitions::{Graph, Transitions};
 
 /// Largest constraint violation of a feasible node's trajectory (in the

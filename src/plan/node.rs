@@ -24,7 +24,7 @@ use super::{rounds, PlanError, PlanSettings, FEASIBILITY_TOL};
 use crate::backends;
 use crate::ir::Problem;
 use crate::solver::{Solution, Status, WarmStart};
-use crate::task::{PlanStatus, PlanningProblem};
+use crate::task::{Goal, PlanStatus, PlanningProblem};
 use crate::traj::{self, Layout, Segment, TrajectoryQp};
 
 /// What a node's solve says of its mode sequence.
@@ -169,6 +169,8 @@ pub(super) struct Context<'a> {
     pub seed: Option<Vec<f64>>,
     /// Pair ranges given for a fixed sequence (a replan's held switch times).
     pub given: Option<Vec<std::ops::Range<usize>>>,
+    /// The problem's equality goals (the screen's relaxation keeps only these).
+    pub equality_goals: Vec<Goal>,
 }
 
 /// One evaluated node.
@@ -204,6 +206,53 @@ impl Context<'_> {
             .unwrap_or_else(|_| traj::equal_segments(self.layout.steps, seq.len()))
     }
 
+    /// The segments of a sequence.
+    fn segments(&self, seq: &[usize]) -> Vec<Segment> {
+        self.ranges(seq)
+            .into_iter()
+            .zip(seq)
+            .map(|(pairs, &mode)| Segment { mode, pairs })
+            .collect()
+    }
+
+    /// The node's trajectory problem with these goals (without obstacles).
+    fn trajectory_qp<'b>(&'b self, segments: &'b [Segment], goals: &'b [Goal]) -> TrajectoryQp<'b> {
+        let prep = &self.prep;
+        let problem = self.problem;
+        TrajectoryQp::new(self.layout, &problem.initial, goals, &prep.cost, &prep.scales)
+            .with_free_initial(&problem.free_initial)
+            .with_regularization(self.settings.regularization)
+            .with_modes(&prep.modes, segments)
+            .with_fixed(&prep.fixed)
+            .with_boundary(&prep.boundary)
+            .with_weight(self.settings.constraint_weight)
+    }
+
+    /// Whether the screen applies: the problem has obstacles or inequality
+    /// goals, so the equality relaxation differs from the node.
+    pub(super) fn has_relaxation(&self) -> bool {
+        !self.problem.obstacles.is_empty() || self.problem.goals.len() != self.equality_goals.len()
+    }
+
+    /// The equality relaxation of a node (no inequality goals, no
+    /// obstacles; see [`PlanSettings::screen`]): its objective when its
+    /// point meets every mode row to [`traj::MODE_TOL`], `None` when it
+    /// does not or the solve leaves no usable point.
+    pub(super) fn relax(&self, seq: &[usize]) -> Result<Option<f64>, PlanError> {
+        let segments = self.segments(seq);
+        let qp = self.trajectory_qp(&segments, &self.equality_goals);
+        let (p, _) = qp.build()?;
+        let sol = backends::SolveRequest::new(&p)
+            .backend(self.settings.backend)
+            .settings(&self.settings.solver)
+            .fallback(backends::Fallback::ConvexAfterKkt)
+            .solve()?;
+        let usable = sol.x.len() >= self.layout.len()
+            && (sol.is_solved() || matches!(sol.status, Status::IterationLimit | Status::TimeLimit))
+            && sol.objective.is_finite();
+        Ok((usable && qp.mode_residual(&sol.x) <= traj::MODE_TOL).then_some(sol.objective))
+    }
+
     pub(super) fn eval(&self, seq: &[usize]) -> Result<NodeResult, PlanError> {
         let start = Instant::now();
         // Past the budget a node is not solved; within it, its solves get
@@ -227,21 +276,8 @@ impl Context<'_> {
             solver.time_limit = Some(solver.time_limit.map_or(left, |t| t.min(left)));
         }
         let l = self.layout;
-        let segments: Vec<Segment> = self
-            .ranges(seq)
-            .into_iter()
-            .zip(seq)
-            .map(|(pairs, &mode)| Segment { mode, pairs })
-            .collect();
-        let prep = &self.prep;
-        let problem = self.problem;
-        let qp = TrajectoryQp::new(l, &problem.initial, &problem.goals, &prep.cost, &prep.scales)
-            .with_free_initial(&problem.free_initial)
-            .with_regularization(self.settings.regularization)
-            .with_modes(&prep.modes, &segments)
-            .with_fixed(&prep.fixed)
-            .with_boundary(&prep.boundary)
-            .with_weight(self.settings.constraint_weight);
+        let segments = self.segments(seq);
+        let qp = self.trajectory_qp(&segments, &self.problem.goals);
         let (mut p, _) = qp.build()?;
         let options = backends::BackendOptions {
             bnb: backends::BnbOptions {

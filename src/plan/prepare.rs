@@ -22,6 +22,8 @@ pub(super) struct Prepared {
     pub cost: CostSpec,
     /// Feature scales (the first model's that records them, else 1).
     pub scales: Vec<f64>,
+    /// The constant feature's index, when the models have one.
+    pub constant: Option<usize>,
 }
 
 impl Prepared {
@@ -82,6 +84,7 @@ impl Prepared {
             fixed,
             cost,
             scales,
+            constant: crate::task::features::constant_feature(&models[0].features),
         })
     }
 }

@@ -7,10 +7,11 @@ use rayon::prelude::*;
 
 use super::node::{Context, NodeResult, Verdict};
 use super::prepare::Prepared;
+use super::screen::Screens;
 use super::transitions::Graph;
-use super::{PlanError, PlanFailure, PlanSettings, MAX_SEQUENCES_PER_DEPTH};
+use super::{PlanError, PlanFailure, PlanSettings, SearchOrder, MAX_SEQUENCES_PER_DEPTH};
 use crate::learn::ModeModel;
-use crate::task::{Plan, PlanStats, PlanStatus, PlanningProblem, Search, PLAN_FORMAT};
+use crate::task::{Goal, Plan, PlanStats, PlanStatus, PlanningProblem, Search, PLAN_FORMAT};
 use crate::traj::Layout;
 
 /// Mode sequences of length `d` over `m` modes, no mode twice in a row, in lexicographic order.
@@ -97,6 +98,15 @@ pub(super) fn search(
         deadline: settings.time_budget.map(|b| Instant::now() + b),
         seed: problem.warm_start.as_ref().map(|w| w.concat()),
         given,
+        equality_goals: problem
+            .goals
+            .iter()
+            .filter(|g| match g {
+                Goal::Point { .. } => true,
+                Goal::Linear { equals, .. } => equals.is_some(),
+            })
+            .cloned()
+            .collect(),
     };
     let start = Instant::now();
     // A replan resumes a task: it may start with any mode.
@@ -145,7 +155,16 @@ pub(super) fn search(
         }
     };
     let max_depth = *depths.last().unwrap_or(&1);
+    let screens = if settings.screen && fixed_seq.is_none() {
+        Some(Screens::new(&ctx, &graph)?)
+    } else {
+        None
+    };
     let mut node_ms = Vec::new();
+    let mut screened = 0usize;
+    // The first sequence screened out: when no node was solved, the
+    // best-effort answer solves it after all.
+    let mut first_screened: Option<Vec<usize>> = None;
     let mut last = String::from("none (horizon too short)");
     // The least-bad node so far, for a best-effort plan.
     let mut best: Option<(Vec<usize>, NodeResult)> = None;
@@ -157,6 +176,50 @@ pub(super) fn search(
             Some(s) => vec![s.clone()],
             None => graph.sequences(d),
         };
+        // The screen and the best-first order: one equality relaxation per
+        // sequence (a fixed sequence is not screened: it is the plan or none).
+        if let Some(sc) = screens.as_ref().filter(|_| fixed_seq.is_none()) {
+            let before = seqs.len();
+            if let Some(s) = seqs.iter().rev().find(|s| !sc.passes(s)) {
+                last =
+                    format!("{s:?}: screened out (a transition no window can take, or no mode moves a goal)");
+            }
+            if first_screened.is_none() {
+                first_screened = seqs.iter().find(|s| !sc.passes(s)).cloned();
+            }
+            seqs.retain(|s| sc.passes(s));
+            screened += before - seqs.len();
+        }
+        let screen = settings.screen && fixed_seq.is_none() && ctx.has_relaxation();
+        let order = settings.order == SearchOrder::BestFirst && fixed_seq.is_none() && seqs.len() > 1;
+        if screen || order {
+            let relaxed: Vec<Result<Option<f64>, PlanError>> = if settings.parallel {
+                seqs.par_iter().map(|s| ctx.relax(s)).collect()
+            } else {
+                seqs.iter().map(|s| ctx.relax(s)).collect()
+            };
+            let mut kept: Vec<(Option<f64>, Vec<usize>)> = Vec::with_capacity(seqs.len());
+            for (s, r) in seqs.into_iter().zip(relaxed) {
+                let r = r?;
+                if screen && r.is_none() {
+                    screened += 1;
+                    if first_screened.is_none() {
+                        first_screened = Some(s.clone());
+                    }
+                    last = format!("{s:?}: screened out (its equality relaxation breaks a mode row)");
+                } else {
+                    kept.push((r, s));
+                }
+            }
+            if order {
+                // Stable: ties (and unscreened failures, last) keep breadth-first order.
+                kept.sort_by(|a, b| match (a.0, b.0) {
+                    (Some(x), Some(y)) => x.total_cmp(&y),
+                    (a, b) => b.is_some().cmp(&a.is_some()),
+                });
+            }
+            seqs = kept.into_iter().map(|(_, s)| s).collect();
+        }
         let capped = settings.node_budget.is_some_and(|b| {
             let left = b.saturating_sub(node_ms.len());
             let cut = seqs.len() > left;
@@ -164,12 +227,29 @@ pub(super) fn search(
             cut
         });
         // Nodes are not started once the budget is spent; only the nodes
-        // before the first unstarted one count (breadth-first order).
+        // before the first unstarted one count (search order).
         let over = || settings.time_budget.is_some_and(|b| start.elapsed() > b);
         let results: Vec<Result<NodeResult, PlanError>> = if settings.parallel {
-            let all: Vec<Option<Result<NodeResult, PlanError>>> =
-                seqs.par_iter().map(|s| (!over()).then(|| ctx.eval(s))).collect();
-            all.into_iter().map_while(|r| r).collect()
+            // In chunks of a few nodes per thread, stopping after the chunk
+            // that holds a certified node: the same winner and counts as in
+            // sequential order.
+            let chunk = 2 * rayon::current_num_threads().max(1);
+            let mut v = Vec::new();
+            for part in seqs.chunks(chunk) {
+                let all: Vec<Option<Result<NodeResult, PlanError>>> =
+                    part.par_iter().map(|s| (!over()).then(|| ctx.eval(s))).collect();
+                let n = all.len();
+                let started: Vec<Result<NodeResult, PlanError>> = all.into_iter().map_while(|r| r).collect();
+                let stop = started.len() < n
+                    || started
+                        .iter()
+                        .any(|r| r.is_err() || matches!(r, Ok(x) if x.certified.is_some()));
+                v.extend(started);
+                if stop {
+                    break;
+                }
+            }
+            v
         } else {
             let mut v = Vec::new();
             for s in &seqs {
@@ -190,7 +270,7 @@ pub(super) fn search(
             node_ms.push(r.ms);
             last = format!("{s:?}: {}", r.verdict);
             if let Some(status) = r.certified {
-                return Ok(to_plan(&ctx, s, r, status, None, node_ms)?);
+                return Ok(to_plan(&ctx, s, r, status, None, (node_ms, screened))?);
             }
             let better = match (
                 &r.shortfall,
@@ -208,7 +288,7 @@ pub(super) fn search(
                 budget: settings.node_budget.unwrap_or(0),
                 depth: d,
             };
-            return Err(failure(&ctx, error, best, node_ms));
+            return Err(failure(&ctx, error, best, (node_ms, screened)));
         }
         if let Some(b) = settings.time_budget {
             if over() {
@@ -217,7 +297,7 @@ pub(super) fn search(
                     nodes: node_ms.len(),
                     depth: d,
                 };
-                return Err(failure(&ctx, error, best, node_ms));
+                return Err(failure(&ctx, error, best, (node_ms, screened)));
             }
         }
     }
@@ -226,18 +306,31 @@ pub(super) fn search(
         nodes: node_ms.len(),
         last,
     };
-    Err(failure(&ctx, error, best, node_ms))
+    if best.is_none() {
+        if let Some(s) = first_screened {
+            let r = ctx.eval(&s)?;
+            node_ms.push(r.ms);
+            if let Some(status) = r.certified {
+                // The screen passed over a plan: it is one all the same.
+                return Ok(to_plan(&ctx, &s, r, status, None, (node_ms, screened))?);
+            }
+            if r.shortfall.is_some() {
+                best = Some((s, r));
+            }
+        }
+    }
+    Err(failure(&ctx, error, best, (node_ms, screened)))
 }
 
 /// The plan of the node `r` of sequence `seq`, with the solve times of
-/// every node tried (`node_ms`, `r`'s last).
+/// every node tried (`node_ms`, `r`'s last) and the number screened out.
 fn to_plan(
     ctx: &Context<'_>,
     seq: &[usize],
     r: NodeResult,
     status: PlanStatus,
     reason: Option<String>,
-    node_ms: Vec<f64>,
+    (node_ms, nodes_screened): (Vec<f64>, usize),
 ) -> Result<Plan, PlanError> {
     Ok(Plan {
         format: PLAN_FORMAT.to_string(),
@@ -252,6 +345,7 @@ fn to_plan(
             backend: r.backend.parse().map_err(PlanError::Solve)?,
             node_ms,
             mip_gap: r.mip_gap,
+            nodes_screened,
         },
         reason,
     })
@@ -263,7 +357,7 @@ fn failure(
     ctx: &Context<'_>,
     error: PlanError,
     best: Option<(Vec<usize>, NodeResult)>,
-    node_ms: Vec<f64>,
+    node_ms: (Vec<f64>, usize),
 ) -> PlanFailure {
     let best_effort = best.and_then(|(seq, r)| {
         let reason = match r.verdict {

@@ -38,6 +38,35 @@ impl ObstacleForm {
     }
 }
 
+/// In which order the sequences of one depth are solved; depths are
+/// always taken shortest first, and the first certified node in the order
+/// wins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SearchOrder {
+    /// The paper's order: the sequences of a depth as
+    /// [`Graph::sequences`](super::Graph::sequences) lists them
+    /// (lexicographic).
+    BreadthFirst,
+    /// The sequences of a depth by the objective of their equality
+    /// relaxation (the node without inequality goals and obstacles, one
+    /// direct KKT solve; see [`PlanSettings::screen`]), cheapest first, ties
+    /// in breadth-first order. With [`PlanSettings::screen`] off the
+    /// relaxation is solved for the order alone.
+    #[default]
+    BestFirst,
+}
+
+impl SearchOrder {
+    /// The name used on the command line and in results: `breadth-first`
+    /// or `best-first`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SearchOrder::BreadthFirst => "breadth-first",
+            SearchOrder::BestFirst => "best-first",
+        }
+    }
+}
+
 /// Planner settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanSettings {
@@ -81,8 +110,23 @@ pub struct PlanSettings {
     /// 200); a stopped tree returns its incumbent with status `node_limit`.
     pub mip_node_limit: usize,
     /// Which mode may follow which in a searched sequence (default: as the
-    /// demonstrations went; [`Transitions::Any`] is the paper's search).
+    /// demonstrations went, and any approach after an approach,
+    /// [`Transitions::Approaches`]; [`Transitions::Any`] is the paper's search).
     pub transitions: Transitions,
+    /// In which order a depth's sequences are solved (default best-first).
+    pub order: SearchOrder,
+    /// Skip, before its full solve, a node whose equality relaxation (the
+    /// same node without the problem's inequality goals and obstacles,
+    /// solved directly) already breaks a mode row beyond
+    /// [`traj::MODE_TOL`]: such a node is almost never feasible, because
+    /// the goals, obstacles and floor it lacks only add constraints. It is
+    /// a screen, not a proof: with mode rows as stiff penalties the full
+    /// node can meet the tolerance where the relaxation does not, so the
+    /// search may pass over a node breadth-first search would take
+    /// (docs/RESULTS.md measures how often). Only problems with obstacles
+    /// or inequality goals are screened (otherwise the relaxation is the
+    /// node). Default on; off is the paper's search.
+    pub screen: bool,
 }
 
 impl Default for PlanSettings {
@@ -105,7 +149,22 @@ impl Default for PlanSettings {
             segment_lengths: SegmentLengths::Equal,
             mip_gap: 0.01,
             mip_node_limit: 200,
-            transitions: Transitions::Demonstrated,
+            transitions: Transitions::Approaches,
+            order: SearchOrder::BestFirst,
+            screen: true,
+        }
+    }
+}
+
+impl PlanSettings {
+    /// The paper's search: every transition, breadth-first order, no
+    /// screen; everything else as [`PlanSettings::default`].
+    pub fn paper() -> PlanSettings {
+        PlanSettings {
+            transitions: Transitions::Any,
+            order: SearchOrder::BreadthFirst,
+            screen: false,
+            ..PlanSettings::default()
         }
     }
 }

@@ -33,14 +33,15 @@ pub enum Transitions {
     /// Any mode after any other, never the same twice in a row (the paper's).
     Any,
     /// In the order the demonstrations went (module docs).
-    #[default]
     Demonstrated,
-    /// As demonstrated, and any first mode after any first mode (module docs).
+    /// As demonstrated, and any first mode after any first mode (module
+    /// docs); the default.
+    #[default]
     Approaches,
 }
 
 impl Transitions {
-    /// The name used on the command line: `any` or `demonstrated`.
+    /// The name used on the command line: `any`, `demonstrated` or `approaches`.
     pub fn name(self) -> &'static str {
         match self {
             Transitions::Any => "any",

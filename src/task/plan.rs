@@ -122,6 +122,15 @@ pub struct PlanStats {
     /// optimal within the gap requested; absent for other backends).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mip_gap: Option<f64>,
+    /// Nodes skipped by the screen before their full solve
+    /// ([`crate::plan::PlanSettings::screen`]); they are not in
+    /// `nodes_expanded`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub nodes_screened: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// A plan, as written to `modeplan.plan/1`.
@@ -238,6 +247,7 @@ mod tests {
                 backend: BackendId::Kkt,
                 node_ms: vec![0.1],
                 mip_gap: None,
+                nodes_screened: 0,
             },
             reason: None,
         }

@@ -7,7 +7,7 @@ use modeplan::backends::{self, BackendId, SolveRequest};
 use modeplan::io::read_lp;
 use modeplan::ir::{LinExpr, Problem};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanSettings, Transitions};
+use modeplan::plan::{plan, PlanSettings};
 use modeplan::task::Plan;
 use modeplan::task::{DemoSet, Goal};
 use modeplan::task::{Obstacle, PlanningProblem, Search, PROBLEM_FORMAT};
@@ -94,8 +94,7 @@ fn plan_models(models: &[ModeModel], edit: impl FnOnce(&mut PlanningProblem)) ->
     // The paper's search: the counts below are its counts.
     let settings = PlanSettings {
         parallel: false,
-        transitions: Transitions::Any,
-        ..PlanSettings::default()
+        ..PlanSettings::paper()
     };
     match plan(models, &p, &settings) {
         Ok(r) => {

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use modeplan::backends::{BackendId, BackendOptions, BnbOptions, SolveRequest};
 use modeplan::ir::{LinExpr, Problem, QuadExpr};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanError, PlanSettings, Transitions};
+use modeplan::plan::{plan, PlanError, PlanSettings};
 use modeplan::solver::{Settings, Solution, Status};
 use modeplan::task::{CostSpec, Goal};
 use modeplan::task::{PlanningProblem, Search, PROBLEM_FORMAT};
@@ -299,8 +299,7 @@ fn model(m: usize) -> ModeModel {
 /// The paper's search (any mode after any other): the node counts below are its.
 fn papers() -> PlanSettings {
     PlanSettings {
-        transitions: Transitions::Any,
-        ..PlanSettings::default()
+        ..PlanSettings::paper()
     }
 }
 

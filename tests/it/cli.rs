@@ -932,12 +932,16 @@ fn reproduce_writes_the_table_results_and_figures() {
         assert_eq!(c["trials"], 1, "{c}");
         assert!(c.get("loop").is_none() && c.get("disturbance").is_none(), "{c}");
         assert_eq!(c["success"], 1.0, "trial 0 of every condition succeeds: {c}");
-        // How each was planned: pick-obstacle by breadth-first search (its
-        // five training modes, one node per depth in the demonstrated
-        // order); multireach and stacking by their given sequences.
+        // How each was planned: pick-obstacle and stacking by the
+        // best-first search (pick: its four shorter sequences screened
+        // out, one node solved; stacking: a plan of five modes after the
+        // shorter ones failed); multireach by its given sequence.
         if c["task"] == "pick-obstacle" {
-            assert_eq!(c["search"], "breadth-first", "{c}");
-            assert_eq!(c["max_nodes"], 5.0, "{c}");
+            assert_eq!(c["search"], "best-first", "{c}");
+            assert_eq!(c["max_nodes"], 1.0, "{c}");
+        } else if c["task"] == "block2d-stack" {
+            assert_eq!(c["search"], "best-first", "{c}");
+            assert!(c["max_nodes"].as_f64().unwrap() > 10.0, "{c}");
         } else {
             assert_eq!(c["search"], "sequence", "{c}");
             assert_eq!(c["max_nodes"], 1.0, "{c}");

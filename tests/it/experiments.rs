@@ -209,57 +209,93 @@ fn block2d_stack_pipeline_runs_in_simulation() {
     assert!(lifted
         .iter()
         .all(|m| m.features == modeplan::envs::feature_names(task)));
-    // Seeds 0-4 of the reproduction, each executed in the simulator: the
+    // Seeds 0-4 of the reproduction, each planned by search from the
+    // problem (which names no sequence) and executed in the simulator: the
     // orange block is pushed out from under the overhang, picked and put on
-    // the pink one (97 of the first 100 seeds succeed, see the README).
-    let r = experiments::evaluate(task, &lifted, 5, 0, &experiments::plan_settings(task), None).unwrap();
+    // the pink one.
+    let trial = modeplan::envs::sample_trial(task, 0).unwrap();
+    assert!(matches!(trial.problem.search, Search::Bfs { max_depth: 5 }));
+    let settings = experiments::plan_settings(task);
+    let r = experiments::evaluate(task, &lifted, 5, 0, &settings, None).unwrap();
     assert_eq!(r.trials, 5);
     assert_eq!(r.success, 1.0, "{:?}", r.failures);
     assert!(r.failures.is_empty(), "{:?}", r.failures);
+    assert_eq!(r.search.as_deref(), Some("best-first"));
+    // No plan of up to 3 modes exists (the block must come out first).
+    assert!(r.median_nodes > 10.0, "{}", r.median_nodes);
+    let plan = modeplan::plan::plan(&lifted, &trial.problem, &settings).unwrap();
+    assert!(plan.mode_sequence.len() >= 4, "{:?}", plan.mode_sequence);
+    assert!(plan.stats.nodes_screened > 0);
 }
 
 #[test]
 fn parallel_search_returns_the_sequential_plan() {
-    // The 2-D push and pick models (push's modes first) searched by the
-    // paper's breadth-first order to depth 2 on 2-D pick scenes (4 + 12
-    // sequences, several feasible), the nodes of a depth evaluated in
-    // parallel or one after another: the same first feasible node in
-    // breadth-first order, the same trajectory.
+    // The 2-D push and pick models (push's modes first) searched with any
+    // transition to depth 2 on 2-D pick scenes (4 + 12 sequences, several
+    // feasible), the nodes of a depth evaluated in parallel or one after
+    // another: the same first feasible node in the search's order, the
+    // same trajectory. Once in the paper's breadth-first order without the
+    // screen, once in the default best-first order with it.
     use modeplan::envs::block2d::{Block2dKind, Block2dScene};
+    use modeplan::plan::SearchOrder;
     let models = experiments::train_all(0);
     let (pick, push) = models.block2d.unwrap();
     let both = [push, pick];
-    let base = PlanSettings {
+    let stack = experiments::plan_settings(Task::Block2dStack);
+    let papers = PlanSettings {
         transitions: Transitions::Any,
-        ..experiments::plan_settings(Task::Block2dStack)
+        order: SearchOrder::BreadthFirst,
+        screen: false,
+        ..stack.clone()
     };
-    let mut found = Vec::new();
-    for seed in 0..3 {
-        let mut problem = Block2dScene::sample(seed, 0, Block2dKind::Pick).problem();
-        problem.search = Search::Bfs { max_depth: 2 };
-        let run = |parallel| {
-            modeplan::plan::plan(
-                &both,
-                &problem,
-                &PlanSettings {
-                    parallel,
-                    ..base.clone()
-                },
-            )
-        };
-        let (a, b) = (run(false).unwrap(), run(true).unwrap());
-        assert_eq!(a.mode_sequence, b.mode_sequence);
-        assert_eq!(a.stats.nodes_expanded, b.stats.nodes_expanded);
-        assert_eq!(a.states, b.states);
-        assert_eq!(a.objective, b.objective);
-        found.push((a.mode_sequence, a.stats.nodes_expanded));
+    let default = PlanSettings {
+        transitions: Transitions::Any,
+        ..stack
+    };
+    assert_eq!((default.order, default.screen), (SearchOrder::BestFirst, true));
+    for (name, base) in [("paper's", papers), ("default", default)] {
+        let mut found = Vec::new();
+        for seed in 0..3 {
+            let mut problem = Block2dScene::sample(seed, 0, Block2dKind::Pick).problem();
+            problem.search = Search::Bfs { max_depth: 2 };
+            let run = |parallel| {
+                modeplan::plan::plan(
+                    &both,
+                    &problem,
+                    &PlanSettings {
+                        parallel,
+                        ..base.clone()
+                    },
+                )
+            };
+            let (a, b) = (run(false).unwrap(), run(true).unwrap());
+            assert_eq!(a.mode_sequence, b.mode_sequence, "{name}");
+            assert_eq!(a.stats.nodes_expanded, b.stats.nodes_expanded, "{name}");
+            assert_eq!(a.stats.nodes_screened, b.stats.nodes_screened, "{name}");
+            assert_eq!(a.states, b.states, "{name}");
+            assert_eq!(a.objective, b.objective, "{name}");
+            found.push((a.mode_sequence, a.stats.nodes_expanded, a.stats.nodes_screened));
+        }
+        if name == "paper's" {
+            // Pick's own sequence, [2, 3]: the 13th node (4 of depth 1, then
+            // the 9th of depth 2), after every push node before it failed.
+            assert!(
+                found
+                    .iter()
+                    .all(|(s, n, k)| *s == vec![2, 3] && *n == 13 && *k == 0),
+                "{found:?}"
+            );
+        } else {
+            // The same plan, after fewer full solves: the screen skips
+            // nodes, and the order puts cheaper relaxations first.
+            assert!(
+                found
+                    .iter()
+                    .all(|(s, n, k)| *s == vec![2, 3] && *n + *k <= 16 && *n < 13),
+                "{found:?}"
+            );
+        }
     }
-    // Pick's own sequence, [2, 3]: the 13th node (4 of depth 1, then the
-    // 9th of depth 2), after every push node before it failed.
-    assert!(
-        found.iter().all(|(s, n)| *s == vec![2, 3] && *n == 13),
-        "{found:?}"
-    );
 }
 
 #[test]

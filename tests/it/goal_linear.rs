@@ -3,7 +3,7 @@
 //! file's form, met by the planned trajectory.
 use modeplan::backends;
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanSettings, Transitions};
+use modeplan::plan::{plan, PlanSettings};
 use modeplan::task::{CostSpec, Goal, PlanStatus, PlanningProblem, Search, PROBLEM_FORMAT};
 use serde_json::{json, Value};
 
@@ -65,8 +65,7 @@ fn last_state(goals: Value) -> Vec<f64> {
     );
     // The paper's search: the move mode alone is the shortest plan.
     let settings = PlanSettings {
-        transitions: Transitions::Any,
-        ..PlanSettings::default()
+        ..PlanSettings::paper()
     };
     let r = plan(&[model()], &p, &settings).unwrap_or_else(|e| panic!("{e}"));
     assert!(

@@ -8,9 +8,8 @@
 //!
 //! Demonstrations and trials are seeded as `reproduce` seeds them (seed 0):
 //! every condition runs trials 0..99, the very trials of the recorded
-//! table, and block2d-stack also trials 100..299 (below). On an unchanged
-//! library the first 100 reproduce the table exactly; the bands leave room
-//! for changes that only reshuffle which trials succeed.
+//! table. On an unchanged library they reproduce the table exactly; the
+//! bands leave room for changes that only reshuffle which trials succeed.
 //!
 //! # The bands
 //!
@@ -19,29 +18,21 @@
 //! count failed trials (a multireach trial's score is its fraction of goals
 //! met; a failure is a missed trial's worth of score).
 //!
-//! - multireach x1 / x2 / x4 / x8 and pick-obstacle, recorded 1.00 on 100:
-//!   floor 0.96 (at most 4 trials' worth of failures in 100). At a true
-//!   rate of 1.00 nothing falls below it; even at 0.99 the chance of 5 or
-//!   more failures is 3.4e-3. A drop to 0.90 (10 failures expected) stays
-//!   above the floor with probability 0.024 only: it is caught with
-//!   probability 0.976.
-//! - block2d-stack, recorded 0.97 on 100: on 100 trials a floor with less
-//!   than 1e-3 chance of a false alarm at 0.97 (10 failures: 8.7e-4) would
-//!   catch a drop to 0.90 only half the time (0.55), so this condition
-//!   runs 300 trials (seeds 0..299, 295 of them succeed as of writing:
-//!   0.983). Floor 281 / 300 = 0.9367 (at most 19 failures): at a true
-//!   rate of 0.97 (9 failures expected) the chance of 20 or more is 8.6e-4;
-//!   at 0.90 (30 expected) the chance of 19 or fewer is 0.02, so the drop
-//!   is caught with probability 0.98.
+//! Every condition (multireach x1 / x2 / x4 / x8, pick-obstacle and
+//! block2d-stack) is recorded at 1.00 on 100: floor 0.96 (at most 4
+//! trials' worth of failures in 100). At a true rate of 1.00 nothing falls
+//! below it; even at 0.99 the chance of 5 or more failures is 3.4e-3. A
+//! drop to 0.90 (10 failures expected) stays above the floor with
+//! probability 0.024 only: it is caught with probability 0.976.
 //!
 //! Every band's ceiling is 1 (a score is at most 1 per trial).
 //!
 //! # Time
 //!
-//! Measured on the 2-core development machine shared with other jobs:
-//! training 0.2 s, multireach 0.2 s for all four, pick-obstacle 4 s,
-//! block2d-stack 7 s: 12 to 15 s alone, 14 s while the rest of
-//! `cargo test --release` runs beside it (the test prints its time).
+//! Measured on the 2-core development machine: training 0.2 s,
+//! multireach 0.2 s for all four, pick-obstacle 3 s, block2d-stack about
+//! 140 s (100 plans searched to depth 5, 2.8 s each on one core): about
+//! 2.5 minutes in all (the test prints its time).
 #![cfg(feature = "sim")]
 use std::time::Instant;
 
@@ -51,8 +42,7 @@ use modeplan::experiments::{self, ConditionResult};
 /// Trials and the floor of each condition (see the module docs).
 fn plan_of(task: Task) -> (usize, f64) {
     match task {
-        Task::Multireach { .. } | Task::PickObstacle => (100, 0.96),
-        Task::Block2dStack => (300, 281.0 / 300.0),
+        Task::Multireach { .. } | Task::PickObstacle | Task::Block2dStack => (100, 0.96),
         t => panic!("{} is not a condition of the table", t.name()),
     }
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::common::{modeplan, point_mass};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, plan_best_effort, PlanError, PlanSettings, Transitions};
+use modeplan::plan::{plan, plan_best_effort, PlanError, PlanSettings};
 use modeplan::task::{Goal, Plan, PlanStatus, PlanningProblem, Search};
 
 /// Obstacles make the node non-convex: SQP, which needs a convex backend.
@@ -149,8 +149,7 @@ fn the_best_effort_plan_is_the_least_bad_node_and_an_error() {
     // The paper's search: [0] is its only sequence (the default would
     // also try [0, 0], the demonstrated task twice).
     let papers = PlanSettings {
-        transitions: Transitions::Any,
-        ..PlanSettings::default()
+        ..PlanSettings::paper()
     };
     let f = plan_best_effort(std::slice::from_ref(&m), &p, &papers).unwrap_err();
     assert!(

@@ -35,8 +35,10 @@ pub struct Args {
     #[arg(long, value_enum)]
     obstacle_form: Option<crate::flags::ObstacleFormArg>,
     /// Which mode may follow which in a searched sequence (as `plan`).
-    #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Demonstrated)]
+    #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Approaches)]
     transitions: crate::flags::TransitionsArg,
+    #[command(flatten)]
+    search: crate::flags::SearchFlags,
     /// Replan from the observed state while executing (see `--replan-every`).
     #[arg(long)]
     closed_loop: bool,
@@ -85,6 +87,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         settings.obstacle_form = f.into();
     }
     settings.transitions = args.transitions.into();
+    args.search.apply(&mut settings);
     let disturbance = args
         .disturbance
         .as_deref()

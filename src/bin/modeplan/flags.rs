@@ -1,7 +1,7 @@
 //! The planning flags `plan` and `serve` share ([`PlanFlags`]), and how they
 //! become [`PlanSettings`].
 use modeplan::backends::BackendId;
-use modeplan::plan::{ObstacleForm, PlanSettings, Transitions};
+use modeplan::plan::{ObstacleForm, PlanSettings, SearchOrder, Transitions};
 
 use crate::common::{CliError, SegmentLengthsArg};
 
@@ -53,10 +53,56 @@ pub struct PlanFlags {
     segment_lengths: SegmentLengthsArg,
     /// Which mode may follow which in a searched sequence: as the
     /// demonstrations went (each model's training order, one model's last
-    /// mode before any model's first), or any other mode (the paper's
-    /// breadth-first search).
-    #[arg(long, value_enum, default_value_t = TransitionsArg::Demonstrated)]
+    /// mode before any model's first) and any approach after an approach
+    /// (default), as the demonstrations went only, or any other mode (the
+    /// paper's search).
+    #[arg(long, value_enum, default_value_t = TransitionsArg::Approaches)]
     transitions: TransitionsArg,
+    #[command(flatten)]
+    search: SearchFlags,
+}
+
+/// `--order` and `--screen`, shared by `plan`, `serve` and `eval`.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct SearchFlags {
+    /// In which order a depth's mode sequences are solved: as listed (the
+    /// paper's breadth-first search) or cheapest equality relaxation first.
+    #[arg(long, value_enum, default_value_t = OrderArg::BestFirst)]
+    order: OrderArg,
+    /// Skip a node whose equality relaxation (no inequality goals, no
+    /// obstacles) already breaks a mode row: on (default) or off (the
+    /// paper's search).
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    screen: OnOff,
+}
+
+impl SearchFlags {
+    /// Sets the order and the screen of `settings`.
+    pub fn apply(self, settings: &mut PlanSettings) {
+        settings.order = match self.order {
+            OrderArg::BreadthFirst => SearchOrder::BreadthFirst,
+            OrderArg::BestFirst => SearchOrder::BestFirst,
+        };
+        settings.screen = self.screen == OnOff::On;
+    }
+}
+
+/// `--order`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OrderArg {
+    /// As the sequences are listed (lexicographic).
+    BreadthFirst,
+    /// Cheapest equality relaxation first.
+    BestFirst,
+}
+
+/// A switch given as `on` or `off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    /// On.
+    On,
+    /// Off.
+    Off,
 }
 
 /// `--transitions`: which mode may follow which in a searched sequence.
@@ -99,14 +145,16 @@ impl PlanFlags {
             }
             None => None,
         };
-        Ok(PlanSettings {
+        let mut settings = PlanSettings {
             backend,
             time_budget,
             segment_lengths: self.segment_lengths.into(),
             obstacle_form: self.obstacle_form().into(),
             transitions: self.transitions.into(),
             ..PlanSettings::default()
-        })
+        };
+        self.search.apply(&mut settings);
+        Ok(settings)
     }
 
     /// `--obstacle-form`, or the shorthand given instead (clap refuses

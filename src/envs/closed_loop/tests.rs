@@ -18,6 +18,7 @@ fn as_plan(states: Vec<Vec<f64>>, switch_times: Vec<usize>) -> Plan {
             backend: BackendId::Kkt,
             node_ms: vec![],
             mip_gap: None,
+            nodes_screened: 0,
         },
         reason: None,
     }
