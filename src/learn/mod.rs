@@ -5,6 +5,7 @@ use thiserror::Error;
 
 use crate::task::features;
 
+mod compat;
 pub mod init;
 pub mod model;
 mod optimise;
