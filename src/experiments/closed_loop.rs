@@ -1,5 +1,5 @@
 //! Disturbed conditions, open loop against closed loop on the same trials.
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use rayon::prelude::*;
 
@@ -45,6 +45,28 @@ pub fn evaluate_loop(
     loop_settings: &LoopSettings,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<LoopComparison, ExperimentError> {
+    evaluate_loop_cached(
+        task,
+        models,
+        (trials, seed),
+        settings,
+        (disturbance, loop_settings),
+        progress,
+        None,
+    )
+}
+
+/// [`evaluate_loop`], taking each trial's first plan from `cache` when it
+/// holds it and keeping the plans it makes there ([`super::PlanCache`]).
+pub fn evaluate_loop_cached(
+    task: Task,
+    models: &[ModeModel],
+    (trials, seed): (usize, u64),
+    settings: &PlanSettings,
+    (disturbance, loop_settings): (Option<Disturbance>, &LoopSettings),
+    progress: Option<&indicatif::ProgressBar>,
+    cache: Option<&super::PlanCache>,
+) -> Result<LoopComparison, ExperimentError> {
     if trials == 0 {
         return Err(ExperimentError::Invalid("trials must be at least 1".into()));
     }
@@ -63,10 +85,8 @@ pub fn evaluate_loop(
         .map(|i| {
             let s = seed.wrapping_add(i);
             let trial = envs::sample_trial(task, s)?;
-            let start = Instant::now();
-            let out = match plan::plan(models, &trial.problem, settings) {
-                Ok(p) => {
-                    let ms = start.elapsed().as_secs_f64() * 1e3;
+            let out = match super::cache::first_plan(cache, (task, s), models, &trial.problem, settings) {
+                (Ok(p), ms) => {
                     let nodes = p.stats.nodes_expanded as f64;
                     let open = envs::execute_loop(&trial, &p, disturbance, s, loop_settings, None)?;
                     let mut extra_nodes = 0usize;
@@ -96,10 +116,7 @@ pub fn evaluate_loop(
                         None,
                     )
                 }
-                Err(e) => {
-                    let ms = start.elapsed().as_secs_f64() * 1e3;
-                    ([(0.0, ms, f64::NAN); 2], Vec::new(), 0, Some(format!("{s}: {e}")))
-                }
+                (Err(e), ms) => ([(0.0, ms, f64::NAN); 2], Vec::new(), 0, Some(format!("{s}: {e}"))),
             };
             if let Some(b) = progress {
                 b.inc(1);

@@ -1,7 +1,6 @@
 //! The paper's three experiments end to end: expert demonstrations from the
 //! simulators, segmentation, training, planning, execution in the
 //! simulator, and the paper's scores with bootstrapped confidence intervals.
-use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -15,11 +14,14 @@ use crate::plan::{self, ObstacleForm, PlanSettings, SegmentLengths};
 use crate::segment::{self, SegmentCount, SegmentSettings};
 use crate::task::DemoSet;
 
+mod cache;
 mod closed_loop;
 pub mod figures;
 
+pub use cache::PlanCache;
 pub use closed_loop::{
-    closed_loop_png, disturbed_conditions, evaluate_loop, loop_table, LoopComparison, REPLAN_BUDGET,
+    closed_loop_png, disturbed_conditions, evaluate_loop, evaluate_loop_cached, loop_table, LoopComparison,
+    REPLAN_BUDGET,
 };
 
 /// Format tag of a results file.
@@ -168,6 +170,19 @@ pub fn evaluate(
     settings: &PlanSettings,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<ConditionResult, ExperimentError> {
+    evaluate_cached(task, models, (trials, seed), settings, progress, None)
+}
+
+/// [`evaluate`], taking each trial's first plan from `cache` when it holds
+/// it and keeping the plans it makes there ([`PlanCache`]).
+pub fn evaluate_cached(
+    task: Task,
+    models: &[ModeModel],
+    (trials, seed): (usize, u64),
+    settings: &PlanSettings,
+    progress: Option<&indicatif::ProgressBar>,
+    cache: Option<&PlanCache>,
+) -> Result<ConditionResult, ExperimentError> {
     if trials == 0 {
         return Err(ExperimentError::Invalid("trials must be at least 1".into()));
     }
@@ -179,19 +194,12 @@ pub fn evaluate(
         .map(|i| {
             let s = seed.wrapping_add(i);
             let trial = envs::sample_trial(task, s)?;
-            let start = Instant::now();
-            let out = match plan::plan(models, &trial.problem, settings) {
-                Ok(p) => {
-                    let ms = start.elapsed().as_secs_f64() * 1e3;
+            let out = match cache::first_plan(cache, (task, s), models, &trial.problem, settings) {
+                (Ok(p), ms) => {
                     let o = envs::execute(&trial, &p.states)?;
                     (o.score, ms, p.stats.nodes_expanded as f64, None)
                 }
-                Err(e) => (
-                    0.0,
-                    start.elapsed().as_secs_f64() * 1e3,
-                    f64::NAN,
-                    Some(format!("{s}: {e}")),
-                ),
+                (Err(e), ms) => (0.0, ms, f64::NAN, Some(format!("{s}: {e}"))),
             };
             if let Some(b) = progress {
                 b.inc(1);

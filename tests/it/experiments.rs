@@ -325,3 +325,29 @@ fn the_transition_rules_count_what_the_readme_says() {
         .sequences(5)
         .contains(&found));
 }
+
+#[test]
+fn a_plan_cache_reuses_first_plans_only_for_the_same_settings() {
+    // Multireach with 4 goals, trials 0-5: the condition evaluated with a
+    // cache, then again from it, gives the same scores, nodes and plan
+    // times (the times as measured when the plans were made); other
+    // settings plan anew.
+    let models = experiments::train_all(0);
+    let task = Task::Multireach { goals: 4 };
+    let reach = experiments::prepare_models(task, &[models.reach.unwrap()]).unwrap();
+    let settings = experiments::plan_settings(task);
+    let cache = experiments::PlanCache::new();
+    let a = experiments::evaluate_cached(task, &reach, (6, 0), &settings, None, Some(&cache)).unwrap();
+    assert_eq!(cache.len(), 6);
+    let b = experiments::evaluate_cached(task, &reach, (6, 0), &settings, None, Some(&cache)).unwrap();
+    assert_eq!(cache.len(), 6);
+    assert_eq!(a, b, "the second run is the first, plan times included");
+    let fresh = experiments::evaluate(task, &reach, 6, 0, &settings, None).unwrap();
+    assert_eq!((fresh.success, fresh.median_nodes), (a.success, a.median_nodes));
+    let other = PlanSettings {
+        regularization: settings.regularization * 2.0,
+        ..settings.clone()
+    };
+    experiments::evaluate_cached(task, &reach, (6, 0), &other, None, Some(&cache)).unwrap();
+    assert_eq!(cache.len(), 12, "other settings do not reuse the plans");
+}

@@ -135,7 +135,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             c.open
         }
     } else {
-        evaluate_with_progress(task, &models, args.trials, args.seed, &settings, "trials")?
+        evaluate_with_progress(task, &models, (args.trials, args.seed), &settings, "trials", None)?
     };
     let results = Results {
         format: RESULTS_FORMAT.into(),
@@ -152,14 +152,14 @@ pub fn run(args: Args) -> Result<(), CliError> {
 pub fn evaluate_with_progress(
     task: Task,
     models: &[ModeModel],
-    trials: usize,
-    seed: u64,
+    (trials, seed): (usize, u64),
     settings: &modeplan::plan::PlanSettings,
     label: &str,
+    cache: Option<&experiments::PlanCache>,
 ) -> Result<experiments::ConditionResult, CliError> {
     let bar = progress(trials as u64, label);
-    let r =
-        experiments::evaluate(task, models, trials, seed, settings, bar.as_ref()).map_err(CliError::msg)?;
+    let r = experiments::evaluate_cached(task, models, (trials, seed), settings, bar.as_ref(), cache)
+        .map_err(CliError::msg)?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

@@ -62,6 +62,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         conditions: Vec::new(),
     };
     let mut ready: Vec<(Task, Vec<modeplan::learn::ModeModel>)> = Vec::new();
+    // The disturbed conditions start from the undisturbed condition's plans.
+    let cache = experiments::PlanCache::new();
     for (task, task_models) in experiments::conditions(&models) {
         let label = match task {
             Task::Multireach { goals } => format!("multireach x{goals}"),
@@ -83,17 +85,17 @@ pub fn run(args: Args) -> Result<(), CliError> {
         let r = crate::eval::evaluate_with_progress(
             task,
             &prepared,
-            args.trials,
-            args.seed,
+            (args.trials, args.seed),
             &experiments::plan_settings(task),
             &format!("{label:<18}"),
+            Some(&cache),
         )?;
         eprintln!("{label:<18} success {:.3}", r.success);
         results.conditions.push(r);
         ready.push((task, prepared));
     }
     print!("{}", experiments::table(&results));
-    let loops = disturbed(&ready, &args)?;
+    let loops = disturbed(&ready, &args, &cache)?;
     print!("{}", experiments::loop_table(&loops));
     for c in &loops {
         results.conditions.push(c.open.clone());
@@ -148,6 +150,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
 fn disturbed(
     ready: &[(Task, Vec<modeplan::learn::ModeModel>)],
     args: &Args,
+    cache: &experiments::PlanCache,
 ) -> Result<Vec<experiments::LoopComparison>, CliError> {
     let mut out = Vec::new();
     for (task, d) in experiments::disturbed_conditions() {
@@ -157,14 +160,14 @@ fn disturbed(
         let label = format!("{} / {}", task.name(), d.name());
         let bar = crate::common::progress(args.trials as u64, &format!("{label:<18}"));
         let started = Instant::now();
-        let c = experiments::evaluate_loop(
+        let c = experiments::evaluate_loop_cached(
             task,
             models,
             (args.trials, args.seed),
             &experiments::plan_settings(task),
-            Some(d),
-            &modeplan::envs::LoopSettings::for_task(task),
+            (Some(d), &modeplan::envs::LoopSettings::for_task(task)),
             bar.as_ref(),
+            Some(cache),
         )
         .map_err(CliError::msg)?;
         if let Some(b) = bar {
