@@ -9,6 +9,9 @@ use super::{PlanError, PlanFailure, PlanSettings};
 use crate::learn::ModeModel;
 use crate::task::{Goal, Plan, PlanningProblem, Search};
 
+/// Most nodes the search of a replan (attempt 4 of [`replan`]) solves.
+pub const REPLAN_SEARCH_NODES: usize = 20;
+
 /// Where execution stands when it replans.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress<'a> {
@@ -56,10 +59,14 @@ impl<'a> Progress<'a> {
 /// 3. resuming from each earlier mode of the sequence in turn (the latest
 ///    first), for a disturbance that undid a mode's work (a block moved
 ///    away from the gripper that was about to grasp it);
-/// 4. when the problem asks for breadth-first search, the search itself
-///    over the steps left.
+/// 4. when the problem asks for a search, the search itself over the steps
+///    left, solving at most [`REPLAN_SEARCH_NODES`] nodes (fewer when
+///    `settings.node_budget` says so) and *not* cut by the time budget:
+///    its screens and nodes are bounded by count, so whether a replan
+///    finds a plan does not depend on the machine's speed.
 ///
-/// `settings.time_budget` bounds the whole replan. A failure is the last
+/// `settings.time_budget` bounds attempts 1 to 3 (no attempt starts once
+/// it is spent, and the search then does not run). A failure is the last
 /// attempt's, and the caller keeps executing its previous plan.
 pub fn replan(
     models: &[ModeModel],
@@ -128,13 +135,14 @@ pub fn replan(
             attempts.push((fixed(&seq[j..]), None));
         }
     }
+    let fixed_attempts = attempts.len();
     if matches!(problem.search, Search::Bfs { .. }) {
         attempts.push((sub.clone(), None));
     }
     let deadline = settings.time_budget.map(|b| Instant::now() + b);
     let mut nodes = Vec::new();
     let mut last = None;
-    for (p, given) in attempts {
+    for (i, (p, given)) in attempts.into_iter().enumerate() {
         let mut s = settings.clone();
         if let Some(d) = deadline {
             let left = d.saturating_duration_since(Instant::now());
@@ -142,6 +150,16 @@ pub fn replan(
                 break;
             }
             s.time_budget = Some(left.max(Duration::from_micros(1)));
+        }
+        if i >= fixed_attempts {
+            // The search: bounded by nodes, not by time (see the docs).
+            s.time_budget = None;
+            s.solver.time_limit = settings.solver.time_limit;
+            s.node_budget = Some(
+                settings
+                    .node_budget
+                    .map_or(REPLAN_SEARCH_NODES, |b| b.min(REPLAN_SEARCH_NODES)),
+            );
         }
         match search(models, &p, &s, (given, true)) {
             Ok(new) => return Ok(join(prev, t, current, new, &nodes)),
