@@ -2,7 +2,7 @@
 //! (features: position p, velocity v).
 use crate::common::{self, free_point};
 use modeplan::learn::ModeModel;
-use modeplan::plan::{plan, PlanError, PlanSettings, SearchOrder, SegmentLengths, Transitions};
+use modeplan::plan::{plan, PlanError, PlanSettings, SegmentLengths};
 use modeplan::task::{CostSpec, Goal};
 use modeplan::task::{PlanningProblem, Search, PROBLEM_FORMAT};
 
@@ -77,113 +77,120 @@ fn the_default_search_starts_as_the_demonstrations_did() {
     assert_eq!(p.states, q.states);
 }
 
-/// Features p, v and the constant `one`: mode 0 "stay" (`p' = p`, `v' =
-/// 0`), mode 1 "move" (`p' = p + v`, `v' = v`), mode 2 "kick" (`v = 1`); each keeps
-/// `one' = one`.
-fn kick_model() -> ModeModel {
-    let one = vec![0.0, 0.0, 1.0, 0.0, 0.0, -1.0];
-    ModeModel::from_rows(
-        vec!["p".into(), "v".into(), "one".into()],
-        vec![
-            (
-                "stay".into(),
-                vec![
-                    vec![1.0, 0.0, 0.0, -1.0, 0.0, 0.0],
-                    vec![0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
-                    one.clone(),
-                ],
-            ),
-            (
-                "move".into(),
-                vec![
-                    vec![1.0, 1.0, 0.0, -1.0, 0.0, 0.0],
-                    vec![0.0, 1.0, 0.0, 0.0, -1.0, 0.0],
-                    one.clone(),
-                ],
-            ),
-            ("kick".into(), vec![vec![0.0, 1.0, -1.0, 0.0, 0.0, 0.0], one]),
-        ],
-        Some(CostSpec {
-            squared: vec![1],
-            differences: vec![],
-        }),
-    )
-}
+/// The screens (the inequality goal needs a convex backend for the full nodes).
+#[cfg(feature = "clarabel")]
+mod screens {
+    use super::*;
+    use modeplan::plan::{SearchOrder, Transitions};
 
-#[test]
-fn the_screens_skip_only_nodes_that_fail() {
-    // Any transition, breadth-first, depth 3; the plan chooses the initial
-    // velocity; goals p = 5 at the end and v = 1 at step 10, p <= 5 there (an
-    // inequality goal, so the relaxation screen applies too). "stay" alone
-    // cannot move p (goal relevance), "move" alone must keep v = 1 and
-    // overshoots (its relaxation fails), and "kick" alone (p free) is the plan.
-    // "stay" then "kick" cannot switch (stay leaves v = 0, kick needs v = 1
-    // at its first step).
-    let m = [kick_model()];
-    let mut pr = problem(5.0, Search::Bfs { max_depth: 3 });
-    pr.initial = vec![0.0, 0.0, 1.0];
-    pr.free_initial = vec![1];
-    pr.goals.push(Goal::Point {
-        t: 10,
-        features: vec![1],
-        value: vec![1.0],
-    });
-    pr.goals.push(Goal::Linear {
-        t: 10,
-        terms: vec![(0, 1.0)],
-        equals: None,
-        lower: None,
-        upper: Some(5.0),
-    });
-    let base = PlanSettings {
-        order: SearchOrder::BreadthFirst,
-        ..PlanSettings::paper()
-    };
-    let unscreened = plan(&m, &pr, &base).unwrap();
-    let screened = plan(
-        &m,
-        &pr,
-        &PlanSettings {
-            screen: true,
-            ..base.clone()
-        },
-    )
-    .unwrap();
-    // The same plan, and every node either solved or screened.
-    assert_eq!(screened.mode_sequence, unscreened.mode_sequence);
-    assert_eq!(screened.states, unscreened.states);
-    assert_eq!(
-        screened.stats.nodes_expanded + screened.stats.nodes_screened,
-        unscreened.stats.nodes_expanded
-    );
-    assert_eq!(screened.mode_sequence, vec![2], "{:?}", screened.states);
-    assert_eq!(
-        (screened.stats.nodes_expanded, screened.stats.nodes_screened),
-        (1, 2)
-    );
-    assert_eq!(unscreened.stats.nodes_screened, 0);
-    // A search with nothing but blocked and goal-less sequences says why.
-    let mut stuck = pr.clone();
-    stuck.search = Search::Bfs { max_depth: 2 };
-    let only_stay_kick = [ModeModel {
-        mode_sequence: vec![0, 2],
-        ..kick_model()
-    }];
-    let e = plan(
-        &only_stay_kick,
-        &stuck,
-        &PlanSettings {
-            transitions: Transitions::Demonstrated,
-            screen: true,
-            ..base
-        },
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        e.contains("[0, 2]: screened out (a transition no window can take"),
-        "{e}"
-    );
+    /// Features p, v and the constant `one`: mode 0 "stay" (`p' = p`, `v' =
+    /// 0`), mode 1 "move" (`p' = p + v`, `v' = v`), mode 2 "kick" (`v = 1`); each keeps
+    /// `one' = one`.
+    fn kick_model() -> ModeModel {
+        let one = vec![0.0, 0.0, 1.0, 0.0, 0.0, -1.0];
+        ModeModel::from_rows(
+            vec!["p".into(), "v".into(), "one".into()],
+            vec![
+                (
+                    "stay".into(),
+                    vec![
+                        vec![1.0, 0.0, 0.0, -1.0, 0.0, 0.0],
+                        vec![0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+                        one.clone(),
+                    ],
+                ),
+                (
+                    "move".into(),
+                    vec![
+                        vec![1.0, 1.0, 0.0, -1.0, 0.0, 0.0],
+                        vec![0.0, 1.0, 0.0, 0.0, -1.0, 0.0],
+                        one.clone(),
+                    ],
+                ),
+                ("kick".into(), vec![vec![0.0, 1.0, -1.0, 0.0, 0.0, 0.0], one]),
+            ],
+            Some(CostSpec {
+                squared: vec![1],
+                differences: vec![],
+            }),
+        )
+    }
+
+    #[test]
+    fn the_screens_skip_only_nodes_that_fail() {
+        // Any transition, breadth-first, depth 3; the plan chooses the initial
+        // velocity; goals p = 5 at the end and v = 1 at step 10, p <= 5 there (an
+        // inequality goal, so the relaxation screen applies too). "stay" alone
+        // cannot move p (goal relevance), "move" alone must keep v = 1 and
+        // overshoots (its relaxation fails), and "kick" alone (p free) is the plan.
+        // "stay" then "kick" cannot switch (stay leaves v = 0, kick needs v = 1
+        // at its first step).
+        let m = [kick_model()];
+        let mut pr = problem(5.0, Search::Bfs { max_depth: 3 });
+        pr.initial = vec![0.0, 0.0, 1.0];
+        pr.free_initial = vec![1];
+        pr.goals.push(Goal::Point {
+            t: 10,
+            features: vec![1],
+            value: vec![1.0],
+        });
+        pr.goals.push(Goal::Linear {
+            t: 10,
+            terms: vec![(0, 1.0)],
+            equals: None,
+            lower: None,
+            upper: Some(5.0),
+        });
+        let base = PlanSettings {
+            order: SearchOrder::BreadthFirst,
+            ..PlanSettings::paper()
+        };
+        let unscreened = plan(&m, &pr, &base).unwrap();
+        let screened = plan(
+            &m,
+            &pr,
+            &PlanSettings {
+                screen: true,
+                ..base.clone()
+            },
+        )
+        .unwrap();
+        // The same plan, and every node either solved or screened.
+        assert_eq!(screened.mode_sequence, unscreened.mode_sequence);
+        assert_eq!(screened.states, unscreened.states);
+        assert_eq!(
+            screened.stats.nodes_expanded + screened.stats.nodes_screened,
+            unscreened.stats.nodes_expanded
+        );
+        assert_eq!(screened.mode_sequence, vec![2], "{:?}", screened.states);
+        assert_eq!(
+            (screened.stats.nodes_expanded, screened.stats.nodes_screened),
+            (1, 2)
+        );
+        assert_eq!(unscreened.stats.nodes_screened, 0);
+        // A search with nothing but blocked and goal-less sequences says why.
+        let mut stuck = pr.clone();
+        stuck.search = Search::Bfs { max_depth: 2 };
+        let only_stay_kick = [ModeModel {
+            mode_sequence: vec![0, 2],
+            ..kick_model()
+        }];
+        let e = plan(
+            &only_stay_kick,
+            &stuck,
+            &PlanSettings {
+                transitions: Transitions::Demonstrated,
+                screen: true,
+                ..base
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("[0, 2]: screened out (a transition no window can take"),
+            "{e}"
+        );
+    }
 }
 
 #[test]
