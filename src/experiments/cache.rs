@@ -40,26 +40,46 @@ impl PlanCache {
     }
 }
 
-/// The first plan of trial `seed` of `task`: from `cache` when it holds it,
+/// One condition's view of a cache: the part of the key its trials share
+/// (task, settings and models), formatted once.
+pub(super) struct Scope<'a> {
+    cache: &'a PlanCache,
+    prefix: String,
+}
+
+/// The scope of `task` planned with `models` and `settings` in `cache`.
+pub(super) fn scope<'a>(
+    cache: Option<&'a PlanCache>,
+    task: Task,
+    models: &[ModeModel],
+    settings: &PlanSettings,
+) -> Option<Scope<'a>> {
+    cache.map(|cache| Scope {
+        cache,
+        prefix: format!("{task:?}|{settings:?}|{models:?}"),
+    })
+}
+
+/// The first plan of trial `seed`: from the scope's cache when it holds it,
 /// else planned now (and kept there).
 pub(super) fn first_plan(
-    cache: Option<&PlanCache>,
-    (task, seed): (Task, u64),
+    scope: Option<&Scope<'_>>,
+    seed: u64,
     models: &[ModeModel],
     problem: &PlanningProblem,
     settings: &PlanSettings,
 ) -> FirstPlan {
-    let key = cache.map(|_| format!("{task:?}|{seed}|{settings:?}|{models:?}"));
-    if let (Some(c), Some(k)) = (cache, key.as_ref()) {
-        if let Some(hit) = c.plans.lock().ok().and_then(|m| m.get(k).cloned()) {
+    let key = scope.map(|sc| format!("{}|{seed}", sc.prefix));
+    if let (Some(sc), Some(k)) = (scope, key.as_ref()) {
+        if let Some(hit) = sc.cache.plans.lock().ok().and_then(|m| m.get(k).cloned()) {
             return hit;
         }
     }
     let start = Instant::now();
     let r = plan::plan(models, problem, settings).map_err(|e| e.to_string());
     let out = (r, start.elapsed().as_secs_f64() * 1e3);
-    if let (Some(c), Some(k)) = (cache, key) {
-        if let Ok(mut m) = c.plans.lock() {
+    if let (Some(sc), Some(k)) = (scope, key) {
+        if let Ok(mut m) = sc.cache.plans.lock() {
             m.insert(k, out.clone());
         }
     }

@@ -80,12 +80,13 @@ pub fn evaluate_loop_cached(
         ),
         ..settings.clone()
     };
+    let scope = super::cache::scope(cache, task, models, settings);
     let runs: Vec<Result<LoopRun, ExperimentError>> = (0..trials as u64)
         .into_par_iter()
         .map(|i| {
             let s = seed.wrapping_add(i);
             let trial = envs::sample_trial(task, s)?;
-            let out = match super::cache::first_plan(cache, (task, s), models, &trial.problem, settings) {
+            let out = match super::cache::first_plan(scope.as_ref(), s, models, &trial.problem, settings) {
                 (Ok(p), ms) => {
                     let nodes = p.stats.nodes_expanded as f64;
                     let open = envs::execute_loop(&trial, &p, disturbance, s, loop_settings, None)?;

@@ -189,12 +189,13 @@ pub fn evaluate_cached(
     // A model that cannot be planned with the task's settings fails the
     // condition, not each trial.
     plan::check_segment_lengths(models, settings.segment_lengths)?;
+    let scope = cache::scope(cache, task, models, settings);
     let runs: Vec<Result<TrialRun, ExperimentError>> = (0..trials as u64)
         .into_par_iter()
         .map(|i| {
             let s = seed.wrapping_add(i);
             let trial = envs::sample_trial(task, s)?;
-            let out = match cache::first_plan(cache, (task, s), models, &trial.problem, settings) {
+            let out = match cache::first_plan(scope.as_ref(), s, models, &trial.problem, settings) {
                 (Ok(p), ms) => {
                     let o = envs::execute(&trial, &p.states)?;
                     (o.score, ms, p.stats.nodes_expanded as f64, None)

@@ -215,12 +215,19 @@ impl Context<'_> {
             .collect()
     }
 
-    /// The node's trajectory problem with these goals (without obstacles).
-    fn trajectory_qp<'b>(&'b self, segments: &'b [Segment], goals: &'b [Goal]) -> TrajectoryQp<'b> {
+    /// A trajectory problem over the node's models and settings (without
+    /// obstacles): `layout`'s steps from the problem's initial state, these
+    /// segments and goals, `free` initial features left to the plan.
+    pub(super) fn trajectory_qp<'b>(
+        &'b self,
+        layout: Layout,
+        segments: &'b [Segment],
+        goals: &'b [Goal],
+        free: &'b [usize],
+    ) -> TrajectoryQp<'b> {
         let prep = &self.prep;
-        let problem = self.problem;
-        TrajectoryQp::new(self.layout, &problem.initial, goals, &prep.cost, &prep.scales)
-            .with_free_initial(&problem.free_initial)
+        TrajectoryQp::new(layout, &self.problem.initial, goals, &prep.cost, &prep.scales)
+            .with_free_initial(free)
             .with_regularization(self.settings.regularization)
             .with_modes(&prep.modes, segments)
             .with_fixed(&prep.fixed)
@@ -240,7 +247,12 @@ impl Context<'_> {
     /// does not or the solve leaves no usable point.
     pub(super) fn relax(&self, seq: &[usize]) -> Result<Option<f64>, PlanError> {
         let segments = self.segments(seq);
-        let qp = self.trajectory_qp(&segments, &self.equality_goals);
+        let qp = self.trajectory_qp(
+            self.layout,
+            &segments,
+            &self.equality_goals,
+            &self.problem.free_initial,
+        );
         let (p, _) = qp.build()?;
         let sol = backends::SolveRequest::new(&p)
             .backend(self.settings.backend)
@@ -277,7 +289,7 @@ impl Context<'_> {
         }
         let l = self.layout;
         let segments = self.segments(seq);
-        let qp = self.trajectory_qp(&segments, &self.problem.goals);
+        let qp = self.trajectory_qp(l, &segments, &self.problem.goals, &self.problem.free_initial);
         let (mut p, _) = qp.build()?;
         let options = backends::BackendOptions {
             bnb: backends::BnbOptions {

@@ -154,7 +154,6 @@ pub fn replan(
         if i >= fixed_attempts {
             // The search: bounded by nodes, not by time (see the docs).
             s.time_budget = None;
-            s.solver.time_limit = settings.solver.time_limit;
             s.node_budget = Some(
                 settings
                     .node_budget

@@ -27,7 +27,7 @@ use super::transitions::Graph;
 use super::PlanError;
 use crate::linalg::small::{norm, orthonormal_basis};
 use crate::task::Goal;
-use crate::traj::{self, Layout, Segment, TrajectoryQp};
+use crate::traj::{self, Layout, Segment};
 
 /// Relative distance from a mode's row space below which a goal's change
 /// counts as pinned by the mode.
@@ -80,19 +80,7 @@ fn window_switches(ctx: &Context<'_>, a: usize, b: usize) -> Result<bool, PlanEr
     // Every feature free but the constant (when the models have one).
     let free: Vec<usize> = (0..k).filter(|&i| Some(i) != prep.constant).collect();
     let segments = [Segment { mode: a, pairs: 0..1 }, Segment { mode: b, pairs: 1..2 }];
-    let qp = TrajectoryQp::new(
-        Layout::new(3, k),
-        &ctx.problem.initial,
-        &[],
-        &prep.cost,
-        &prep.scales,
-    )
-    .with_free_initial(&free)
-    .with_regularization(ctx.settings.regularization)
-    .with_modes(&prep.modes, &segments)
-    .with_fixed(&prep.fixed)
-    .with_boundary(&prep.boundary)
-    .with_weight(ctx.settings.constraint_weight);
+    let qp = ctx.trajectory_qp(Layout::new(3, k), &segments, &[], &free);
     let (p, _) = qp.build()?;
     let sol = crate::backends::SolveRequest::new(&p)
         .settings(&ctx.settings.solver)
@@ -117,7 +105,8 @@ fn goal_movers(ctx: &Context<'_>) -> Vec<Vec<bool>> {
             functionals.push(g);
         }
     };
-    for goal in &ctx.problem.goals {
+    // The equality goals: a point goal per feature, or a linear one.
+    for goal in &ctx.equality_goals {
         match goal {
             Goal::Point { features, value, .. } => {
                 for (&f, &v) in features.iter().zip(value) {
@@ -128,20 +117,15 @@ fn goal_movers(ctx: &Context<'_>) -> Vec<Vec<bool>> {
                     }
                 }
             }
-            Goal::Linear {
-                terms,
-                equals: Some(v),
-                ..
-            } => {
+            Goal::Linear { terms, equals, .. } => {
                 let mut g = vec![0.0; k];
                 for &(f, c) in terms {
                     if f < k {
                         g[f] += c;
                     }
                 }
-                add(g, *v);
+                add(g, equals.unwrap_or(0.0));
             }
-            Goal::Linear { .. } => {}
         }
     }
     // In scaled coordinates (a raw functional r is r * s there).

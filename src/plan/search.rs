@@ -1,5 +1,7 @@
-//! The search over mode sequences: breadth-first by depth (the paper), or
-//! a fixed sequence; the first feasible node in breadth-first order wins.
+//! The search over mode sequences, depth by depth (shortest first), or a
+//! fixed sequence; within a depth the sequences are screened
+//! ([`PlanSettings::screen`], `screen.rs`) and taken in the settings'
+//! [`SearchOrder`]; the first certified node in that order wins.
 //! Which sequences a depth holds is the settings' [`Transitions`](super::Transitions) rule.
 use std::time::Instant;
 
@@ -101,10 +103,7 @@ pub(super) fn search(
         equality_goals: problem
             .goals
             .iter()
-            .filter(|g| match g {
-                Goal::Point { .. } => true,
-                Goal::Linear { equals, .. } => equals.is_some(),
-            })
+            .filter(|g| !matches!(g, Goal::Linear { equals: None, .. }))
             .cloned()
             .collect(),
     };
@@ -176,21 +175,25 @@ pub(super) fn search(
             Some(s) => vec![s.clone()],
             None => graph.sequences(d),
         };
-        // The screen and the best-first order: one equality relaxation per
-        // sequence (a fixed sequence is not screened: it is the plan or none).
-        if let Some(sc) = screens.as_ref().filter(|_| fixed_seq.is_none()) {
-            let before = seqs.len();
-            if let Some(s) = seqs.iter().rev().find(|s| !sc.passes(s)) {
-                last =
-                    format!("{s:?}: screened out (a transition no window can take, or no mode moves a goal)");
-            }
+        // The screens (structural, then the equality relaxation) and the
+        // best-first order; `screens` is `None` for a fixed sequence.
+        let mut last_screened: Option<(Vec<usize>, &str)> = None;
+        if let Some(sc) = &screens {
+            let (pass, out): (Vec<Vec<usize>>, Vec<Vec<usize>>) =
+                seqs.into_iter().partition(|s| sc.passes(s));
+            screened += out.len();
             if first_screened.is_none() {
-                first_screened = seqs.iter().find(|s| !sc.passes(s)).cloned();
+                first_screened = out.first().cloned();
             }
-            seqs.retain(|s| sc.passes(s));
-            screened += before - seqs.len();
+            if let Some(s) = out.last() {
+                last_screened = Some((
+                    s.clone(),
+                    "a transition no window can take, or no mode moves a goal",
+                ));
+            }
+            seqs = pass;
         }
-        let screen = settings.screen && fixed_seq.is_none() && ctx.has_relaxation();
+        let screen = screens.is_some() && ctx.has_relaxation();
         let order = settings.order == SearchOrder::BestFirst && fixed_seq.is_none() && seqs.len() > 1;
         if screen || order {
             let relaxed: Vec<Result<Option<f64>, PlanError>> = if settings.parallel {
@@ -206,7 +209,7 @@ pub(super) fn search(
                     if first_screened.is_none() {
                         first_screened = Some(s.clone());
                     }
-                    last = format!("{s:?}: screened out (its equality relaxation breaks a mode row)");
+                    last_screened = Some((s, "its equality relaxation breaks a mode row"));
                 } else {
                     kept.push((r, s));
                 }
@@ -219,6 +222,9 @@ pub(super) fn search(
                 });
             }
             seqs = kept.into_iter().map(|(_, s)| s).collect();
+        }
+        if let Some((s, why)) = last_screened {
+            last = format!("{s:?}: screened out ({why})");
         }
         let capped = settings.node_budget.is_some_and(|b| {
             let left = b.saturating_sub(node_ms.len());
