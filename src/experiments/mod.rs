@@ -142,11 +142,7 @@ pub fn demos(task: &str, n: usize, seed: u64, segments: Option<usize>) -> Result
                 count: segments.map_or(SegmentCount::Auto, SegmentCount::Fixed),
                 ..SegmentSettings::default()
             };
-            let states: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
-            let seg = segment::segment_set(&states, &settings)?;
-            for (d, s) in set.demos.iter_mut().zip(seg.switch_times) {
-                d.switch_times = Some(s);
-            }
+            segment::segment_demos(&mut set, &settings)?;
         }
     }
     Ok(set)

@@ -1,18 +1,23 @@
 //! The segment cost: the least-squares error of fitting every feature by a
-//! line in time on a segment, in O(k) per segment (independent of its
-//! length) after O(Tk) prefix sums.
+//! line on a segment, in O(k) per segment (independent of its length)
+//! after O(Tk) prefix sums.
 //!
+//! The line is in an abscissa `u_t` given per step: time (`u_t = t`, the
+//! paper's piecewise-linear fit) or any non-decreasing parameter, such as
+//! the length of the path travelled so far ([`super::Abscissa::Path`]),
+//! under which a straight motion is one line whatever its speed profile.
 //! For a segment `[a, b)` of `n = b - a` steps and feature `j`, the fit of
-//! `y_j(t) ≈ α_j + β_j t` leaves the residual
+//! `y_j ≈ α_j + β_j u` leaves the residual
 //!
 //! ```text
-//! E_j(a, b) = Σ (y - ȳ)²  -  (Σ (t - t̄)(y - ȳ))² / Σ (t - t̄)²
+//! E_j(a, b) = Σ (y - ȳ)²  -  (Σ (u - ū)(y - ȳ))² / Σ (u - ū)²
 //! ```
 //!
-//! and the segment cost is `E(a, b) = Σ_j E_j(a, b)`. Every sum comes from
-//! prefix sums; `Σ (t - t̄)² = n (n² - 1) / 12` is exact. To limit
-//! cancellation, time is centred on the middle of the signal, each feature
-//! on its mean over the signal, prefix sums are accumulated with Neumaier
+//! (the second term is dropped when `u` is constant on the segment: then
+//! only the mean is fitted), and the segment cost is `E(a, b) = Σ_j E_j(a,
+//! b)`. Every sum comes from prefix sums. To limit cancellation, the
+//! abscissa is centred on its mean over the signal, each feature on its
+//! mean over the signal, prefix sums are accumulated with Neumaier
 //! compensation, and a result below the rounding level (`32 ε` times the
 //! prefix sum of squares it comes from) is set to zero. The absolute error
 //! is then a few units of `ε · T · max_t |y_t - ȳ|²` per feature.
@@ -23,6 +28,10 @@ use super::{check_signal, SegmentError};
 /// counts as exactly 0 (an exact line fits exactly, whatever the segment).
 const ROUNDING: f64 = 32.0 * f64::EPSILON;
 
+/// Relative spread of the abscissa on a segment below which it counts as
+/// constant (only the mean is fitted).
+const FLAT_ABSCISSA: f64 = 1e-12;
+
 /// Prefix sums of one signal (T steps × k features) giving [`SegmentCost::cost`] in O(k).
 #[derive(Debug, Clone)]
 pub struct SegmentCost {
@@ -31,19 +40,18 @@ pub struct SegmentCost {
     /// but add no error (see [`SegmentCost::with_scales_fitting`]).
     fitted: usize,
     k: usize,
-    centre: f64,
     /// Feature-major: `sy[j * (T + 1) + t] = Σ_{s<t} y_s[j]`.
     sy: Vec<f64>,
-    /// Feature-major: `suy[j * (T + 1) + t] = Σ_{s<t} u_s y_s[j]`, `u_s = s − centre`.
+    /// Feature-major: `suy[j * (T + 1) + t] = Σ_{s<t} u_s y_s[j]` (`u` centred).
     suy: Vec<f64>,
     /// `squares[t] = Σ_{s<t} Σ_j y_s[j]²`.
     squares: Vec<f64>,
+    /// `su[t] = Σ_{s<t} u_s`.
+    su: Vec<f64>,
+    /// `suu[t] = Σ_{s<t} u_s²`.
+    suu: Vec<f64>,
     /// `inv_n[n] = 1 / n`.
     inv_n: Vec<f64>,
-    /// `inv_sxx[n] = 12 / (n (n² − 1))`, the inverse of `Σ (t − t̄)²` over `n` steps.
-    inv_sxx: Vec<f64>,
-    /// `half[a] = a / 2`.
-    half: Vec<f64>,
 }
 
 /// A running sum with error compensation (Knuth's branch-free TwoSum).
@@ -64,6 +72,18 @@ impl Compensated {
     fn value(self) -> f64 {
         self.sum + self.carry
     }
+}
+
+/// Prefix sums of `values` (compensated), `out[t] = Σ_{s<t} values[s]`.
+fn prefix(values: impl Iterator<Item = f64>, len: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(len + 1);
+    out.push(0.0);
+    let mut acc = Compensated::default();
+    for v in values {
+        acc.add(v);
+        out.push(acc.value());
+    }
+    out
 }
 
 impl SegmentCost {
@@ -91,6 +111,18 @@ impl SegmentCost {
         scales: &[f64],
         fitted: usize,
     ) -> Result<Self, SegmentError> {
+        let time: Vec<f64> = (0..signal.len()).map(|t| t as f64).collect();
+        Self::with_abscissa(signal, scales, fitted, &time)
+    }
+
+    /// As [`SegmentCost::with_scales_fitting`], with lines in the abscissa
+    /// `u` (one value per step, finite and non-decreasing) instead of time.
+    pub fn with_abscissa(
+        signal: &[Vec<f64>],
+        scales: &[f64],
+        fitted: usize,
+        u: &[f64],
+    ) -> Result<Self, SegmentError> {
         let k = check_signal(signal, 0)?;
         if scales.len() != k {
             return Err(SegmentError::InvalidSettings {
@@ -104,10 +136,24 @@ impl SegmentCost {
                 reason: format!("scales must be positive and finite, got {s}"),
             });
         }
+        if u.len() != signal.len() || u.iter().any(|v| !v.is_finite()) || u.windows(2).any(|w| w[1] < w[0]) {
+            return Err(SegmentError::InvalidSettings {
+                field: "abscissa",
+                reason: format!(
+                    "expected {} finite, non-decreasing values, got {}",
+                    signal.len(),
+                    u.len()
+                ),
+            });
+        }
         let len = signal.len();
         let fitted = fitted.clamp(1, len);
         let w = len + 1;
-        let centre = (fitted as f64 - 1.0) / 2.0;
+        let centre = u[..fitted].iter().sum::<f64>() / fitted as f64;
+        // Rows from `fitted` on add nothing to any sum.
+        let uc: Vec<f64> = (0..len)
+            .map(|t| if t < fitted { u[t] - centre } else { 0.0 })
+            .collect();
         let mut sy = vec![0.0; k * w];
         let mut suy = vec![0.0; k * w];
         let mut sq = vec![Compensated::default(); w];
@@ -116,50 +162,34 @@ impl SegmentCost {
             let inv_scale = 1.0 / scales[j];
             let (mut a, mut b) = (Compensated::default(), Compensated::default());
             for (t, row) in signal.iter().enumerate() {
-                // Rows from `fitted` on add nothing to any sum.
                 let y = if t < fitted {
                     (row[j] - mean) * inv_scale
                 } else {
                     0.0
                 };
                 a.add(y);
-                b.add((t as f64 - centre) * y);
+                b.add(uc[t] * y);
                 sy[j * w + t + 1] = a.value();
                 suy[j * w + t + 1] = b.value();
                 sq[t + 1].add(y * y);
             }
         }
-        let mut squares = vec![0.0; w];
-        let mut acc = Compensated::default();
-        for t in 1..w {
-            acc.add(sq[t].value());
-            squares[t] = acc.value();
-        }
+        let squares = prefix(sq[1..].iter().map(|c| c.value()), len);
+        let su = prefix(uc.iter().copied(), len);
+        let suu = prefix(uc.iter().map(|v| v * v), len);
         let inv_n = (0..w)
             .map(|n| if n == 0 { 0.0 } else { 1.0 / n as f64 })
             .collect();
-        let inv_sxx = (0..w)
-            .map(|n| {
-                let n = n as f64;
-                if n < 2.0 {
-                    0.0
-                } else {
-                    12.0 / (n * (n * n - 1.0))
-                }
-            })
-            .collect();
-        let half = (0..w).map(|a| a as f64 / 2.0).collect();
         Ok(SegmentCost {
             len,
             fitted,
             k,
-            centre,
             sy,
             suy,
             squares,
+            su,
+            suu,
             inv_n,
-            inv_sxx,
-            half,
         })
     }
 
@@ -183,6 +213,21 @@ impl SegmentCost {
         self.k
     }
 
+    /// Mean and inverse spread of the abscissa on `a..b` (`n = b - a`
+    /// fitted steps): `(ū, 1 / Σ (u - ū)²)`, the latter 0 when `u` is
+    /// constant there.
+    fn abscissa_moments(&self, a: usize, b: usize, inv_n: f64) -> (f64, f64) {
+        let su = self.su[b] - self.su[a];
+        let suu = self.suu[b] - self.suu[a];
+        let sxx = suu - su * su * inv_n;
+        let inv = if sxx > FLAT_ABSCISSA * suu.max(f64::MIN_POSITIVE) && sxx > 0.0 {
+            1.0 / sxx
+        } else {
+            0.0
+        };
+        (su * inv_n, inv)
+    }
+
     /// The least-squares error of the best line through every feature on
     /// steps `a..b` (those of them that are fitted). Zero for segments of
     /// fewer than 3 fitted steps (a line fits them exactly); NaN if `a > b`
@@ -197,9 +242,8 @@ impl SegmentCost {
             return 0.0;
         }
         let w = self.len + 1;
-        let (inv_n, inv_sxx) = (self.inv_n[n], self.inv_sxx[n]);
-        // Mean of the centred time on the segment.
-        let u_bar = (a + b - 1) as f64 / 2.0 - self.centre;
+        let inv_n = self.inv_n[n];
+        let (u_bar, inv_sxx) = self.abscissa_moments(a, b, inv_n);
         let mut explained = 0.0;
         for j in 0..self.k {
             let sy = self.sy[j * w + b] - self.sy[j * w + a];
@@ -235,25 +279,26 @@ impl SegmentCost {
         let out = &mut out[..hi - lo];
         let w = self.len + 1;
         let sq_b = self.squares[b];
+        // Per start: 1 / n, the abscissa's mean and inverse spread.
+        let moments: Vec<(f64, f64, f64)> = (lo..hi)
+            .map(|a| {
+                let inv_n = self.inv_n[b - a];
+                let (u_bar, inv_sxx) = self.abscissa_moments(a, b, inv_n);
+                (inv_n, u_bar, inv_sxx)
+            })
+            .collect();
         for (o, sq_a) in out.iter_mut().zip(&self.squares[lo..hi]) {
             *o = sq_b - sq_a;
         }
-        // Segment lengths n = b - a run from b - lo down to b + 1 - hi:
-        // the `1 / n` tables are read backwards.
-        let inv_n = &self.inv_n[b + 1 - hi..=b - lo];
-        let inv_sxx = &self.inv_sxx[b + 1 - hi..=b - lo];
-        let half = &self.half[lo..hi];
-        let u_base = (b as f64 - 1.0) / 2.0 - self.centre;
         for j in 0..self.k {
             let sy_j = &self.sy[j * w + lo..j * w + hi];
             let suy_j = &self.suy[j * w + lo..j * w + hi];
             let (sy_b, suy_b) = (self.sy[j * w + b], self.suy[j * w + b]);
-            let tables = inv_n.iter().rev().zip(inv_sxx.iter().rev());
-            for ((((o, &sy_a), &suy_a), &h), (&i_n, &i_sxx)) in
-                out.iter_mut().zip(sy_j).zip(suy_j).zip(half).zip(tables)
+            for (((o, &sy_a), &suy_a), &(i_n, u_bar, i_sxx)) in
+                out.iter_mut().zip(sy_j).zip(suy_j).zip(&moments)
             {
                 let sy = sy_b - sy_a;
-                let suy = suy_b - suy_a - (u_base + h) * sy;
+                let suy = suy_b - suy_a - u_bar * sy;
                 *o -= sy * sy * i_n + suy * suy * i_sxx;
             }
         }
@@ -337,6 +382,34 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_straight_path_is_one_line_in_its_length_whatever_its_speed() {
+        // Two features along one straight line with a smooth speed ramp:
+        // not a line in time, exactly a line in the distance travelled.
+        let signal: Vec<Vec<f64>> = (0..20)
+            .map(|t| {
+                let x = t as f64 / 19.0;
+                let s = x * x * (3.0 - 2.0 * x);
+                vec![1.0 + 2.0 * s, -3.0 * s]
+            })
+            .collect();
+        let mut u = vec![0.0];
+        for t in 1..signal.len() {
+            let d = (signal[t][0] - signal[t - 1][0]).hypot(signal[t][1] - signal[t - 1][1]);
+            u.push(u[t - 1] + d);
+        }
+        let in_time = SegmentCost::new(&signal).unwrap();
+        let along = SegmentCost::with_abscissa(&signal, &[1.0, 1.0], 20, &u).unwrap();
+        assert!(in_time.total() > 1e-2, "{}", in_time.total());
+        assert!(along.total() < 1e-12, "{}", along.total());
+        // A constant stretch fits its mean; a decreasing abscissa is refused.
+        let flat = vec![vec![1.0]; 5];
+        let c = SegmentCost::with_abscissa(&flat, &[1.0], 5, &[0.0; 5]).unwrap();
+        assert_eq!(c.total(), 0.0);
+        assert!(SegmentCost::with_abscissa(&flat, &[1.0], 5, &[0.0, 1.0, 0.5, 2.0, 3.0]).is_err());
+        assert!(SegmentCost::with_abscissa(&flat, &[1.0], 5, &[0.0; 4]).is_err());
     }
 
     #[test]

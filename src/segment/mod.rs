@@ -3,9 +3,27 @@
 //! A demonstration is a signal of `T` steps × `k` features. Segmenting it
 //! into `K` modes means choosing switch times `0 < s_1 < … < s_{K-1} < T`
 //! (the first step of each mode after the first) so that every feature is
-//! close to a line in time on every segment `[s_{i-1}, s_i)`: the total
+//! close to a line on every segment `[s_{i-1}, s_i)`: the total
 //! least-squares error of these fits ([`SegmentCost`]) is what all the
 //! methods minimise.
+//!
+//! **Lines along the path.** By default ([`Abscissa::Path`]) the lines are
+//! drawn against the length of the path travelled so far, not against
+//! time: a phase that moves in one direction is one line whatever its
+//! speed profile, so a robot that ramps up and down under its controller
+//! gives one segment per phase, and segments break where the direction of
+//! motion in feature space changes (a gripper stops and its fingers start
+//! closing; a block starts moving with it). Velocity features are left out
+//! by [`segment_demos`] (they are differences of positions, and along a
+//! ramp not lines in the path), and each feature's scale spans at least
+//! [`NOISE_SPAN`] deviations of its estimated noise, so that a feature the
+//! data holds constant up to noise does not become a random walk of unit
+//! size. [`Abscissa::Time`] is the paper's piecewise-linear fit in time
+//! (Keogh et al.), which also breaks where a motion only changes speed.
+//! Measured on the realistic pick demonstrations of `modeplan demos`
+//! (seeds 0 to 19, 5 demos each): lines along the path find the expert's
+//! 5 phases with every switch within 2 steps of the expert's; lines in
+//! time find 5 phases with switches up to 5 steps off, or 9 to 10 phases.
 //!
 //! - [`Method::TopDown`]: the paper's greedy top-down splitting (Keogh et
 //!   al.): repeatedly add the split that lowers the total error most.
@@ -60,6 +78,7 @@
 mod auto;
 mod bottom_up;
 mod cost;
+mod demos;
 mod normalise;
 mod optimal;
 mod refine;
@@ -71,11 +90,12 @@ mod top_down;
 pub use auto::{choose_count, NOISE_FLOOR};
 pub use bottom_up::bottom_up;
 pub use cost::SegmentCost;
-pub use normalise::{feature_scales, FeatureScales};
+pub use demos::{segment_demos, segmented_features};
+pub use normalise::{feature_scales, noise_level, FeatureScales, NOISE_SPAN};
 pub use optimal::optimal;
 pub use refine::refine;
 pub use set::{segment, segment_set, SegmentPath, Segmentation};
-pub use settings::{Method, Normalisation, SegmentCount, SegmentSettings};
+pub use settings::{Abscissa, Method, Normalisation, SegmentCount, SegmentSettings};
 pub use top_down::top_down;
 
 /// Why a set of signals could not be segmented.

@@ -1,7 +1,7 @@
 //! Segmenting a set of demonstrations with one shared number of segments.
 use super::{
-    bottom_up, check_signal, choose_count, feature_scales, optimal, refine, top_down, Method, SegmentCost,
-    SegmentCount, SegmentError, SegmentSettings, NOISE_FLOOR,
+    bottom_up, check_signal, choose_count, feature_scales, optimal, refine, top_down, Abscissa, Method,
+    SegmentCost, SegmentCount, SegmentError, SegmentSettings, NOISE_FLOOR,
 };
 
 /// The segmentation found for each number of segments `1, 2, …` of one signal.
@@ -137,12 +137,27 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
         }
     };
     let fitted_rows: Vec<&[Vec<f64>]> = demos.iter().map(|d| &d.as_ref()[..fitted(d.as_ref())]).collect();
-    let scales = feature_scales(&fitted_rows, k, settings.normalisation, settings.min_scale_ratio);
+    let noise_span = match settings.abscissa {
+        Abscissa::Path => super::NOISE_SPAN,
+        Abscissa::Time => 0.0,
+    };
+    let scales = feature_scales(
+        &fitted_rows,
+        k,
+        settings.normalisation,
+        settings.min_scale_ratio,
+        noise_span,
+    );
     let costs = demos
         .iter()
         .map(|d| {
             let d = d.as_ref();
-            SegmentCost::with_scales_fitting(d, &scales.scales, fitted(d))
+            match settings.abscissa {
+                Abscissa::Time => SegmentCost::with_scales_fitting(d, &scales.scales, fitted(d)),
+                Abscissa::Path => {
+                    SegmentCost::with_abscissa(d, &scales.scales, fitted(d), &path_length(d, &scales.scales))
+                }
+            }
         })
         .collect::<Result<Vec<_>, _>>()?;
     let observations: Vec<usize> = costs
@@ -246,6 +261,26 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
 /// and contact jitter decides between them; the kink row is the first row
 /// of the new mode (its step follows the new line), so near-ties go to the
 /// earliest time. A jump (velocity-like features, a grasp flag) never ties.
+/// The length of the path of `signal` (features divided by `scales`)
+/// travelled up to each step.
+fn path_length(signal: &[Vec<f64>], scales: &[f64]) -> Vec<f64> {
+    let mut u = Vec::with_capacity(signal.len());
+    let mut total = 0.0;
+    for (t, row) in signal.iter().enumerate() {
+        if t > 0 {
+            let step: f64 = row
+                .iter()
+                .zip(&signal[t - 1])
+                .zip(scales)
+                .map(|((a, b), s)| ((a - b) / s).powi(2))
+                .sum();
+            total += step.sqrt();
+        }
+        u.push(total);
+    }
+    u
+}
+
 fn earliest_of_ties(cost: &SegmentCost, times: &mut [usize], min_len: usize, tolerance: f64) {
     for i in 0..times.len() {
         let prev = if i == 0 { 0 } else { times[i - 1] };

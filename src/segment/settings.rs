@@ -38,6 +38,22 @@ pub enum SegmentCount {
     Auto,
 }
 
+/// What each segment's lines are drawn against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Abscissa {
+    /// The length of the path travelled so far (the sum of the scaled
+    /// features' step lengths): a straight motion is one line whatever its
+    /// speed profile, so a phase that speeds up and slows down (a robot
+    /// under a real controller) stays one segment; segments break where the
+    /// direction of motion changes. The default.
+    #[default]
+    Path,
+    /// Time (the step index): the paper's piecewise-linear fit, which also
+    /// breaks where a motion only changes speed.
+    Time,
+}
+
 /// How features are scaled before fitting.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[non_exhaustive]
@@ -67,6 +83,8 @@ pub struct SegmentSettings {
     pub max_segments: usize,
     /// Multiplier of the BIC penalty in `Auto` (default 1.0; larger gives fewer segments).
     pub penalty: f64,
+    /// What the lines are drawn against (default: [`Abscissa::Path`]).
+    pub abscissa: Abscissa,
     /// Feature scaling (default: [`Normalisation::Range`]).
     pub normalisation: Normalisation,
     /// Floor of a feature's scale relative to the largest feature range
@@ -91,6 +109,7 @@ impl Default for SegmentSettings {
             min_len: 2,
             max_segments: 12,
             penalty: 1.0,
+            abscissa: Abscissa::Path,
             normalisation: Normalisation::Range,
             min_scale_ratio: 1e-3,
             refine: true,

@@ -80,7 +80,15 @@ fn assert_close(found: &DemoSet, truth: &[Vec<usize>]) {
 fn fills_switch_times_of_a_good_file() {
     let (input, truth) = write_good("good.json");
     let output = tmp("good.out.json");
-    let out = modeplan(&["segment", input.to_str().unwrap(), "-o", output.to_str().unwrap()]);
+    // Lines in time (with speed jumps): the paper's abscissa.
+    let out = modeplan(&[
+        "segment",
+        input.to_str().unwrap(),
+        "--abscissa",
+        "time",
+        "-o",
+        output.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("into 3 segments"), "{stderr}");
@@ -92,7 +100,14 @@ fn fills_switch_times_of_a_good_file() {
         ["--method", "top-down"],
         ["--threshold", "0.02"],
     ] {
-        let mut args = vec!["segment", input.to_str().unwrap(), "-o", "-"];
+        let mut args = vec![
+            "segment",
+            input.to_str().unwrap(),
+            "--abscissa",
+            "time",
+            "-o",
+            "-",
+        ];
         args.extend(extra);
         let out = modeplan(&args);
         assert!(

@@ -13,8 +13,8 @@
 //! optimum only.
 use modeplan::segment::synth::{piecewise_linear, SynthSpec, Synthetic};
 use modeplan::segment::{
-    bottom_up, optimal, segment, segment_set, top_down, Method, Normalisation, SegmentCost, SegmentCount,
-    SegmentError, SegmentSettings,
+    bottom_up, optimal, segment, segment_set, top_down, Abscissa, Method, Normalisation, SegmentCost,
+    SegmentCount, SegmentError, SegmentSettings,
 };
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -47,11 +47,21 @@ fn signals(noise: f64, seed: u64) -> Vec<Synthetic> {
         .collect()
 }
 
+/// The default settings with lines in time: the signals here are lines in
+/// time (the paper's model), which the default path abscissa also splits
+/// only where their direction changes.
+fn in_time() -> SegmentSettings {
+    SegmentSettings {
+        abscissa: Abscissa::Time,
+        ..Default::default()
+    }
+}
+
 fn fixed(method: Method, segments: usize) -> SegmentSettings {
     SegmentSettings {
         method,
         count: SegmentCount::Fixed(segments),
-        ..Default::default()
+        ..in_time()
     }
 }
 
@@ -99,10 +109,7 @@ fn one_percent_noise_breaks_within_one_step() {
 fn automatic_count_recovers_the_true_count() {
     for noise in [0.0, 0.01] {
         for method in [Method::Optimal, Method::TopDown] {
-            let settings = SegmentSettings {
-                method,
-                ..Default::default()
-            };
+            let settings = SegmentSettings { method, ..in_time() };
             for (i, s) in signals(noise, 4).iter().enumerate() {
                 let r = segment_set(&[&s.signal], &settings).unwrap();
                 let what = format!("{method:?}, noise {noise}, signal {i}: {:?}", r.criterion);
@@ -152,10 +159,7 @@ fn a_signal_without_a_break_gives_one_segment() {
             };
             let s = piecewise_linear(&mut rng, &spec).unwrap();
             for method in [Method::Optimal, Method::TopDown, Method::BottomUp] {
-                let settings = SegmentSettings {
-                    method,
-                    ..Default::default()
-                };
+                let settings = SegmentSettings { method, ..in_time() };
                 let r = segment_set(&[&s.signal], &settings).unwrap();
                 assert_eq!(
                     r.num_segments, 1,
@@ -168,7 +172,7 @@ fn a_signal_without_a_break_gives_one_segment() {
             let threshold = SegmentSettings {
                 method: Method::TopDown,
                 count: SegmentCount::Threshold(2.0 * noise + 1e-9),
-                ..Default::default()
+                ..in_time()
             };
             assert_eq!(segment_set(&[&s.signal], &threshold).unwrap().num_segments, 1);
         }
@@ -181,7 +185,7 @@ fn the_papers_threshold_rule_finds_noiseless_breaks() {
         let settings = SegmentSettings {
             method: Method::TopDown,
             count: SegmentCount::Threshold(1e-6),
-            ..Default::default()
+            ..in_time()
         };
         let r = segment_set(&[&s.signal], &settings).unwrap();
         assert_eq!(
@@ -223,7 +227,7 @@ fn too_many_segments_is_a_clear_error() {
     assert_eq!(ten, (1..10).map(|i| 2 * i).collect::<Vec<_>>());
     let bad = SegmentSettings {
         min_len: 1,
-        ..Default::default()
+        ..in_time()
     };
     assert!(matches!(
         segment(&s.signal, &bad).unwrap_err(),

@@ -2,7 +2,7 @@
 use std::path::PathBuf;
 
 use clap::ValueEnum;
-use modeplan::segment::{segment_set, Method, SegmentCount, SegmentSettings};
+use modeplan::segment::{segment_demos, Abscissa, Method, SegmentCount, SegmentSettings};
 use modeplan::task::DemoSet;
 
 use crate::common::{write_output, CliError};
@@ -22,6 +22,9 @@ pub struct Args {
     /// Segmentation algorithm.
     #[arg(long, value_enum, default_value_t = MethodArg::Optimal)]
     method: MethodArg,
+    /// What each segment's lines are drawn against.
+    #[arg(long, value_enum, default_value_t = AbscissaArg::Path)]
+    abscissa: AbscissaArg,
     /// Largest number of segments tried by the automatic choice and --threshold.
     #[arg(long, value_name = "N", default_value_t = 12)]
     max_segments: usize,
@@ -31,6 +34,16 @@ pub struct Args {
     /// Output file, `-` for standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     output: PathBuf,
+}
+
+/// The abscissas, as named on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+enum AbscissaArg {
+    /// The length of the path travelled: a straight motion is one segment
+    /// whatever its speed profile.
+    Path,
+    /// Time (the paper's piecewise-linear fit): speed changes split too.
+    Time,
 }
 
 /// The algorithms, as named on the command line.
@@ -60,15 +73,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
             MethodArg::BottomUp => Method::BottomUp,
         },
         count,
+        abscissa: match args.abscissa {
+            AbscissaArg::Path => Abscissa::Path,
+            AbscissaArg::Time => Abscissa::Time,
+        },
         max_segments: args.max_segments,
         min_len: args.min_len,
         ..SegmentSettings::default()
     };
-    let signals: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
-    let result = segment_set(&signals, &settings)?;
-    for (demo, times) in set.demos.iter_mut().zip(result.switch_times) {
-        demo.switch_times = Some(times);
-    }
+    let result = segment_demos(&mut set, &settings)?;
     write_output(&args.output, &set.to_json()?)?;
     let worst = result.rms.iter().cloned().fold(0.0, f64::max);
     eprintln!(

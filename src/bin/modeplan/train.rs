@@ -2,7 +2,7 @@
 use std::path::PathBuf;
 
 use modeplan::learn::{self, Init, Optimiser, TrainSettings};
-use modeplan::segment::{segment_set, SegmentCount, SegmentSettings};
+use modeplan::segment::{segment_demos, SegmentCount, SegmentSettings};
 use modeplan::task::DemoSet;
 
 use crate::common::{write_output, CliError, SegmentLengthsArg};
@@ -152,16 +152,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 "some demos have switch_times and some do not: segment all or none",
             ));
         }
-        let signals: Vec<&[Vec<f64>]> = set.demos.iter().map(|d| d.states.as_slice()).collect();
         let settings = SegmentSettings {
             count: args.segments.map_or(SegmentCount::Auto, SegmentCount::Fixed),
             ..SegmentSettings::default()
         };
-        let seg = segment_set(&signals, &settings)?;
+        let seg = segment_demos(&mut set, &settings)?;
         eprintln!("segmented into {} modes", seg.num_segments);
-        for (d, s) in set.demos.iter_mut().zip(seg.switch_times) {
-            d.switch_times = Some(s);
-        }
     }
     let out = learn::train(&set, &settings).map_err(CliError::msg)?;
     write_output(&args.output, &out.model.to_json())?;
