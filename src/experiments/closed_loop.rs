@@ -151,6 +151,7 @@ pub fn evaluate_loop_cached(
         trials,
         success: per.0.iter().sum::<f64>() / per.0.len() as f64,
         ci95: bootstrap_ci(&per.0, seed),
+        max_plan_ms: per.1.iter().copied().reduce(f64::max),
         median_plan_ms: median(&mut per.1),
         max_nodes: per.2.iter().copied().reduce(f64::max),
         median_nodes: median(&mut per.2),

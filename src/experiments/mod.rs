@@ -78,6 +78,9 @@ pub struct ConditionResult {
     /// Most nodes one trial expanded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_nodes: Option<f64>,
+    /// Longest planning time of one trial.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_plan_ms: Option<f64>,
     /// `"open"` or `"closed"` for a closed-loop comparison's conditions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r#loop: Option<String>,
@@ -224,6 +227,7 @@ pub fn evaluate_cached(
         trials,
         success,
         ci95: bootstrap_ci(&scores, seed),
+        max_plan_ms: ms.iter().copied().reduce(f64::max),
         median_plan_ms: median(&mut ms),
         max_nodes: nodes.iter().copied().reduce(f64::max),
         median_nodes: median(&mut nodes),
@@ -432,6 +436,7 @@ pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionRes
         search: None,
         obstacle_form: None,
         max_nodes: None,
+        max_plan_ms: None,
         r#loop: None,
         disturbance: None,
     }

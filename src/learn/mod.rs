@@ -5,6 +5,7 @@ use thiserror::Error;
 
 use crate::task::features;
 
+mod accel;
 mod compat;
 pub mod init;
 pub mod model;
@@ -15,6 +16,7 @@ mod select;
 mod settings;
 mod train;
 
+pub use accel::{AccelerationFit, WEIGHTS as ACCELERATION_WEIGHTS};
 pub use init::NullRule;
 pub use model::{ModeConstraints, ModeModel, TrainingInfo, MODEL_FORMAT};
 pub use reconstruct::{reconstruct, reconstruct_with};

@@ -77,6 +77,11 @@ pub struct ModeModel {
     /// smoothness regulariser at planning time.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scales: Option<Vec<f64>>,
+    /// Weight of the acceleration term added to the cost in every
+    /// trajectory QP of the model (`crate::traj::add_acceleration`), fitted
+    /// to the demonstrations; absent: 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<f64>,
     /// Training record.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub training: Option<TrainingInfo>,
@@ -114,6 +119,7 @@ impl ModeModel {
             mode_sequence: (0..n).collect(),
             cost,
             scales: None,
+            acceleration: None,
             training: None,
         }
     }

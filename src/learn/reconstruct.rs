@@ -57,6 +57,7 @@ pub fn reconstruct_with(
         .with_modes(&modes, &segments)
         .with_fixed(&fixed)
         .with_boundary(&boundary)
+        .with_acceleration(model.acceleration.unwrap_or(0.0))
         .with_weight(weight);
     let (p, _) = qp.build()?;
     let sol = solve_equality(&p)?;

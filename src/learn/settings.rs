@@ -100,6 +100,10 @@ pub struct TrainSettings {
     /// noise, which blows the noise up to unit size and hides the relations
     /// the feature is in; a floor keeps them.
     pub scale_floor: f64,
+    /// Weight of the acceleration term in every trajectory QP
+    /// (`crate::traj::add_acceleration`); `None` (the default): fitted to
+    /// the demonstrations ([`super::accel`]).
+    pub acceleration: Option<f64>,
 }
 
 impl Default for TrainSettings {
@@ -125,6 +129,7 @@ impl Default for TrainSettings {
             scale_floor: 0.0,
             selection: Selection::Spectrum,
             translation_invariance: false,
+            acceleration: None,
         }
     }
 }
@@ -144,6 +149,11 @@ impl TrainSettings {
         }
         if !(self.min_improvement.is_finite() && self.min_improvement >= 0.0) {
             return bad("min_improvement must be finite and >= 0");
+        }
+        if let Some(a) = self.acceleration {
+            if !(a.is_finite() && a >= 0.0) {
+                return bad("acceleration weight must be finite and >= 0");
+            }
         }
         if let Some(w) = self.constraint_weight {
             if !(w.is_finite() && w > 0.0) {
@@ -176,4 +186,6 @@ pub struct TrainOutcome {
     pub loss_curve: Vec<f64>,
     /// What the held-out row selection measured (when it ran).
     pub selection: Option<SelectionReport>,
+    /// How the acceleration weight was fitted (when it was).
+    pub acceleration: Option<super::accel::AccelerationFit>,
 }

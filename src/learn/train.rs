@@ -89,11 +89,28 @@ pub(super) struct Problem<'a> {
     pub(super) fixed: Vec<Vec<Vec<f64>>>,
     pub(super) reg: f64,
     weight: Option<f64>,
+    /// Weight of the acceleration term of every trajectory QP.
+    pub(super) acceleration: f64,
     /// Boundary rows by mode (unscaled, unit in scaled space), fixed during training.
     pub(super) boundary: Vec<Option<Vec<Vec<f64>>>>,
 }
 
-impl Problem<'_> {
+impl<'a> Problem<'a> {
+    /// The same problem with another acceleration weight.
+    pub(super) fn with_acceleration(&self, acceleration: f64) -> Problem<'a> {
+        Problem {
+            demos: self.demos,
+            segs: self.segs.clone(),
+            set: self.set,
+            scales: self.scales.clone(),
+            fixed: self.fixed.clone(),
+            reg: self.reg,
+            weight: self.weight,
+            acceleration,
+            boundary: self.boundary.clone(),
+        }
+    }
+
     /// Loss of one demo and, if asked, its gradient w.r.t. each mode's (unscaled) W.
     pub(super) fn demo_loss(
         &self,
@@ -109,6 +126,7 @@ impl Problem<'_> {
             .with_modes(modes, &self.segs[d])
             .with_fixed(&self.fixed)
             .with_boundary(&self.boundary)
+            .with_acceleration(self.acceleration)
             .with_weight(self.weight);
         let (p, rows) = qp.build()?;
         let sol = solve_equality(&p)?;
@@ -328,7 +346,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         w_s.push(rows);
         spectra.push(s[..2 * k - fixed_scaled.len().min(2 * k)].to_vec());
     }
-    let prob = Problem {
+    let mut prob = Problem {
         demos: &set.demos,
         segs,
         set,
@@ -336,6 +354,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         fixed,
         reg: settings.regularization,
         weight: settings.constraint_weight,
+        acceleration: settings.acceleration.unwrap_or(0.0),
         boundary: boundary.clone(),
     };
     let unscaled =
@@ -374,6 +393,14 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         super::compat::drop_timing_rows(&prob, &mut w_s, &scales, &durations, settings)?;
     }
 
+    let acceleration = match settings.acceleration {
+        Some(_) => None,
+        None => {
+            let fit = super::accel::fit_acceleration(&prob, &unscaled(&w_s))?;
+            prob.acceleration = fit.weight;
+            Some(fit)
+        }
+    };
     // The starting loss (a start whose training QPs are infeasible is an
     // error), then L-BFGS through the argmin ([`super::optimise`]).
     let (start_loss, _) = prob.total(&unscaled(&w_s), false)?;
@@ -412,6 +439,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         mode_sequence: (0..m).collect(),
         cost: Some(set.cost.clone()),
         scales: Some(scales.clone()),
+        acceleration: (prob.acceleration > 0.0).then_some(prob.acceleration),
         training: Some(TrainingInfo {
             demos: set.demos.len(),
             epochs: curve.len().saturating_sub(1),
@@ -425,6 +453,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         model,
         loss_curve: curve,
         selection,
+        acceleration,
     })
 }
 
@@ -462,7 +491,7 @@ mod tests {
         DemoSet::from_json(&j.to_string()).unwrap()
     }
 
-    fn check_gradient(weight: Option<f64>) {
+    fn check_gradient(weight: Option<f64>, acceleration: f64) {
         let set = set();
         let k = 3;
         let segs: Vec<Vec<Segment>> = set
@@ -484,6 +513,7 @@ mod tests {
             fixed: Vec::new(),
             reg: 1e-3,
             weight,
+            acceleration,
             boundary: Vec::new(),
         };
         let mut modes = vec![random_rows(2, 2 * k, 3), random_rows(1, 2 * k, 4)];
@@ -530,6 +560,9 @@ mod tests {
             optimiser: super::super::Optimiser::Lbfgs,
             constraints_per_mode: Some(2),
             epochs: 30,
+            // The descent alone (a fitted acceleration term already lowers
+            // this set's starting loss).
+            acceleration: Some(0.0),
             ..TrainSettings::default()
         };
         let o = train(&set(), &settings).unwrap();
@@ -545,12 +578,60 @@ mod tests {
     }
 
     #[test]
+    fn the_acceleration_weight_is_fitted_to_the_demonstrations() {
+        // Features quadratic in time: the cheapest motion with some
+        // acceleration cost is closer to them than one constant velocity.
+        let two = TrainSettings {
+            constraints_per_mode: Some(2),
+            epochs: 0,
+            ..TrainSettings::default()
+        };
+        let fitted = train(&set(), &two).unwrap();
+        let fit = fitted.acceleration.unwrap();
+        assert!(fit.weight > 0.0, "{fit:?}");
+        let at =
+            |w: f64| fit.losses[super::super::accel::WEIGHTS.iter().position(|&x| x == w).unwrap()].unwrap();
+        assert!(at(fit.weight) < at(0.0), "{fit:?}");
+        assert_eq!(fitted.model.acceleration, Some(fit.weight));
+        // Straight lines at constant velocity keep 0 (and no field).
+        let mut lines = set();
+        for d in lines.demos.iter_mut() {
+            let a = d.states[1][0] - d.states[0][0];
+            for (t, row) in d.states.iter_mut().enumerate() {
+                *row = vec![a * t as f64, 0.3 - 0.02 * t as f64, 1.0 + 0.05 * a * t as f64];
+            }
+            let last = d.states.last().unwrap().clone();
+            if let crate::task::Goal::Point { value, .. } = &mut d.goals[0] {
+                *value = vec![last[0], last[2]];
+            }
+        }
+        let o = train(&lines, &two).unwrap();
+        assert_eq!(
+            o.acceleration.as_ref().unwrap().weight,
+            0.0,
+            "{:?}",
+            o.acceleration
+        );
+        assert_eq!(o.model.acceleration, None);
+        // A given weight is used as it is.
+        let given = TrainSettings {
+            acceleration: Some(2.0),
+            ..two.clone()
+        };
+        let o = train(&set(), &given).unwrap();
+        assert!(o.acceleration.is_none());
+        assert_eq!(o.model.acceleration, Some(2.0));
+    }
+
+    #[test]
     fn hard_training_gradient_matches_finite_differences() {
-        check_gradient(None);
+        check_gradient(None, 0.0);
+        check_gradient(None, 3.0);
     }
 
     #[test]
     fn penalty_training_gradient_matches_finite_differences() {
-        check_gradient(Some(10.0));
+        check_gradient(Some(10.0), 0.0);
+        check_gradient(Some(10.0), 3.0);
     }
 }

@@ -174,6 +174,7 @@ pub fn lift(
             .scales
             .as_ref()
             .map(|sc| lift_scales(sc, from, target, &pre, objects)),
+        acceleration: model.acceleration,
         training: model.training.clone(),
     })
 }
@@ -244,6 +245,7 @@ mod tests {
             mode_sequence: vec![0],
             cost: None,
             scales: Some(vec![0.5, 0.2, 0.03]),
+            acceleration: None,
             training: None,
         }
     }

@@ -232,6 +232,7 @@ impl Context<'_> {
             .with_modes(&prep.modes, segments)
             .with_fixed(&prep.fixed)
             .with_boundary(&prep.boundary)
+            .with_acceleration(prep.acceleration)
             .with_weight(self.settings.constraint_weight)
     }
 

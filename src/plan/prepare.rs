@@ -24,6 +24,8 @@ pub(super) struct Prepared {
     pub scales: Vec<f64>,
     /// The constant feature's index, when the models have one.
     pub constant: Option<usize>,
+    /// Weight of the acceleration term (the largest of the models').
+    pub acceleration: f64,
 }
 
 impl Prepared {
@@ -76,7 +78,9 @@ impl Prepared {
             .clone()
             .or_else(|| models[0].cost.clone())
             .ok_or_else(|| PlanError::Invalid("neither the problem nor the model gives a cost".into()))?;
+        let acceleration = models.iter().filter_map(|m| m.acceleration).fold(0.0, f64::max);
         Ok(Prepared {
+            acceleration,
             k,
             modes,
             boundary,

@@ -23,7 +23,7 @@
 //! Measured on the realistic pick demonstrations of `modeplan demos`
 //! (seeds 0 to 19, 5 demos each): lines along the path find the expert's
 //! 5 phases with every switch within 2 steps of the expert's; lines in
-//! time find 5 phases with switches up to 5 steps off, or 9 to 10 phases.
+//! time (seeds 0 to 4) find 3 phases, or 5 with switches 4 to 6 steps off.
 //!
 //! - [`Method::TopDown`]: the paper's greedy top-down splitting (Keogh et
 //!   al.): repeatedly add the split that lowers the total error most.

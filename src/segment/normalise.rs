@@ -37,12 +37,16 @@ pub fn noise_level<S: AsRef<[Vec<f64>]>>(demos: &[S], j: usize) -> f64 {
 }
 
 /// The fewest noise deviations ([`noise_level`]) a feature's scale spans
-/// under [`Normalisation::Range`]. A block that stays on the table has a
+/// when segmenting along the path. A block that stays on the table has a
 /// height range of a few deviations of its observation noise: divided by
-/// that range alone, its noise would outweigh every motion. Measured on
-/// five realistic pick demonstrations (seeds 0 to 4): with 300 every switch
-/// is found within 2 steps of the expert's; with 100, one is 3 steps off;
-/// with 1000 the same as 300.
+/// that range alone, its noise would outweigh every motion. It also sets
+/// the criterion's resolution: with 1 mm of noise every position is divided
+/// by at least 1 m, so the residual a controller's lag leaves at a phase's
+/// ends (about a millimetre) stays below the criterion's floor
+/// (`NOISE_FLOOR`). Measured on the realistic demonstrations (pick seeds
+/// 0 to 4, 2-D pick and push and reach seeds 0 to 2): with 700 or 1000
+/// every set segments into the expert's phases within 2 steps; with 300 or
+/// 500, 2-D pick gets 3 segments and one reach set 2.
 pub const NOISE_SPAN: f64 = 1000.0;
 
 /// Scales for signals with `k` features.

@@ -19,8 +19,8 @@ pub use obstacles::{
     add_obstacle_nonconvex_at, Along, ObstacleError,
 };
 pub use qp::{
-    add_smoothness, unit_scaled_boundaries, unit_scaled_rows, BoundaryPair, ModeRows, Segment, TrajectoryQp,
-    CONSTRAINT_WEIGHT, DEFAULT_REGULARIZATION, MODE_TOL,
+    add_acceleration, add_smoothness, unit_scaled_boundaries, unit_scaled_rows, BoundaryPair, ModeRows,
+    Segment, TrajectoryQp, CONSTRAINT_WEIGHT, DEFAULT_REGULARIZATION, MODE_TOL,
 };
 
 /// Why a trajectory term could not be added.

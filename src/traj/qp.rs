@@ -74,6 +74,8 @@ pub struct TrajectoryQp<'a> {
     /// `weight * |W [x_t; x_{t+1}]|^2` ([`CONSTRAINT_WEIGHT`]); `None`: as
     /// hard equality rows. Fixed constraints are always hard.
     pub weight: Option<f64>,
+    /// Weight of the acceleration term ([`add_acceleration`]; 0: none).
+    pub acceleration: f64,
     /// Boundary rows by mode (see `ModeConstraints::boundary`): they replace
     /// `W` on a segment's last pair when another segment follows. Missing
     /// entries (or a shorter slice) mean `W` holds there too.
@@ -105,6 +107,7 @@ impl<'a> TrajectoryQp<'a> {
             fixed: &[],
             segments: &[],
             weight: Some(CONSTRAINT_WEIGHT),
+            acceleration: 0.0,
             boundary: &[],
         }
     }
@@ -131,6 +134,12 @@ impl<'a> TrajectoryQp<'a> {
     /// The smoothness regulariser's weight (see [`add_smoothness`]).
     pub fn with_regularization(mut self, reg: f64) -> Self {
         self.reg = reg;
+        self
+    }
+
+    /// The acceleration term's weight (see [`add_acceleration`]).
+    pub fn with_acceleration(mut self, weight: f64) -> Self {
+        self.acceleration = weight;
         self
     }
 
@@ -173,6 +182,34 @@ pub fn add_smoothness(p: &mut Problem, layout: &Layout, reg: f64, scales: &[f64]
     }
 }
 
+/// Adds `weight * sum_t |a_t|^2` over the cost's features: for a feature
+/// whose steps the cost sums (a position, `cost.differences`),
+/// `a_t = x_{t+1} - 2 x_t + x_{t-1}`; for one whose values it sums (a
+/// velocity, `cost.squared`), `a_t = x_{t+1} - x_t`. With it the cheapest motion
+/// between two rests speeds up and slows down (the cubic of least
+/// acceleration), as a robot under a real controller does, instead of
+/// jumping to one constant velocity; the learner fits the weight to the
+/// demonstrations.
+pub fn add_acceleration(p: &mut Problem, layout: &Layout, cost: &CostSpec, weight: f64) {
+    if weight == 0.0 {
+        return;
+    }
+    let v = |t: usize, i: usize| crate::ir::VarId(layout.index(t, i));
+    for t in 0..layout.steps.saturating_sub(1) {
+        for &i in &cost.squared {
+            let e = crate::ir::LinExpr::from_terms([(v(t + 1, i), 1.0), (v(t, i), -1.0)]);
+            p.add_squared_cost(&e, weight);
+        }
+        if t == 0 {
+            continue;
+        }
+        for &i in &cost.differences {
+            let e = crate::ir::LinExpr::from_terms([(v(t + 1, i), 1.0), (v(t, i), -2.0), (v(t - 1, i), 1.0)]);
+            p.add_squared_cost(&e, weight);
+        }
+    }
+}
+
 impl TrajectoryQp<'_> {
     /// Builds the problem and the mode-row bookkeeping.
     pub fn build(&self) -> Result<(Problem, ModeRows), TrajError> {
@@ -184,6 +221,7 @@ impl TrajectoryQp<'_> {
         }
         super::add_cost(&mut p, &l, self.cost, 0.0)?;
         add_smoothness(&mut p, &l, self.reg, self.scales);
+        add_acceleration(&mut p, &l, self.cost, self.acceleration);
         let pairs = 0..l.steps.saturating_sub(1);
         for w in self.fixed {
             super::add_mode(&mut p, &l, w, pairs.clone())?;

@@ -1,7 +1,7 @@
 //! Determinism of the command line: the same commands with the same seeds
 //! write byte-identical files (demonstrations, models, plans, results,
 //! figures), whatever the number of rayon threads. Wall-clock fields
-//! (`solve_ms`, `node_ms`, `median_plan_ms`) are measurements, not outputs
+//! (`solve_ms`, `node_ms`, `median_plan_ms`, `max_plan_ms`) are measurements, not outputs
 //! of the seed: they are blanked before plans and results are compared,
 //! and everything else must match byte for byte.
 #![cfg(feature = "sim")]
@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-const TIMING_FIELDS: [&str; 3] = ["solve_ms", "node_ms", "median_plan_ms"];
+const TIMING_FIELDS: [&str; 4] = ["solve_ms", "node_ms", "median_plan_ms", "max_plan_ms"];
 
 const PROBLEM: &str = r#"{"format": "modeplan.problem/1", "horizon": 20,
  "initial": [1.3, 0.75, 0.53, 0.0, 0.0, 0.0],

@@ -31,6 +31,7 @@ fn planner_rejects_an_obstacle_on_a_missing_feature() {
             differences: vec![],
         }),
         scales: None,
+        acceleration: None,
         training: None,
     };
     let problem = PlanningProblem {

@@ -16,7 +16,8 @@ pub struct Args {
     #[arg(long, value_name = "K", conflicts_with = "threshold")]
     segments: Option<usize>,
     /// Use the fewest segments whose root-mean-square residual is at most E in
-    /// every demo (features divided by their range, so 0.01 is 1% of a range).
+    /// every demo (normalised units: with --abscissa time each feature is
+    /// divided by its range, so 0.01 is 1% of a range).
     #[arg(long, value_name = "E")]
     threshold: Option<f64>,
     /// Segmentation algorithm.
