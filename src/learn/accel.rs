@@ -15,8 +15,11 @@
 use super::train::Problem;
 use super::LearnError;
 
-/// The weights tried (0 first).
-pub const WEIGHTS: [f64; 6] = [0.0, 0.3, 1.0, 3.0, 10.0, 30.0];
+/// The weights tried: 0, then half decades from 0.1 to 10^4. (The loss
+/// need not be monotone in the weight: on idealised Reach it rises from 0
+/// to 3 and then falls to its lowest at 10^4, which a local search from 0
+/// would miss.)
+pub const WEIGHTS: [f64; 12] = [0.0, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1e3, 3e3, 1e4];
 
 /// The fitted weight and the loss at each of [`WEIGHTS`] (`None` where a
 /// training QP is infeasible).

@@ -65,14 +65,22 @@
 //! others; thresholds are in these normalised units.
 //!
 //! ```
-//! use modeplan::segment::{segment_set, SegmentCount, SegmentSettings};
+//! use modeplan::segment::{segment_set, Abscissa, SegmentCount, SegmentSettings};
 //! // One feature going up from 0 to 5 in rows 0..6, then down from 5 again.
 //! let demo: Vec<Vec<f64>> = (0..12)
 //!     .map(|t| vec![if t < 6 { t as f64 } else { 11.0 - t as f64 }])
 //!     .collect();
-//! let settings = SegmentSettings { count: SegmentCount::Fixed(2), ..Default::default() };
-//! let result = segment_set(&[demo], &settings).unwrap();
+//! let in_time = SegmentSettings {
+//!     count: SegmentCount::Fixed(2),
+//!     abscissa: Abscissa::Time,
+//!     ..Default::default()
+//! };
+//! let result = segment_set(&[&demo], &in_time).unwrap();
 //! assert_eq!(result.switch_times, vec![vec![6]]);
+//! // Along the path, rows 5 and 6 are one point, on both lines: the tie
+//! // goes to the earlier switch.
+//! let along = SegmentSettings { count: SegmentCount::Fixed(2), ..Default::default() };
+//! assert_eq!(segment_set(&[&demo], &along).unwrap().switch_times, vec![vec![5]]);
 //! ```
 #![warn(missing_docs)]
 mod auto;

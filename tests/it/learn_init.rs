@@ -29,10 +29,10 @@ fn held_out_error(set: &DemoSet, held: &DemoSet, base: &TrainSettings, init: Ini
 }
 
 /// Held-out error per step of each start, as docs/RESULTS.md states them
-/// (data-driven 0.94 / 8.0 / 6.9 / 12.5 mm, random 26 / 29 / 8.7 / 3.1 cm).
+/// (data-driven 0.17 / 8.0 / 6.9 / 12.5 mm, random 26 / 29 / 8.7 / 3.1 cm).
 /// Measured when written: 1.65, 8.00, 6.90 and 17.2 mm; 26.0, 28.6, 8.68
 /// and 3.05 cm; Reach's and 2-D push's data-driven figures then fell to
-/// 0.94 and 12.5 mm with the fitted acceleration term (the reach world's
+/// 0.17 and 12.5 mm with the fitted acceleration term (the reach world's
 /// lag ramps each reach's speed; the 2-D gripper's speed saturates).
 ///
 /// The data-driven band is the documented figure to within 25 % either
@@ -47,7 +47,7 @@ fn held_out_error(set: &DemoSet, held: &DemoSet, base: &TrainSettings, init: Ini
 /// where the epochs stop, and the point is only that it stays in the
 /// centimetres.
 const DOCUMENTED: [(&str, f64, f64); 4] = [
-    ("reach", 0.00094, 0.26),
+    ("reach", 0.00017, 0.26),
     ("pick", 0.0080, 0.29),
     ("block2d-pick", 0.0069, 0.087),
     ("block2d-push", 0.0125, 0.031),
