@@ -457,6 +457,39 @@ mod tests {
     }
 
     #[test]
+    fn the_acceleration_term_sums_squared_second_differences() {
+        // Feature 0 is a position (the cost sums its steps), feature 1 a
+        // velocity (the cost sums its values), feature 2 neither.
+        let l = Layout::new(5, 3);
+        let cost = CostSpec {
+            squared: vec![1],
+            differences: vec![0],
+        };
+        let mut p = l.new_problem();
+        add_acceleration(&mut p, &l, &cost, 2.5);
+        let rows: [[f64; 3]; 5] = [
+            [0.0, 1.0, 7.0],
+            [1.0, 3.0, 1.0],
+            [4.0, 2.0, 0.0],
+            [9.0, 2.0, 5.0],
+            [16.0, 6.0, 2.0],
+        ];
+        let z: Vec<f64> = rows.iter().flatten().copied().collect();
+        // Position t^2: every second difference is 2 (three of them); the
+        // velocity's steps are 2, -1, 0, 4.
+        let expected = 2.5 * (3.0 * 4.0 + (4.0 + 1.0 + 0.0 + 16.0));
+        assert!(
+            (p.objective_value(&z) - expected).abs() < 1e-12,
+            "{}",
+            p.objective_value(&z)
+        );
+        // Weight 0 adds nothing.
+        let mut q = l.new_problem();
+        add_acceleration(&mut q, &l, &cost, 0.0);
+        assert_eq!(q.objective_value(&z), 0.0);
+    }
+
+    #[test]
     fn goal_steps_resolve_and_reject() {
         let l = Layout::new(10, 3);
         assert_eq!(l.resolve_step("g", -1).unwrap(), 9);
