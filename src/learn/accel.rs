@@ -12,7 +12,7 @@
 //! model's rows, over [`WEIGHTS`]; the smallest weight whose loss is within
 //! [`super::MIN_GAIN`] of the lowest is kept, so constant-velocity
 //! demonstrations keep 0.
-use super::train::Problem;
+use super::loss::Problem;
 use super::LearnError;
 
 /// The weights tried: 0, then half decades from 0.1 to 10^4. (The loss

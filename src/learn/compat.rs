@@ -2,9 +2,10 @@
 //! that hold only at the demonstrated durations are dropped.
 use rayon::prelude::*;
 
+use super::loss::Problem;
 use super::qp::solve_equality;
 use super::settings::TrainSettings;
-use super::train::{unscale, Problem};
+use super::train::unscale;
 use super::LearnError;
 use crate::task::Demo;
 use crate::traj::{Layout, Segment, TrajectoryQp, CONSTRAINT_WEIGHT};

@@ -42,8 +42,9 @@ use argmin::solver::linesearch::BacktrackingLineSearch;
 use argmin::solver::quasinewton::LBFGS;
 use indicatif::ProgressBar;
 
+use super::loss::Problem;
 use super::settings::{Optimiser, TrainSettings};
-use super::train::{unscale, Problem};
+use super::train::unscale;
 use super::LearnError;
 
 /// Halvings of the step a line search tries before it gives up.

@@ -43,7 +43,8 @@
 use rayon::prelude::*;
 
 use super::init::spectrum;
-use super::train::{unscale, Problem};
+use super::loss::Problem;
+use super::train::unscale;
 use super::LearnError;
 use crate::linalg::small::{norm, orthonormal_basis};
 
