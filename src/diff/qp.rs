@@ -115,6 +115,10 @@ pub struct DiffQp {
     pub(crate) p_pattern: Vec<(usize, usize)>,
 }
 
+/// How many violated sides [`DiffQp::from_solution`] adds to an active set
+/// read off a backend's duals before it refuses the point.
+pub const POLISH_REPAIRS: usize = 8;
+
 const DIFFERENTIABLE: [Attribute; 4] = [
     Attribute::QuadraticCost,
     Attribute::LinearEqualities,
@@ -232,6 +236,32 @@ impl DiffQp {
         for (v, var) in problem.vars().iter().enumerate() {
             if let Some(s) = side(bound_dual(v), var.lower, var.upper, x[v]) {
                 active.push(Active::Bound(v, s));
+            }
+        }
+        Self::polish(problem, active, settings)
+    }
+
+    /// The equality QP on the active set read off a backend's duals. A
+    /// side the duals leave out (a multiplier at rounding level on a
+    /// degenerate vertex) but the polished point violates joins the active
+    /// set, and the point is polished again, at most [`POLISH_REPAIRS`]
+    /// times; a multiplier of the wrong sign, or a point still violating,
+    /// is refused as before.
+    fn polish(
+        problem: &Problem,
+        mut active: Vec<Active>,
+        settings: &DiffSettings,
+    ) -> Result<DiffQp, DiffError> {
+        for _ in 0..POLISH_REPAIRS {
+            let e = eqp_on(problem, &problem.p_upper_csc(), &active, settings)?;
+            if !e.status.is_solved() {
+                break;
+            }
+            let w = worst(problem, &active, &e.x, &e.y, settings);
+            match (w.wrong_sign, w.violated) {
+                (None, None) => return Ok(Self::finish(problem, active, e, "polished")),
+                (None, Some((act, _))) if !active.contains(&act) => active.push(act),
+                _ => break,
             }
         }
         Self::on_active_set(problem, active, settings, "polished")
