@@ -117,7 +117,7 @@ pub struct DiffQp {
 
 /// How many violated sides [`DiffQp::from_solution`] adds to an active set
 /// read off a backend's duals before it refuses the point.
-pub const POLISH_REPAIRS: usize = 8;
+const POLISH_REPAIRS: usize = 8;
 
 const DIFFERENTIABLE: [Attribute; 4] = [
     Attribute::QuadraticCost,
@@ -168,7 +168,7 @@ impl DiffQp {
             let active = (0..problem.linear().len())
                 .map(|i| Active::Row(i, Side::Equality))
                 .collect();
-            return Self::on_active_set(problem, active, settings, "kkt");
+            return Self::on_active_set(problem, active, settings, "kkt", 0);
         }
         if let Some(qp) = super::active_set::solve(problem, settings)? {
             return Ok(qp);
@@ -238,63 +238,52 @@ impl DiffQp {
                 active.push(Active::Bound(v, s));
             }
         }
-        Self::polish(problem, active, settings)
-    }
-
-    /// The equality QP on the active set read off a backend's duals. A
-    /// side the duals leave out (a multiplier at rounding level on a
-    /// degenerate vertex) but the polished point violates joins the active
-    /// set, and the point is polished again, at most [`POLISH_REPAIRS`]
-    /// times; a multiplier of the wrong sign, or a point still violating,
-    /// is refused as before.
-    fn polish(
-        problem: &Problem,
-        mut active: Vec<Active>,
-        settings: &DiffSettings,
-    ) -> Result<DiffQp, DiffError> {
-        for _ in 0..POLISH_REPAIRS {
-            let e = eqp_on(problem, &problem.p_upper_csc(), &active, settings)?;
-            if !e.status.is_solved() {
-                break;
-            }
-            let w = worst(problem, &active, &e.x, &e.y, settings);
-            match (w.wrong_sign, w.violated) {
-                (None, None) => return Ok(Self::finish(problem, active, e, "polished")),
-                (None, Some((act, _))) if !active.contains(&act) => active.push(act),
-                _ => break,
-            }
-        }
-        Self::on_active_set(problem, active, settings, "polished")
+        Self::on_active_set(problem, active, settings, "polished", POLISH_REPAIRS)
     }
 
     /// Solves the equality QP on `active`, checks it against the full
-    /// problem and keeps the factorisation.
+    /// problem and keeps the factorisation. A side left out of `active`
+    /// that the point violates (a backend's multiplier at rounding level on
+    /// a degenerate vertex) joins it and the QP is solved again, at most
+    /// `repairs` times; a multiplier of the wrong sign, or a point still
+    /// violating a side, is refused.
     pub(crate) fn on_active_set(
         problem: &Problem,
-        active: Vec<Active>,
+        mut active: Vec<Active>,
         settings: &DiffSettings,
         backend: &'static str,
+        repairs: usize,
     ) -> Result<DiffQp, DiffError> {
-        let e = eqp_on(problem, &problem.p_upper_csc(), &active, settings)?;
-        if !e.status.is_solved() {
-            return Err(
-                if active.iter().all(|a| matches!(a, Active::Row(_, Side::Equality))) {
-                    DiffError::NotOptimal(e.status)
-                } else {
-                    DiffError::ActiveSet(format!("the equality QP on the active set is {}", e.status))
-                },
-            );
+        let p_upper = problem.p_upper_csc();
+        let mut repair = 0;
+        loop {
+            let e = eqp_on(problem, &p_upper, &active, settings)?;
+            if !e.status.is_solved() {
+                return Err(
+                    if active.iter().all(|a| matches!(a, Active::Row(_, Side::Equality))) {
+                        DiffError::NotOptimal(e.status)
+                    } else {
+                        DiffError::ActiveSet(format!("the equality QP on the active set is {}", e.status))
+                    },
+                );
+            }
+            let w = worst(problem, &active, &e.x, &e.y, settings);
+            if let Some((r, _)) = w.wrong_sign {
+                return Err(DiffError::ActiveSet(format!(
+                    "multiplier of active row {r} has the wrong sign"
+                )));
+            }
+            match w.violated {
+                None => return Ok(Self::finish(problem, active, e, backend)),
+                Some((act, _)) if repair < repairs && !active.contains(&act) => {
+                    active.push(act);
+                    repair += 1;
+                }
+                Some((act, _)) => {
+                    return Err(DiffError::ActiveSet(format!("polished point violates {act:?}")));
+                }
+            }
         }
-        let w = worst(problem, &active, &e.x, &e.y, settings);
-        if let Some((r, _)) = w.wrong_sign {
-            return Err(DiffError::ActiveSet(format!(
-                "multiplier of active row {r} has the wrong sign"
-            )));
-        }
-        if let Some((act, _)) = w.violated {
-            return Err(DiffError::ActiveSet(format!("polished point violates {act:?}")));
-        }
-        Ok(Self::finish(problem, active, e, backend))
     }
 
     /// Wraps a verified equality QP on `active` as a [`DiffQp`] whose

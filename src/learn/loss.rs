@@ -14,6 +14,7 @@ type LossGrad = (f64, Vec<Vec<Vec<f64>>>);
 
 /// The training problem: the demonstrations, their segments and what every
 /// trajectory QP of them shares.
+#[derive(Clone)]
 pub(super) struct Problem<'a> {
     pub(super) demos: &'a [Demo],
     pub(super) segs: Vec<Vec<Segment>>,
@@ -32,15 +33,8 @@ impl<'a> Problem<'a> {
     /// The same problem with another acceleration weight.
     pub(super) fn with_acceleration(&self, acceleration: f64) -> Problem<'a> {
         Problem {
-            demos: self.demos,
-            segs: self.segs.clone(),
-            set: self.set,
-            scales: self.scales.clone(),
-            fixed: self.fixed.clone(),
-            reg: self.reg,
-            weight: self.weight,
             acceleration,
-            boundary: self.boundary.clone(),
+            ..self.clone()
         }
     }
 

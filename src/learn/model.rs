@@ -198,6 +198,15 @@ impl ModeModel {
                 ));
             }
         }
+        if let Some(a) = self.acceleration {
+            // A negative weight would make the trajectory cost non-convex.
+            if !(a.is_finite() && a >= 0.0) {
+                return Err(err(
+                    "acceleration".into(),
+                    format!("must be finite and >= 0, got {a}"),
+                ));
+            }
+        }
         if let Some(c) = &self.cost {
             for &i in c.squared.iter().chain(&c.differences) {
                 if i >= k {

@@ -152,12 +152,11 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
         .iter()
         .map(|d| {
             let d = d.as_ref();
-            match settings.abscissa {
-                Abscissa::Time => SegmentCost::with_scales_fitting(d, &scales.scales, fitted(d)),
-                Abscissa::Path => {
-                    SegmentCost::with_abscissa(d, &scales.scales, fitted(d), &path_length(d, &scales.scales))
-                }
-            }
+            let u = match settings.abscissa {
+                Abscissa::Time => (0..d.len()).map(|t| t as f64).collect(),
+                Abscissa::Path => path_length(d, &scales.scales),
+            };
+            SegmentCost::with_abscissa(d, &scales.scales, fitted(d), &u)
         })
         .collect::<Result<Vec<_>, _>>()?;
     let observations: Vec<usize> = costs
@@ -254,13 +253,6 @@ pub fn segment_set<S: AsRef<[Vec<f64>]>>(
     })
 }
 
-/// Moves each switch time one step earlier while that raises the error by
-/// at most `tolerance` (the noise floor of one row) and keeps segments of at
-/// least `min_len` steps. At a kink of position-like features the kink row
-/// lies on both lines, so the switch fits as well there as one step later,
-/// and contact jitter decides between them; the kink row is the first row
-/// of the new mode (its step follows the new line), so near-ties go to the
-/// earliest time. A jump (velocity-like features, a grasp flag) never ties.
 /// The length of the path of `signal` (features divided by `scales`)
 /// travelled up to each step.
 fn path_length(signal: &[Vec<f64>], scales: &[f64]) -> Vec<f64> {
@@ -281,6 +273,13 @@ fn path_length(signal: &[Vec<f64>], scales: &[f64]) -> Vec<f64> {
     u
 }
 
+/// Moves each switch time one step earlier while that raises the error by
+/// at most `tolerance` (the noise floor of one row) and keeps segments of at
+/// least `min_len` steps. At a kink of position-like features the kink row
+/// lies on both lines, so the switch fits as well there as one step later,
+/// and contact jitter decides between them; the kink row is the first row
+/// of the new mode (its step follows the new line), so near-ties go to the
+/// earliest time. A jump (velocity-like features, a grasp flag) never ties.
 fn earliest_of_ties(cost: &SegmentCost, times: &mut [usize], min_len: usize, tolerance: f64) {
     for i in 0..times.len() {
         let prev = if i == 0 { 0 } else { times[i - 1] };

@@ -474,6 +474,11 @@ fn cases() -> Vec<Case> {
             "modes[0].duration: must be in (0, 1], got 0",
         ),
         (
+            "model: a negative acceleration weight",
+            Box::new(|| model_with(|m| m.acceleration = Some(-1.0))),
+            "acceleration: must be finite and >= 0, got -1",
+        ),
+        (
             "model: no modes",
             Box::new(|| model_with(|m| m.modes.clear())),
             "modes: a model needs at least one mode",
