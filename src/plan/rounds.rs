@@ -129,20 +129,20 @@ fn active_points(steps: &[bool], midpoints: &[bool], per_move: usize) -> Vec<tra
         .collect()
 }
 
-/// Moves a warm-start point at an obstacle's centre (where its non-convex
-/// constraint has no gradient) off it, as [`Obstacle::off_centre_shift`]
-/// says, at both ends of a move for a point between steps.
+/// Moves a warm-start point off an obstacle's centre along each
+/// coordinate where it sits at the centre (there the non-convex constraint
+/// has no gradient), as [`Obstacle::off_centre_shifts`] says, at both ends
+/// of a move for a point between steps.
 fn nudge_off_centre(x: &mut [f64], k: usize, o: &Obstacle, at: traj::Along) {
-    let Some((feature, shift)) = o.off_centre_shift(|f| at.value(x, k, f)) else {
-        return;
-    };
     let steps = match at {
         traj::Along::Step(t) => t..t + 1,
         traj::Along::Between(t, ..) => t..t + 2,
     };
-    for t in steps {
-        if let Some(v) = x.get_mut(t * k + feature) {
-            *v += shift;
+    for (feature, shift) in o.off_centre_shifts(|f| at.value(x, k, f)) {
+        for t in steps.clone() {
+            if let Some(v) = x.get_mut(t * k + feature) {
+                *v += shift;
+            }
         }
     }
 }

@@ -211,25 +211,27 @@ impl Obstacle {
         self.contains_by(|f| x.get(f).copied(), 0.0)
     }
 
-    /// The way off the centre for the point whose feature `f` has value
-    /// `value(f)`: at an obstacle's centre its non-convex constraint has no
-    /// gradient, and a local solver cannot tell which way out. A point
-    /// within a thousandth of the extents of the centre gets
-    /// `Some((feature, shift))`: a tenth of the way out along the shortest
-    /// axis, on the side it already leans to. Elsewhere `None`.
-    pub fn off_centre_shift(&self, value: impl Fn(usize) -> Option<f64>) -> Option<(usize, f64)> {
+    /// The ways off the centre for the point whose feature `f` has value
+    /// `value(f)`: along a coordinate where the point sits at the
+    /// obstacle's centre, its non-convex constraint has no gradient, and a
+    /// local solver cannot tell that the point may leave that way (a block
+    /// carried at table height through the middle of a box that reaches
+    /// below the table can leave only sideways). Each coordinate within a
+    /// thousandth of its extent of the centre's gets `(feature, shift)`: a
+    /// tenth of the way out along it, on the side it already leans to.
+    /// Empty when no coordinate is centred.
+    pub fn off_centre_shifts(&self, value: impl Fn(usize) -> Option<f64>) -> Vec<(usize, f64)> {
         let (features, center, half) = self.axes();
-        let p = self.point(value)?;
-        let at_centre = p
-            .iter()
-            .zip(center.iter().zip(&half))
-            .all(|(v, (c, h))| (v - c).abs() <= 1e-3 * h);
-        let j = (0..half.len()).min_by(|&a, &b| half[a].total_cmp(&half[b]))?;
-        if !at_centre {
-            return None;
-        }
-        let side = if p[j] < center[j] { -1.0 } else { 1.0 };
-        Some((features[j], side * 0.1 * half[j]))
+        let Some(p) = self.point(value) else {
+            return Vec::new();
+        };
+        (0..p.len())
+            .filter(|&j| (p[j] - center[j]).abs() <= 1e-3 * half[j])
+            .map(|j| {
+                let side = if p[j] < center[j] { -1.0 } else { 1.0 };
+                (features[j], side * 0.1 * half[j])
+            })
+            .collect()
     }
 }
 
@@ -281,11 +283,19 @@ mod tests {
     }
 
     #[test]
-    fn only_a_point_at_the_centre_is_shifted_along_the_shortest_axis() {
+    fn a_point_is_shifted_along_each_coordinate_it_is_centred_on() {
         let b = Obstacle::cuboid(vec![2, 3], vec![1.0, 0.0], vec![0.5, 0.2]);
         let at = |p: [f64; 2]| move |f: usize| p.get(f.wrapping_sub(2)).copied();
-        assert_eq!(b.off_centre_shift(at([1.0, 0.0])), Some((3, 0.1 * 0.2)));
-        assert_eq!(b.off_centre_shift(at([1.0, -1e-5])), Some((3, -0.1 * 0.2)));
-        assert_eq!(b.off_centre_shift(at([1.1, 0.0])), None);
+        assert_eq!(
+            b.off_centre_shifts(at([1.0, 0.0])),
+            vec![(2, 0.1 * 0.5), (3, 0.1 * 0.2)]
+        );
+        assert_eq!(
+            b.off_centre_shifts(at([1.0, -1e-5])),
+            vec![(2, 0.1 * 0.5), (3, -0.1 * 0.2)]
+        );
+        // Off the centre along the first axis, centred along the second.
+        assert_eq!(b.off_centre_shifts(at([1.1, 0.0])), vec![(3, 0.1 * 0.2)]);
+        assert_eq!(b.off_centre_shifts(at([1.1, 0.3])), vec![]);
     }
 }

@@ -99,10 +99,21 @@ mod iteration_limit {
     #[test]
     fn an_iteration_limited_point_that_fails_the_check_is_not_a_plan() {
         let m = [free_point()];
+        // A taller box, off the straight path's midpoint: at the centre in
+        // some coordinate the warm start is moved off it, and one
+        // iteration round the original box already clears it.
+        let around_a_box = || {
+            let mut p = around_a_box();
+            p.obstacles = vec![Obstacle::cuboid(vec![0, 1], vec![1.03, 0.1], vec![0.5, 1.6])];
+            p
+        };
         let e = plan(&m, &around_a_box(), &with_max_iter(Some(1))).unwrap_err();
         match &e {
             PlanError::NoFeasiblePlan { last, .. } => {
-                assert!(last.contains("constraint violation"), "{last}")
+                assert!(
+                    last.contains("constraint violation") || last.contains("inside an obstacle"),
+                    "{last}"
+                )
             }
             other => panic!("expected no feasible plan, got {other:?}"),
         }
