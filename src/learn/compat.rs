@@ -25,6 +25,7 @@ pub(super) fn drop_timing_rows(
     prob: &Problem<'_>,
     w_s: &mut [Vec<Vec<f64>>],
     scales: &[f64],
+    sigma: &[f64],
     durations: &[Option<f64>],
     settings: &TrainSettings,
 ) -> Result<(), LearnError> {
@@ -49,6 +50,11 @@ pub(super) fn drop_timing_rows(
                     continue;
                 }
                 for (c, &r) in rows.iter().enumerate() {
+                    // Measured against what the noise of the demonstration's
+                    // own initial state and goals explains.
+                    let tol = crate::traj::MODE_TOL
+                        .max(super::sparse::NOISE_FACTOR * super::sparse::predicted_noise(&w_s[j][c], sigma));
+                    let r = r / tol;
                     if worst.is_none_or(|(b, _, _)| r > b) {
                         worst = Some((r, j, c));
                     }
@@ -56,7 +62,7 @@ pub(super) fn drop_timing_rows(
             }
         }
         match worst {
-            Some((r, j, c)) if r > crate::traj::MODE_TOL => {
+            Some((r, j, c)) if r > 1.0 => {
                 w_s[j].remove(c);
             }
             _ => return Ok(()),

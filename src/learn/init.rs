@@ -40,6 +40,10 @@ pub enum NullRule {
     Relative,
     /// Up to the last gap of [`NULL_GAP`] below [`NULL_MAX_REL`] of the largest.
     Gap,
+    /// Not read off the spectrum: the sparse relations the data meet to
+    /// within their observation noise (`src/learn/sparse.rs`); where a
+    /// count is needed from a spectrum (a random start), as `Relative`.
+    Noise,
 }
 
 /// Singular values (ascending) and matching right singular vectors of the
@@ -68,7 +72,7 @@ pub fn choose_count(ascending: &[f64], fixed: usize, rule: NullRule) -> usize {
     let top = s[n - 1];
     let relative = || s.iter().filter(|&&v| v < NULL_REL * top).count();
     let count = match rule {
-        NullRule::Relative => relative(),
+        NullRule::Relative | NullRule::Noise => relative(),
         NullRule::Gap => (1..n)
             .rev()
             .find(|&c| s[c - 1] < NULL_MAX_REL * top && s[c] >= NULL_GAP * s[c - 1].max(f64::MIN_POSITIVE))

@@ -15,6 +15,7 @@ pub mod qp;
 mod reconstruct;
 mod select;
 mod settings;
+mod sparse;
 mod train;
 
 pub use accel::{AccelerationFit, WEIGHTS as ACCELERATION_WEIGHTS};

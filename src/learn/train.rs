@@ -173,6 +173,12 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     let held_out = settings.selection == Selection::HeldOut
         && settings.constraints_per_mode.is_none()
         && settings.init == Init::DataDriven;
+    let sparse = settings.null_rule == super::init::NullRule::Noise
+        && settings.constraints_per_mode.is_none()
+        && settings.init == Init::DataDriven
+        && !held_out;
+    let sigma = super::sparse::noise_sigmas(&set.demos, &segs, &scales);
+    let actuated = super::sparse::actuated(&set.features, &set.cost);
     let mut w_s: Vec<Vec<Vec<f64>>> = Vec::with_capacity(m);
     let mut boundary: Vec<Option<Vec<Vec<f64>>>> = Vec::with_capacity(m);
     let mut spectra = Vec::with_capacity(m);
@@ -195,10 +201,17 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         }
         // A mode with fewer pairs than the 2k coefficients of a row cannot
         // identify any: it keeps the fixed rows only (unless a count is given).
-        let few = pairs.len() + last_pairs.len() < 2 * k && !held_out;
+        let few = pairs.len() + last_pairs.len() < 2 * k && !held_out && !sparse;
         let with_boundary = with_boundary && !few;
         // Boundary rows: what every pair of the mode obeys, its last one included.
-        boundary.push(if with_boundary {
+        let sparse_rows =
+            sparse.then(|| super::sparse::sparse_relations(&pairs, &fixed_scaled, &sigma, &[], &actuated));
+        boundary.push(if with_boundary && sparse {
+            // What every pair of the mode obeys, the last ones included.
+            let at_end =
+                super::sparse::sparse_relations(&pairs, &fixed_scaled, &sigma, &last_pairs, &actuated);
+            Some(unscale(&at_end, &scales))
+        } else if with_boundary {
             let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();
             let (s, v) = spectrum(&all, &fixed_scaled, 2 * k);
             let c = choose_count(&s, fixed_scaled.len(), settings.null_rule).min(2 * k);
@@ -218,9 +231,10 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             None => choose_count(&s, fixed_scaled.len(), settings.null_rule),
         }
         .min(2 * k);
-        let rows = match settings.init {
-            Init::DataDriven => v[..c].to_vec(),
-            Init::Random => random_rows(c, 2 * k, settings.seed.wrapping_add(j as u64)),
+        let rows = match (settings.init, sparse_rows) {
+            (Init::DataDriven, Some(rows)) => rows,
+            (Init::DataDriven, None) => v[..c].to_vec(),
+            (Init::Random, _) => random_rows(c, 2 * k, settings.seed.wrapping_add(j as u64)),
         };
         w_s.push(rows);
         spectra.push(s[..2 * k - fixed_scaled.len().min(2 * k)].to_vec());
@@ -269,7 +283,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         && settings.constraints_per_mode.is_none()
         && settings.init == Init::DataDriven
     {
-        super::compat::drop_timing_rows(&prob, &mut w_s, &scales, &durations, settings)?;
+        super::compat::drop_timing_rows(&prob, &mut w_s, &scales, &sigma, &durations, settings)?;
     }
 
     let acceleration = match settings.acceleration {

@@ -32,5 +32,6 @@ mod replan;
 mod segment;
 mod segment_experts;
 mod serve;
+mod sparse_pick;
 mod sqp;
 mod train_progress;

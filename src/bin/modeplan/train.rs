@@ -74,6 +74,8 @@ pub enum NullRuleArg {
     Relative,
     /// Up to the spectrum's last clear gap below 1e-3 of the largest.
     Gap,
+    /// The sparse relations (at most 4 columns) the data meet to within their noise.
+    Noise,
 }
 
 /// `--selection`.
@@ -139,6 +141,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         null_rule: match args.null_rule {
             NullRuleArg::Relative => learn::NullRule::Relative,
             NullRuleArg::Gap => learn::NullRule::Gap,
+            NullRuleArg::Noise => learn::NullRule::Noise,
         },
         ..TrainSettings::default()
     };

@@ -1,0 +1,80 @@
+//! The sparse relations (`NullRule::Noise`) on realistic pick
+//! demonstrations: the physical relations, and none of the gripper's own
+//! path.
+#![cfg(feature = "sim")]
+use modeplan::experiments::demos;
+use modeplan::learn::{train, NullRule, TrainSettings};
+use modeplan::linalg::small::principal_angles;
+
+const K: usize = 7;
+
+/// The row over `[x_t; x_{t+1}]` with the given weights.
+fn row(terms: &[(usize, f64)]) -> Vec<f64> {
+    let mut r = vec![0.0; 2 * K];
+    for &(i, v) in terms {
+        r[i] = v;
+    }
+    r
+}
+
+/// The largest principal angle (degrees) between `rel` and the span of `w`,
+/// i.e. how far `rel` is from being implied by `w`.
+fn off_span_degrees(w: &[Vec<f64>], rel: &[f64]) -> f64 {
+    principal_angles(&[rel.to_vec()], w)
+        .first()
+        .copied()
+        .unwrap_or(std::f64::consts::FRAC_PI_2)
+        .to_degrees()
+}
+
+#[test]
+fn realistic_pick_gives_the_physical_relations_and_leaves_the_gripper_free() {
+    let settings = TrainSettings {
+        null_rule: NullRule::Noise,
+        ..TrainSettings::default()
+    };
+    for seed in 0..3 {
+        let set = demos("pick", 5, seed, None).unwrap();
+        let model = train(&set, &settings).unwrap().model;
+        assert_eq!(model.modes.len(), 5, "seed {seed}");
+        let approach = &model.modes[0].w;
+        let carry = &model.modes[2].w;
+        for axis in 0..3 {
+            // Approach: the block rests.
+            let still = row(&[(3 + axis, -1.0), (K + 3 + axis, 1.0)]);
+            let a = off_span_degrees(approach, &still);
+            assert!(
+                a < 5.0,
+                "seed {seed}: block still on axis {axis} is {a:.1} deg off the approach's rows"
+            );
+            // Carry: the block moves with the gripper, along the table (x
+            // and y; the height is held by relations among constants, whose
+            // basis does not always imply it: 45 degrees on seed 2).
+            if axis == 2 {
+                continue;
+            }
+            let with = row(&[
+                (axis, -1.0),
+                (K + axis, 1.0),
+                (3 + axis, 1.0),
+                (K + 3 + axis, -1.0),
+            ]);
+            let c = off_span_degrees(carry, &with);
+            assert!(
+                c < 5.0,
+                "seed {seed}: moving with the gripper on axis {axis} is {c:.1} deg off the carry's rows"
+            );
+        }
+        // The approach says nothing of the gripper's path: no row weighs
+        // its position at either step.
+        for r in approach {
+            let n = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+            for c in [0, 1, 2, K, K + 1, K + 2] {
+                assert!(
+                    r[c].abs() < 1e-3 * n,
+                    "seed {seed}: approach row {r:?} weighs the gripper"
+                );
+            }
+        }
+    }
+}
