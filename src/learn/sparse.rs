@@ -14,23 +14,31 @@
 //! [`MAX_SUPPORT`] columns, its least-squares relation (the smallest right
 //! singular vector of those columns) kept when its residual is what the
 //! noise alone leaves, smallest supports first, and none that the rows
-//! already kept (or the fixed rows and invariances) imply.
+//! already kept (or the fixed rows and invariances) imply. Relations (almost)
+//! all on the features of the object the cost moves are left out
+//! ([`actuated`], [`OTHER_SHARE`]). Each mode's supports are enumerated
+//! once ([`candidates`]); its rows and its boundary rows are both chosen
+//! from them ([`select`]).
 //!
 //! The noise of each feature is estimated from the demonstrations
-//! ([`crate::segment::noise_level`]), at least [`NOISE_FLOOR`] of its scale
-//! (noise-free data still carry a simulator's jitter and rounding). A
+//! ([`noise_sigmas`]: its steps in the mode where it rests), at least
+//! [`NOISE_FLOOR`] of its scale (noise-free data still carry a
+//! simulator's jitter and rounding). A
 //! relation `w` (unit norm in scaled units) over columns with noise
 //! deviations `sigma_c` leaves a residual of deviation
 //! `sqrt(sum w_c^2 sigma_c^2)` on noise; it is kept when the robust
 //! deviation of its residuals (median absolute value / 0.6745, which the
 //! few pairs a segmentation puts on the wrong side of a switch do not move)
 //! is at most [`NOISE_FACTOR`] times that.
-use crate::linalg::small::{norm, svd_right};
+use crate::linalg::small::{median_abs, norm, outside_span, svd_right};
 
 /// Largest number of columns of `[x_t; x_{t+1}]` a relation may involve.
 pub const MAX_SUPPORT: usize = 4;
 /// How many predicted noise deviations a relation's residual may reach.
 pub const NOISE_FACTOR: f64 = 2.0;
+/// How many predicted noise deviations one pair may leave on a boundary
+/// row ([`select`]'s `each`).
+pub const EACH_FACTOR: f64 = 3.0;
 /// Smallest share of a relation's squared weight (scaled units) on
 /// features of objects the cost does not move.
 pub const OTHER_SHARE: f64 = 0.1;
@@ -114,34 +122,6 @@ fn noise_ratio(w: &[f64], pairs: &[Vec<f64>], sigma: &[f64]) -> f64 {
     median_abs(residuals) / 0.6745 / predicted_noise(w, sigma)
 }
 
-fn explained(w: &[f64], pairs: &[Vec<f64>], sigma: &[f64]) -> bool {
-    noise_ratio(w, pairs, sigma) <= NOISE_FACTOR
-}
-
-/// `v`'s part outside the span of `basis` (orthonormal).
-fn outside(basis: &[Vec<f64>], v: &[f64]) -> Vec<f64> {
-    let mut r = v.to_vec();
-    for _ in 0..2 {
-        for b in basis {
-            let d: f64 = r.iter().zip(b).map(|(x, y)| x * y).sum();
-            r.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
-        }
-    }
-    r
-}
-
-/// Gram–Schmidt: adds `v`'s part outside `basis` (orthonormal) to it and
-/// returns its length relative to `|v|` (0 when implied).
-fn add_to_basis(basis: &mut Vec<Vec<f64>>, v: &[f64]) -> f64 {
-    let mut r = outside(basis, v);
-    let (nr, nv) = (norm(&r), norm(v).max(f64::MIN_POSITIVE));
-    if nr / nv >= IMPLIED {
-        r.iter_mut().for_each(|x| *x /= nr);
-        basis.push(r);
-    }
-    nr / nv
-}
-
 /// Every subset of `0..n` of size `s`, in lexicographic order.
 fn supports(n: usize, s: usize) -> Vec<Vec<usize>> {
     let mut out = Vec::new();
@@ -161,45 +141,25 @@ fn supports(n: usize, s: usize) -> Vec<Vec<usize>> {
     }
 }
 
-fn median_abs(mut r: Vec<f64>) -> f64 {
-    if r.is_empty() {
-        return 0.0;
-    }
-    r.iter_mut().for_each(|v| *v = v.abs());
-    let mid = r.len() / 2;
-    let (_, m, _) = r.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
+/// A support's relation: its unit row (scaled units, `2k` wide) and its
+/// residual's robust deviation in predicted noise deviations.
+pub(super) struct Candidate {
+    ratio: f64,
+    w: Vec<f64>,
 }
 
-/// The sparse relations a mode's scaled step pairs (`pairs`, rows of `2k`)
-/// meet to within the noise `sigma` (scaled, per feature), none implied by
-/// `excluded` (the fixed rows and the invariance normals, scaled) or by
-/// each other; unit rows in scaled units, in the order found.
-///
-/// With `each` non-empty, only relations that every pair of `each` meets
-/// to within [`EACH_FACTOR`] predicted noise deviations are candidates (a
-/// mode's boundary rows: what its last pairs obey too).
-pub(super) fn sparse_relations(
-    pairs: &[Vec<f64>],
-    excluded: &[Vec<f64>],
-    sigma: &[f64],
-    each: &[Vec<f64>],
-    actuated: &[bool],
-) -> Vec<Vec<f64>> {
-    let n = 2 * sigma.len();
-    if pairs.is_empty() {
-        return Vec::new();
-    }
-    let mut basis = Vec::new();
-    for e in excluded {
-        add_to_basis(&mut basis, e);
-    }
-    let mut kept = Vec::new();
+/// Every support's relation that a mode's scaled step pairs (`pairs`, rows
+/// of `2k`) meet to within the noise `sigma` (scaled, per feature) and that
+/// weighs the features of objects the cost does not move: smallest
+/// supports first, best ratio first within a size.
+pub(super) fn candidates(pairs: &[Vec<f64>], sigma: &[f64], actuated: &[bool]) -> Vec<Candidate> {
+    let k = sigma.len();
+    let n = 2 * k;
+    let mut all = Vec::new();
     // A support needs at least twice as many pairs as columns for its
     // residual to say anything.
     for size in (1..=MAX_SUPPORT.min(n)).filter(|s| pairs.len() >= 2 * s) {
-        // Every support's relation that the noise explains, best first.
-        let mut found: Vec<(f64, Vec<f64>)> = supports(n, size)
+        let mut found: Vec<Candidate> = supports(n, size)
             .into_iter()
             .filter_map(|cols| {
                 let sub: Vec<Vec<f64>> = pairs
@@ -207,20 +167,19 @@ pub(super) fn sparse_relations(
                     .map(|p| cols.iter().map(|&c| p[c]).collect())
                     .collect();
                 let (_, vs) = svd_right(&sub, size);
-                let v = vs.last()?.clone();
-                let mut w = vec![0.0; n];
-                cols.iter().zip(&v).for_each(|(&c, &x)| w[c] = x);
+                let v = vs.last()?;
                 // A relation with a negligible weight on a column belongs
                 // to a smaller support.
                 if v.iter().any(|x| x.abs() < 1e-3) {
                     return None;
                 }
+                let mut w = vec![0.0; n];
+                cols.iter().zip(v).for_each(|(&c, &x)| w[c] = x);
                 // The cost decides how the actuated object moves: a
                 // relation (almost) all on its features is a path or a
                 // time law of the expert's, which the cost and the goals
                 // explain in the demonstrations' scenes and which would
                 // forbid any other path (a detour) in a new one.
-                let k = sigma.len();
                 let other: f64 = w
                     .iter()
                     .enumerate()
@@ -231,26 +190,49 @@ pub(super) fn sparse_relations(
                     return None;
                 }
                 let ratio = noise_ratio(&w, pairs, sigma);
-                (ratio <= NOISE_FACTOR && holds_at_each(&w, each, sigma)).then_some((ratio, w))
+                (ratio <= NOISE_FACTOR).then_some(Candidate { ratio, w })
             })
             .collect();
-        found.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for (_, w) in found {
-            // What the candidate adds to the rows kept must itself be a
-            // relation the noise explains (a small perturbation of a kept
-            // row by moving features is not).
-            let new = outside(&basis, &w);
-            let part = if norm(&new) / norm(&w) < IMPLIED || !explained(&new, pairs, sigma) {
-                0.0
-            } else {
-                add_to_basis(&mut basis, &w)
-            };
-            if part >= IMPLIED {
-                kept.push(w);
-            }
-        }
+        found.sort_by(|a, b| a.ratio.total_cmp(&b.ratio));
+        all.append(&mut found);
     }
-    kept
+    all
+}
+
+/// The rows chosen from a mode's `candidates` (in their order): each kept
+/// unless the rows already kept and `excluded` (the fixed rows and the
+/// invariance normals, scaled) imply it, or what it adds to them is not
+/// itself a relation the noise explains over `pairs` (a small perturbation
+/// of a kept row by moving features is not). With `each` non-empty, only
+/// candidates that every pair of `each` meets to within [`EACH_FACTOR`]
+/// predicted noise deviations are considered (a mode's boundary rows: what
+/// its last pairs obey too). Unit rows in scaled units.
+pub(super) fn select(
+    candidates: &[Candidate],
+    pairs: &[Vec<f64>],
+    excluded: &[Vec<f64>],
+    sigma: &[f64],
+    each: &[Vec<f64>],
+) -> Vec<Vec<f64>> {
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    let keep = |basis: &mut Vec<Vec<f64>>, v: &[f64], check: bool| {
+        let new = outside_span(basis, v);
+        let len = norm(&new);
+        let kept = len >= IMPLIED * norm(v) && (!check || noise_ratio(&new, pairs, sigma) <= NOISE_FACTOR);
+        if kept {
+            basis.push(new.iter().map(|x| x / len).collect());
+        }
+        kept
+    };
+    for e in excluded {
+        keep(&mut basis, e, false);
+    }
+    candidates
+        .iter()
+        .filter(|c| holds_at_each(&c.w, each, sigma))
+        .filter(|c| keep(&mut basis, &c.w, true))
+        .map(|c| c.w.clone())
+        .collect()
 }
 
 /// Whether every pair of `pairs` meets `w` to within [`EACH_FACTOR`]
@@ -262,13 +244,19 @@ fn holds_at_each(w: &[f64], pairs: &[Vec<f64>], sigma: &[f64]) -> bool {
         .all(|p| p.iter().zip(w).map(|(a, b)| a * b).sum::<f64>().abs() <= tol)
 }
 
-/// How many predicted noise deviations one pair may leave on a row
-/// ([`holding_at_each`]).
-pub const EACH_FACTOR: f64 = 3.0;
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn sparse_relations(
+        pairs: &[Vec<f64>],
+        excluded: &[Vec<f64>],
+        sigma: &[f64],
+        each: &[Vec<f64>],
+        actuated: &[bool],
+    ) -> Vec<Vec<f64>> {
+        select(&candidates(pairs, sigma, actuated), pairs, excluded, sigma, each)
+    }
 
     #[test]
     fn supports_are_every_subset_once() {

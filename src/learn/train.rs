@@ -204,12 +204,13 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         let few = pairs.len() + last_pairs.len() < 2 * k && !held_out && !sparse;
         let with_boundary = with_boundary && !few;
         // Boundary rows: what every pair of the mode obeys, its last one included.
-        let sparse_rows =
-            sparse.then(|| super::sparse::sparse_relations(&pairs, &fixed_scaled, &sigma, &[], &actuated));
-        boundary.push(if with_boundary && sparse {
+        let candidates = sparse.then(|| super::sparse::candidates(&pairs, &sigma, &actuated));
+        let sparse_rows = candidates
+            .as_ref()
+            .map(|c| super::sparse::select(c, &pairs, &fixed_scaled, &sigma, &[]));
+        boundary.push(if let (true, Some(c)) = (with_boundary, &candidates) {
             // What every pair of the mode obeys, the last ones included.
-            let at_end =
-                super::sparse::sparse_relations(&pairs, &fixed_scaled, &sigma, &last_pairs, &actuated);
+            let at_end = super::sparse::select(c, &pairs, &fixed_scaled, &sigma, &last_pairs);
             Some(unscale(&at_end, &scales))
         } else if with_boundary {
             let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();
@@ -231,10 +232,10 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             None => choose_count(&s, fixed_scaled.len(), settings.null_rule),
         }
         .min(2 * k);
-        let rows = match (settings.init, sparse_rows) {
-            (Init::DataDriven, Some(rows)) => rows,
-            (Init::DataDriven, None) => v[..c].to_vec(),
-            (Init::Random, _) => random_rows(c, 2 * k, settings.seed.wrapping_add(j as u64)),
+        let rows = match (sparse_rows, settings.init) {
+            (Some(rows), _) => rows,
+            (None, Init::DataDriven) => v[..c].to_vec(),
+            (None, Init::Random) => random_rows(c, 2 * k, settings.seed.wrapping_add(j as u64)),
         };
         w_s.push(rows);
         spectra.push(s[..2 * k - fixed_scaled.len().min(2 * k)].to_vec());
@@ -263,10 +264,11 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             .collect();
         selection = Some(report);
     } else if settings.constraints_per_mode.is_none() && settings.init == Init::DataDriven {
-        // With the counts read off the spectra, the model must at least
-        // reproduce its own demonstrations: while a training QP is
-        // infeasible, drop the least certain row (largest singular value)
-        // of the mode with the most rows.
+        // With the counts read off the spectra (or the sparse relations),
+        // the model must at least reproduce its own demonstrations: while a
+        // training QP is infeasible, drop the least certain row (the last:
+        // largest singular value, or largest support and residual) of the
+        // mode with the most rows.
         while let Err(LearnError::Infeasible { .. }) = prob.total(&unscaled(&w_s), false) {
             let Some(j) = (0..m)
                 .filter(|&j| w_s[j].len() > 1)

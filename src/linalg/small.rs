@@ -102,26 +102,44 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
+/// `v`'s part outside the span of the orthonormal `basis` (Gram–Schmidt,
+/// twice).
+pub fn outside_span(basis: &[Vec<f64>], v: &[f64]) -> Vec<f64> {
+    let mut w = v.to_vec();
+    for _ in 0..2 {
+        for u in basis {
+            let d = dot(&w, u);
+            for (wi, ui) in w.iter_mut().zip(u) {
+                *wi -= d * ui;
+            }
+        }
+    }
+    w
+}
+
 /// Gram–Schmidt (twice) basis of the span of `vs`, dropping dependent vectors.
 pub fn orthonormal_basis(vs: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let mut q: Vec<Vec<f64>> = Vec::new();
     for v in vs {
-        let mut w = v.clone();
-        let n0 = norm(&w);
-        for _ in 0..2 {
-            for u in &q {
-                let d = dot(&w, u);
-                for (wi, ui) in w.iter_mut().zip(u) {
-                    *wi -= d * ui;
-                }
-            }
-        }
+        let w = outside_span(&q, v);
         let n = norm(&w);
-        if n > 1e-10 * n0.max(1e-300) {
+        if n > 1e-10 * norm(v).max(1e-300) {
             q.push(w.iter().map(|x| x / n).collect());
         }
     }
     q
+}
+
+/// The median of the absolute values (the upper one of an even count); 0
+/// when empty.
+pub fn median_abs(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.iter_mut().for_each(|x| *x = x.abs());
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
 }
 
 #[cfg(test)]

@@ -20,20 +20,15 @@ pub struct FeatureScales {
 /// `0.6745` of its deviation). The median ignores the few steps where the
 /// motion itself accelerates; 0 for noiseless signals.
 pub fn noise_level<S: AsRef<[Vec<f64>]>>(demos: &[S], j: usize) -> f64 {
-    let mut d2: Vec<f64> = demos
+    let d2: Vec<f64> = demos
         .iter()
         .flat_map(|d| {
             d.as_ref()
                 .windows(3)
-                .map(move |w| (w[2][j] - 2.0 * w[1][j] + w[0][j]).abs())
+                .map(move |w| w[2][j] - 2.0 * w[1][j] + w[0][j])
         })
         .collect();
-    if d2.is_empty() {
-        return 0.0;
-    }
-    let mid = d2.len() / 2;
-    let (_, median, _) = d2.select_nth_unstable_by(mid, f64::total_cmp);
-    *median / (0.6745 * 6f64.sqrt())
+    crate::linalg::small::median_abs(d2) / (0.6745 * 6f64.sqrt())
 }
 
 /// The fewest noise deviations ([`noise_level`]) a feature's scale spans

@@ -94,26 +94,22 @@ mod iteration_limit {
 
     /// The reported case: an SQP node stopped at its iteration limit. Its
     /// point fails the planner's check (one iteration leaves it inside the
-    /// box's constraint), so it is no plan; with the default limit the point
+    /// box), so it is no plan; with the default limit the point
     /// passes, and the plan may say `iteration_limit` because it is certified.
     #[test]
     fn an_iteration_limited_point_that_fails_the_check_is_not_a_plan() {
         let m = [free_point()];
-        // A taller box, off the straight path's midpoint: at the centre in
-        // some coordinate the warm start is moved off it, and one
-        // iteration round the original box already clears it.
+        // A box twice as tall: round the original one, the warm start
+        // moved off its centre already clears it in one iteration.
         let around_a_box = || {
             let mut p = around_a_box();
-            p.obstacles = vec![Obstacle::cuboid(vec![0, 1], vec![1.03, 0.1], vec![0.5, 1.6])];
+            p.obstacles = vec![Obstacle::cuboid(vec![0, 1], vec![1.0, 0.1], vec![0.5, 1.6])];
             p
         };
         let e = plan(&m, &around_a_box(), &with_max_iter(Some(1))).unwrap_err();
         match &e {
             PlanError::NoFeasiblePlan { last, .. } => {
-                assert!(
-                    last.contains("constraint violation") || last.contains("inside an obstacle"),
-                    "{last}"
-                )
+                assert!(last.contains("inside an obstacle"), "{last}")
             }
             other => panic!("expected no feasible plan, got {other:?}"),
         }
