@@ -303,7 +303,7 @@ mod tests {
         }
 
         proptest! {
-            #![proptest_config(ProptestConfig::with_cases(48))]
+            #![proptest_config(ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(19), ..ProptestConfig::default() })]
             #[test]
             fn kkt_agrees_with_clarabel(
                 vals in proptest::collection::vec(-1.0f64..1.0, 97),

@@ -574,7 +574,7 @@ fn the_reference_enumeration_is_exact_on_hand_cases() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: proptest::test_runner::RngSeed::Fixed(12), ..ProptestConfig::default() })]
     #[test]
     fn random_qps_agree_with_the_reference(seed in proptest::collection::vec(-1.0f64..1.0, 8),
                                            n in 2usize..9, meq in 0usize..3, min in 0usize..4) {

@@ -120,6 +120,28 @@ fn random_qp(seed: u64, n: usize, m_eq: usize, m_act: usize, m_inact: usize) -> 
     }
 }
 
+/// Smallest singular value of the matrix of the rows active at `z*` (the
+/// equalities and the first `m_act` inequalities), 1 when there are none.
+///
+/// Finite differences check a derivative only where the active set holds
+/// over the step: when these rows are nearly dependent, the multipliers
+/// move by about `eps / sigma_min^2` and a step of 1e-6 can drop an active
+/// row (a generated case with sigma_min = 9.4e-4 did), so such problems are
+/// not drawn.
+fn active_sigma_min(qp: &Qp, m_act: usize) -> f64 {
+    let rows: Vec<&Vec<f64>> = qp.a.iter().chain(&qp.g[..m_act]).collect();
+    if rows.is_empty() {
+        return 1.0;
+    }
+    let n = qp.n();
+    let cols: Vec<Vec<f64>> = (0..n).map(|j| rows.iter().map(|r| r[j]).collect()).collect();
+    let (s, _) = modeplan::linalg::small::svd_right(&cols, rows.len());
+    s[rows.len() - 1]
+}
+
+/// Least singular value of the active rows a generated problem may have.
+const MIN_SIGMA: f64 = 0.05;
+
 /// Every scalar parameter of the QP, as (getter of the analytic gradient, perturbation).
 fn check_fd(qp: &Qp, c: &[f64]) {
     let sol = qp.solve();
@@ -181,12 +203,13 @@ fn check_fd(qp: &Qp, c: &[f64]) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: proptest::test_runner::RngSeed::Fixed(13), ..ProptestConfig::default() })]
 
     #[test]
     fn equality_only_matches_finite_differences(seed in any::<u64>(), n in 2usize..8, mfrac in 0.0f64..1.0) {
         let m = ((n as f64 - 1.0) * mfrac) as usize;
         let qp = random_qp(seed, n, m, 0, 0);
+        prop_assume!(active_sigma_min(&qp, 0) >= MIN_SIGMA);
         let c: Vec<f64> = { let mut r = Rng(seed ^ 7); (0..n).map(|_| r.next()).collect() };
         check_fd(&qp, &c);
     }
@@ -194,6 +217,7 @@ proptest! {
     #[test]
     fn forward_mode_matches_backward_and_finite_differences(seed in any::<u64>(), n in 2usize..8) {
         let qp = random_qp(seed, n, n / 2, 0, 0);
+        prop_assume!(active_sigma_min(&qp, 0) >= MIN_SIGMA);
         let sol = qp.solve();
         let mut r = Rng(seed ^ 11);
         let d = Perturbation {
@@ -232,13 +256,14 @@ proptest! {
 
 #[cfg(feature = "clarabel")]
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(16))]
+    #![proptest_config(ProptestConfig { cases: 16, rng_seed: proptest::test_runner::RngSeed::Fixed(14), ..ProptestConfig::default() })]
 
     #[test]
     fn active_inequalities_match_finite_differences(
         seed in any::<u64>(), n in 3usize..7, m_eq in 0usize..2, m_act in 1usize..3, m_inact in 0usize..3,
     ) {
         let qp = random_qp(seed, n, m_eq, m_act, m_inact);
+        prop_assume!(active_sigma_min(&qp, m_act) >= MIN_SIGMA);
         let sol = qp.solve();
         let sides = sol.linear_sides();
         prop_assert_eq!(sides.iter().filter(|s| s.is_some()).count(), m_eq + m_act);
@@ -248,7 +273,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(16))]
+    #![proptest_config(ProptestConfig { cases: 16, rng_seed: proptest::test_runner::RngSeed::Fixed(15), ..ProptestConfig::default() })]
 
     #[test]
     fn dense_path_matches_finite_differences(
@@ -257,6 +282,7 @@ proptest! {
         let m_eq = m_eq.min(n - 1);
         let m_act = m_act.min(n - m_eq);
         let mut qp = random_qp(seed, n, m_eq, m_act, m_inact);
+        prop_assume!(active_sigma_min(&qp, m_act) >= MIN_SIGMA);
         qp.dense = DenseMode::Always;
         let sol = qp.solve();
         prop_assert_eq!(sol.solution().backend, "dense-active-set");

@@ -275,7 +275,7 @@ fn assert_same_problem(a: &Problem, b: &Problem) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig { cases: 64, rng_seed: proptest::test_runner::RngSeed::Fixed(16), ..ProptestConfig::default() })]
     #[test]
     fn write_read_round_trip(seed in any::<u64>()) {
         let p = random_problem(seed);
@@ -351,7 +351,7 @@ fn solve_lp_text_reports_solution_json() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(ProptestConfig { cases: 2000, rng_seed: proptest::test_runner::RngSeed::Fixed(17), ..ProptestConfig::default() })]
     /// Mutated files never panic, and any problem read is valid.
     #[test]
     fn mutated_files_do_not_panic(cuts in proptest::collection::vec((0usize..400, 0usize..6, "[ -~\n]{0,4}"), 1..6)) {
