@@ -8,6 +8,7 @@ use crate::task::features;
 mod accel;
 mod compat;
 pub mod init;
+mod joint;
 mod loss;
 pub mod model;
 mod optimise;

@@ -152,7 +152,16 @@ pub(super) struct Candidate {
 /// of `2k`) meet to within the noise `sigma` (scaled, per feature) and that
 /// weighs the features of objects the cost does not move: smallest
 /// supports first, best ratio first within a size.
-pub(super) fn candidates(pairs: &[Vec<f64>], sigma: &[f64], actuated: &[bool]) -> Vec<Candidate> {
+///
+/// Each relation is orthogonal to every row of `normals` (the invariance
+/// normals, scaled: a relation may not change when a group of features
+/// shifts together); a support on which none is, has none.
+pub(super) fn candidates(
+    pairs: &[Vec<f64>],
+    sigma: &[f64],
+    actuated: &[bool],
+    normals: &[Vec<f64>],
+) -> Vec<Candidate> {
     let k = sigma.len();
     let n = 2 * k;
     let mut all = Vec::new();
@@ -166,8 +175,7 @@ pub(super) fn candidates(pairs: &[Vec<f64>], sigma: &[f64], actuated: &[bool]) -
                     .iter()
                     .map(|p| cols.iter().map(|&c| p[c]).collect())
                     .collect();
-                let (_, vs) = svd_right(&sub, size);
-                let v = vs.last()?;
+                let v = &constrained_null(&sub, &cols, normals)?;
                 // A relation with a negligible weight on a column belongs
                 // to a smaller support.
                 if v.iter().any(|x| x.abs() < 1e-3) {
@@ -199,30 +207,87 @@ pub(super) fn candidates(pairs: &[Vec<f64>], sigma: &[f64], actuated: &[bool]) -
     all
 }
 
+/// The least-squares relation of the columns `cols` of the data `sub`
+/// (its rows restricted to `cols`) among those orthogonal to `normals`
+/// restricted to `cols`: the smallest right singular vector of `sub N`,
+/// mapped back by `N`, a basis of the normals' null space. `None` when
+/// the normals leave no direction.
+fn constrained_null(sub: &[Vec<f64>], cols: &[usize], normals: &[Vec<f64>]) -> Option<Vec<f64>> {
+    let size = cols.len();
+    let restricted: Vec<Vec<f64>> = normals
+        .iter()
+        .map(|d| cols.iter().map(|&c| d[c]).collect::<Vec<f64>>())
+        .filter(|d| norm(d) > 0.0)
+        .collect();
+    if restricted.is_empty() {
+        let (_, vs) = svd_right(sub, size);
+        return vs.last().cloned();
+    }
+    let (s, vs) = svd_right(&restricted, size);
+    let top = s.first().copied().unwrap_or(0.0);
+    let basis: Vec<&Vec<f64>> = vs
+        .iter()
+        .zip(&s)
+        .filter(|(_, &sv)| sv <= 1e-9 * top)
+        .map(|(v, _)| v)
+        .collect();
+    if basis.is_empty() {
+        return None;
+    }
+    let projected: Vec<Vec<f64>> = sub
+        .iter()
+        .map(|r| {
+            basis
+                .iter()
+                .map(|b| r.iter().zip(b.iter()).map(|(x, y)| x * y).sum())
+                .collect()
+        })
+        .collect();
+    let (_, zs) = svd_right(&projected, basis.len());
+    let z = zs.last()?;
+    Some(
+        (0..size)
+            .map(|i| basis.iter().zip(z).map(|(b, zj)| b[i] * zj).sum())
+            .collect(),
+    )
+}
+
 /// The rows chosen from a mode's `candidates` (in their order): each kept
 /// unless the rows already kept and `excluded` (the fixed rows and the
-/// invariance normals, scaled) imply it, or what it adds to them is not
-/// itself a relation the noise explains over `pairs` (a small perturbation
-/// of a kept row by moving features is not). With `each` non-empty, only
+/// invariance normals, scaled) imply it, what it adds to them is not
+/// itself a relation the noise explains over the pairs (a small
+/// perturbation of a kept row by moving features is not), or it and the
+/// rows kept before it do not jointly explain the demonstrated paths
+/// ([`super::joint::explains`]: each may hold alone while together they
+/// imply a law the paths break). With `each` non-empty, only
 /// candidates that every pair of `each` meets to within [`EACH_FACTOR`]
 /// predicted noise deviations are considered (a mode's boundary rows: what
 /// its last pairs obey too). Unit rows in scaled units.
 pub(super) fn select(
     candidates: &[Candidate],
-    pairs: &[Vec<f64>],
+    data: &ModeData,
     excluded: &[Vec<f64>],
     sigma: &[f64],
     each: &[Vec<f64>],
 ) -> Vec<Vec<f64>> {
+    let pairs = data.pairs;
     let mut basis: Vec<Vec<f64>> = Vec::new();
-    let keep = |basis: &mut Vec<Vec<f64>>, v: &[f64], check: bool| {
+    let mut kept: Vec<Vec<f64>> = Vec::new();
+    let mut keep = |basis: &mut Vec<Vec<f64>>, v: &[f64], check: bool| {
         let new = outside_span(basis, v);
         let len = norm(&new);
-        let kept = len >= IMPLIED * norm(v) && (!check || noise_ratio(&new, pairs, sigma) <= NOISE_FACTOR);
-        if kept {
+        let mut ok = len >= IMPLIED * norm(v) && (!check || noise_ratio(&new, pairs, sigma) <= NOISE_FACTOR);
+        if ok && check {
+            kept.push(v.to_vec());
+            ok = super::joint::explains(&kept, data.paths, sigma);
+            if !ok {
+                kept.pop();
+            }
+        }
+        if ok {
             basis.push(new.iter().map(|x| x / len).collect());
         }
-        kept
+        ok
     };
     for e in excluded {
         keep(&mut basis, e, false);
@@ -233,6 +298,14 @@ pub(super) fn select(
         .filter(|c| keep(&mut basis, &c.w, true))
         .map(|c| c.w.clone())
         .collect()
+}
+
+/// A mode's demonstrated data in scaled units: its step pairs (rows of
+/// `2k`) and, per demonstration, the consecutive states those pairs come
+/// from (the rows kept must explain them jointly, [`super::joint`]).
+pub(super) struct ModeData<'a> {
+    pub pairs: &'a [Vec<f64>],
+    pub paths: &'a [Vec<Vec<f64>>],
 }
 
 /// Whether every pair of `pairs` meets `w` to within [`EACH_FACTOR`]
@@ -255,7 +328,14 @@ mod tests {
         each: &[Vec<f64>],
         actuated: &[bool],
     ) -> Vec<Vec<f64>> {
-        select(&candidates(pairs, sigma, actuated), pairs, excluded, sigma, each)
+        let data = ModeData { pairs, paths: &[] };
+        select(
+            &candidates(pairs, sigma, actuated, &[]),
+            &data,
+            excluded,
+            sigma,
+            each,
+        )
     }
 
     #[test]

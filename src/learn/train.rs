@@ -168,7 +168,8 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             )));
         }
     }
-    fixed_scaled.extend(invariance_normals(&invariances, &scales));
+    let normals = invariance_normals(&invariances, &scales);
+    fixed_scaled.extend(normals.iter().cloned());
     // Initial constraints per mode, in scaled space.
     let held_out = settings.selection == Selection::HeldOut
         && settings.constraints_per_mode.is_none()
@@ -187,11 +188,26 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         let with_boundary = settings.boundary_rows && j + 1 < m && !held_out;
         let mut pairs = Vec::new();
         let mut last_pairs = Vec::new();
+        let mut paths = Vec::new();
         for (d, demo) in set.demos.iter().enumerate() {
             let range = segs[d][j].pairs.clone();
+            let scaled =
+                |t: usize| -> Vec<f64> { demo.states[t].iter().zip(&scales).map(|(v, s)| v / s).collect() };
+            // The states the interior pairs join, without the first and
+            // the last pair, which a segmentation may put a step off.
+            let interior = range
+                .end
+                .saturating_sub(usize::from(with_boundary))
+                .max(range.start);
+            let (a, b) = if interior >= range.start + 4 {
+                (range.start + 1, interior - 1)
+            } else {
+                (range.start, interior)
+            };
+            paths.push((a..=b).map(scaled).collect::<Vec<_>>());
             for t in range.clone() {
-                let mut row: Vec<f64> = demo.states[t].iter().zip(&scales).map(|(v, s)| v / s).collect();
-                row.extend(demo.states[t + 1].iter().zip(&scales).map(|(v, s)| v / s));
+                let mut row = scaled(t);
+                row.extend(scaled(t + 1));
                 if with_boundary && t + 1 == range.end {
                     last_pairs.push(row);
                 } else {
@@ -204,13 +220,17 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         let few = pairs.len() + last_pairs.len() < 2 * k && !held_out && !sparse;
         let with_boundary = with_boundary && !few;
         // Boundary rows: what every pair of the mode obeys, its last one included.
-        let candidates = sparse.then(|| super::sparse::candidates(&pairs, &sigma, &actuated));
+        let candidates = sparse.then(|| super::sparse::candidates(&pairs, &sigma, &actuated, &normals));
+        let data = super::sparse::ModeData {
+            pairs: &pairs,
+            paths: &paths,
+        };
         let sparse_rows = candidates
             .as_ref()
-            .map(|c| super::sparse::select(c, &pairs, &fixed_scaled, &sigma, &[]));
+            .map(|c| super::sparse::select(c, &data, &fixed_scaled, &sigma, &[]));
         boundary.push(if let (true, Some(c)) = (with_boundary, &candidates) {
             // What every pair of the mode obeys, the last ones included.
-            let at_end = super::sparse::select(c, &pairs, &fixed_scaled, &sigma, &last_pairs);
+            let at_end = super::sparse::select(c, &data, &fixed_scaled, &sigma, &last_pairs);
             Some(unscale(&at_end, &scales))
         } else if with_boundary {
             let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();

@@ -13,7 +13,13 @@
 //!   mode of any model's sequence (one demonstrated task after another);
 //! - a plan starts with the first mode of some model's sequence, as every
 //!   demonstration did; a replan from an observed state may start with any
-//!   mode (it resumes a task in the middle).
+//!   mode (it resumes a task in the middle);
+//! - a plan ends with the last mode of some model's sequence, as every
+//!   demonstration did. A mode's rows tie each state to the next one, and
+//!   a plan's last state has no next one: a plan that stopped in the
+//!   middle of a task (a carry) would leave what its last state's rows
+//!   reach through the next state free, and the planner would move the
+//!   carried block to its goal in the last step.
 //!
 //! [`Transitions::Approaches`] adds one rule to these: a first mode (the
 //! approach that began a demonstration, before it touched anything) may
@@ -59,6 +65,8 @@ pub struct Graph {
     pub starts: Vec<usize>,
     /// `next[a]`: the modes that may follow `a`, ascending.
     pub next: Vec<Vec<usize>>,
+    /// The modes a sequence may end with, ascending.
+    pub ends: Vec<usize>,
 }
 
 impl Graph {
@@ -66,18 +74,19 @@ impl Graph {
     /// start a sequence.
     pub fn new(models: &[ModeModel], rule: Transitions, any_start: bool) -> Graph {
         let m: usize = models.iter().map(|md| md.modes.len()).sum();
-        let (mut starts, mut next) = match rule {
+        let (mut starts, mut next, mut ends) = match rule {
             Transitions::Any => (
                 (0..m).collect(),
                 (0..m).map(|a| (0..m).filter(|&b| b != a).collect()).collect(),
+                (0..m).collect(),
             ),
             Transitions::Demonstrated => demonstrated(models, m),
             Transitions::Approaches => {
-                let (starts, mut next) = demonstrated(models, m);
+                let (starts, mut next, ends) = demonstrated(models, m);
                 for &a in &starts {
                     next[a].extend(starts.iter().copied());
                 }
-                (starts, next)
+                (starts, next, ends)
             }
         };
         if any_start {
@@ -89,7 +98,9 @@ impl Graph {
         }
         starts.sort_unstable();
         starts.dedup();
-        Graph { starts, next }
+        ends.sort_unstable();
+        ends.dedup();
+        Graph { starts, next, ends }
     }
 
     /// Number of sequences of length `d` (saturating).
@@ -98,7 +109,9 @@ impl Graph {
             return 1;
         }
         // ways[a]: sequences of the remaining length that start at a.
-        let mut ways = vec![1usize; self.next.len()];
+        let mut ways: Vec<usize> = (0..self.next.len())
+            .map(|a| usize::from(self.ends.contains(&a)))
+            .collect();
         for _ in 1..d {
             ways = self
                 .next
@@ -120,7 +133,9 @@ impl Graph {
         let mut stack: Vec<Vec<usize>> = self.starts.iter().rev().map(|&a| vec![a]).collect();
         while let Some(s) = stack.pop() {
             if s.len() == d {
-                out.push(s);
+                if self.ends.contains(&s[d - 1]) {
+                    out.push(s);
+                }
                 continue;
             }
             let last = s[s.len() - 1];
@@ -164,8 +179,8 @@ fn lifted_copies(model: &ModeModel) -> usize {
     }
 }
 
-/// [`Transitions::Demonstrated`]'s starts and successors over `m` modes.
-fn demonstrated(models: &[ModeModel], m: usize) -> (Vec<usize>, Vec<Vec<usize>>) {
+/// [`Transitions::Demonstrated`]'s starts, successors and ends over `m` modes.
+fn demonstrated(models: &[ModeModel], m: usize) -> (Vec<usize>, Vec<Vec<usize>>, Vec<usize>) {
     let mut next = vec![Vec::new(); m];
     let (mut starts, mut ends) = (Vec::new(), Vec::new());
     let mut offset = 0;
@@ -189,7 +204,7 @@ fn demonstrated(models: &[ModeModel], m: usize) -> (Vec<usize>, Vec<Vec<usize>>)
     for &e in &ends {
         next[e].extend(starts.iter().copied());
     }
-    (starts, next)
+    (starts, next, ends)
 }
 
 #[cfg(test)]
@@ -241,9 +256,13 @@ mod tests {
         assert_eq!(g.count(4), 9);
         assert_eq!(g.sequences(4).len(), 9);
         assert!(g.sequences(4).contains(&vec![4, 5, 0, 1]));
-        // A replan may start anywhere.
+        // A replan may start anywhere; every sequence ends as a
+        // demonstration did.
         let r = Graph::new(&[model(2, vec![0, 1])], Transitions::Demonstrated, true);
-        assert_eq!(r.sequences(1), vec![vec![0], vec![1]]);
+        assert_eq!(r.sequences(1), vec![vec![1]]);
+        assert_eq!(r.sequences(2), vec![vec![0, 1]]);
+        assert_eq!(g.ends, vec![1, 3, 5]);
+        assert!(g.sequences(3).iter().all(|s| [1, 3, 5].contains(&s[2])));
     }
 
     #[test]
@@ -266,11 +285,8 @@ mod tests {
         );
         assert!(!d.sequences(5).contains(&vec![2, 3, 2, 0, 1]));
         // Starts 2, then per depth: a start goes to 2 starts or its end, an
-        // end to 2 starts.
-        assert_eq!(
-            (1..=4).map(|n| g.count(n)).collect::<Vec<_>>(),
-            vec![2, 6, 16, 44]
-        );
+        // end to 2 starts; only sequences that end in an end count.
+        assert_eq!((1..=4).map(|n| g.count(n)).collect::<Vec<_>>(), vec![0, 2, 4, 12]);
         for n in 1..=4 {
             assert_eq!(g.sequences(n).len(), g.count(n));
         }

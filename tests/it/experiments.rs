@@ -316,7 +316,7 @@ fn the_transition_rules_count_what_the_readme_says() {
     // with `approaches` only.
     let (p, q) = models.block2d.unwrap();
     let lifted = experiments::prepare_models(Task::Block2dStack, &[p, q]).unwrap();
-    assert_eq!(count(&lifted, Transitions::Approaches), 2240);
+    assert_eq!(count(&lifted, Transitions::Approaches), 384);
     let found = vec![4, 5, 4, 0, 1];
     assert!(Graph::new(&lifted, Transitions::Approaches, false)
         .sequences(5)

@@ -54,16 +54,16 @@ fn bfs_returns_the_shortest_feasible_sequence() {
 
 #[test]
 fn the_default_search_starts_as_the_demonstrations_did() {
-    // The model was trained on stay then move ([0, 1]): a plan starts with
-    // stay, so reaching p = 1 takes [0, 1], after [0] failed.
     let m = [model()];
     assert_eq!(m[0].mode_sequence, vec![0, 1]);
-    // [0] (stay alone) cannot move p to its goal: the screen skips it, so
-    // the one node solved is [0, 1]; without the screen [0] is solved and fails.
+    // The model was trained on stay then move ([0, 1]): a plan starts with
+    // stay and ends with move, as the demonstration did, so [0, 1] is the
+    // first sequence, and the only one up to depth 2 ([0] and [0, 0] end
+    // in stay).
     let pr = problem(1.0, Search::Bfs { max_depth: 3 });
     let p = plan(&m, &pr, &PlanSettings::default()).unwrap();
     assert_eq!(p.mode_sequence, vec![0, 1]);
-    assert_eq!((p.stats.nodes_expanded, p.stats.nodes_screened), (1, 2));
+    assert_eq!((p.stats.nodes_expanded, p.stats.nodes_screened), (1, 0));
     assert!((p.states[20][0] - 1.0).abs() < 1e-6);
     let unscreened = PlanSettings {
         screen: false,
@@ -71,9 +71,21 @@ fn the_default_search_starts_as_the_demonstrations_did() {
     };
     let q = plan(&m, &pr, &unscreened).unwrap();
     assert_eq!(q.mode_sequence, vec![0, 1]);
-    // [0] fails; at depth 2 the best-first order puts [0, 1] (whose
-    // relaxation meets its modes) before [0, 0].
-    assert_eq!((q.stats.nodes_expanded, q.stats.nodes_screened), (2, 0));
+    assert_eq!((q.stats.nodes_expanded, q.stats.nodes_screened), (1, 0));
+    // The paper's transitions start and end anywhere: depth 1 holds [0],
+    // which cannot move p (the screen skips it), and [1], move alone,
+    // which the best-first order solves first without the screen too.
+    let any = |screen| PlanSettings {
+        transitions: modeplan::plan::Transitions::Any,
+        screen,
+        ..PlanSettings::default()
+    };
+    let a = plan(&m, &pr, &any(true)).unwrap();
+    assert_eq!(a.mode_sequence, vec![1]);
+    assert_eq!((a.stats.nodes_expanded, a.stats.nodes_screened), (1, 1));
+    let b = plan(&m, &pr, &any(false)).unwrap();
+    assert_eq!(b.mode_sequence, vec![1]);
+    assert_eq!((b.stats.nodes_expanded, b.stats.nodes_screened), (1, 0));
     assert_eq!(p.states, q.states);
 }
 
