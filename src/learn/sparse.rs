@@ -14,11 +14,36 @@
 //! [`MAX_SUPPORT`] columns, its least-squares relation (the smallest right
 //! singular vector of those columns) kept when its residual is what the
 //! noise alone leaves, smallest supports first, and none that the rows
-//! already kept (or the fixed rows and invariances) imply. Relations (almost)
-//! all on the features of the object the cost moves are left out
-//! ([`actuated`], [`OTHER_SHARE`]). Each mode's supports are enumerated
-//! once ([`candidates`]); its rows and its boundary rows are both chosen
-//! from them ([`select`]).
+//! already kept (or the fixed rows and invariances) imply, and none that
+//! with the rows kept before it does not explain the demonstrated paths
+//! jointly ([`super::joint`]). Each mode's supports are enumerated once
+//! ([`candidates`]) and its rows chosen from them ([`select`]).
+//!
+//! What a relation may be ([`Rules`]), each rule general, from the
+//! features' names, the cost and the demonstrations:
+//!
+//! - *Not the moved object's law.* Relations (almost) all on the features
+//!   of the object the cost moves are left out ([`actuated`],
+//!   [`OTHER_SHARE`], shares of the noise each column brings): the cost and
+//!   the goals decide its path. A position at both steps with its own
+//!   velocity (continuity) is kinematics and stays.
+//! - *Not where the scene is.* Along a position axis where the
+//!   demonstrations' scenes differ ([`scene_axes`]: blocks at different `x`
+//!   and `y`), a relation may not change when everything shifts along it;
+//!   along the others (every block at the table's height) it may.
+//! - *One kind.* A relation joins one axis's positions and velocities, or
+//!   one other feature across the steps ([`kinds`]); a world constant (a
+//!   feature every state holds at one value, such as a block always at the
+//!   table's height, or the 2-D world's `one`) may join any as its offset
+//!   (the fingers' opening as twice the block's resting height).
+//! - *Both steps.* A relation among one step's features holds at every
+//!   state of the mode, so its twin on the other step is kept too: without
+//!   it the mode's last state escapes the relation.
+//!
+//! A mode's rows hold at its last pair as at the others: the tests below
+//! take the median over a mode's pairs, so the few pairs a segmentation
+//! puts across a switch do not decide them, and a boundary relaxation
+//! would leave the switching state free to the planner.
 //!
 //! The noise of each feature is estimated from the demonstrations
 //! ([`noise_sigmas`]: its steps in the mode where it rests), at least
@@ -36,9 +61,6 @@ use crate::linalg::small::{median_abs, norm, outside_span, svd_right};
 pub const MAX_SUPPORT: usize = 4;
 /// How many predicted noise deviations a relation's residual may reach.
 pub const NOISE_FACTOR: f64 = 2.0;
-/// How many predicted noise deviations one pair may leave on a boundary
-/// row ([`select`]'s `each`).
-pub const EACH_FACTOR: f64 = 3.0;
 /// Smallest share of a relation's squared weight (scaled units) on
 /// features of objects the cost does not move.
 pub const OTHER_SHARE: f64 = 0.1;
@@ -98,6 +120,72 @@ pub(super) fn noise_sigmas(
         .collect()
 }
 
+/// Each feature's kind for the sparse relations
+/// ([`crate::task::features::feature_kinds`]), and `None` for a feature
+/// that every state of every demonstration holds at one value to within
+/// [`NOISE_FACTOR`] noise deviations (`sigma`, scaled): such a feature is
+/// a constant of the world (a block that always rests at the table's
+/// height, the 2-D world's `one`), and it may join a relation of any kind
+/// as its offset.
+pub(super) fn kinds(
+    demos: &[crate::task::Demo],
+    features: &[String],
+    sigma: &[f64],
+    scales: &[f64],
+) -> Vec<Option<usize>> {
+    let mut kinds = crate::task::features::feature_kinds(features);
+    for (i, kind) in kinds.iter_mut().enumerate() {
+        let values: Vec<f64> = demos
+            .iter()
+            .flat_map(|d| d.states.iter().map(move |s| s[i] / scales[i]))
+            .collect();
+        if values.is_empty() {
+            continue;
+        }
+        let mut sorted = values.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        let spread = median_abs(values.iter().map(|v| v - median).collect()) / 0.6745;
+        if spread <= NOISE_FACTOR * sigma[i] {
+            *kind = None;
+        }
+    }
+    kinds
+}
+
+/// How many noise deviations the demonstrations' initial values of a
+/// feature must spread over for its axis to be one along which the scenes
+/// differ ([`scene_axes`]).
+pub const SCENE_SPREAD: f64 = 10.0;
+
+/// The position axes ([`crate::task::features::axis_groups`]) along which
+/// the demonstrations' scenes differ: some feature of the group that the
+/// cost does not move starts, over the demonstrations, at values spread
+/// over more than [`SCENE_SPREAD`] noise deviations (`sigma`, scaled).
+/// Along such an axis a relation may not depend on where the scene is
+/// (blocks lie at different `x` and `y` on a table); along the others
+/// (every block rests at the table's height) it may.
+pub(super) fn scene_axes(
+    demos: &[crate::task::Demo],
+    features: &[String],
+    actuated: &[bool],
+    sigma: &[f64],
+    scales: &[f64],
+) -> Vec<Vec<usize>> {
+    crate::task::features::axis_groups(features)
+        .into_iter()
+        .filter(|g| {
+            g.iter().any(|&i| {
+                let starts = demos.iter().filter_map(|d| d.states.first().map(|s| s[i]));
+                let (lo, hi) = starts.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+                !actuated[i] && hi - lo > SCENE_SPREAD * sigma[i] * scales[i]
+            })
+        })
+        .collect()
+}
+
 /// The noise deviation a row `w` (any norm, scaled units over `2k`
 /// columns) leaves on data whose features have deviations `sigma`, for a
 /// unit row.
@@ -148,28 +236,65 @@ pub(super) struct Candidate {
     w: Vec<f64>,
 }
 
+/// What a relation may be, from the features' names, the cost and the
+/// demonstrations (module docs); every slice is per feature or scaled.
+pub(super) struct Rules<'a> {
+    /// Whether the cost moves the feature's object ([`actuated`]).
+    pub actuated: &'a [bool],
+    /// Invariance normals (the axes the scenes differ along, and any
+    /// given): a relation may not change when a group shifts together.
+    pub normals: &'a [Vec<f64>],
+    /// Per feature, its kind ([`kinds`]); `None`: any kind may join.
+    pub kinds: Option<&'a [Option<usize>]>,
+    /// The (position, velocity) feature pairs
+    /// ([`crate::task::features::position_velocity_pairs`]): a relation of
+    /// one pair's position at both steps and its velocity is kinematics
+    /// (continuity) and exempt from the moved-object rule.
+    pub kinematics: &'a [(usize, usize)],
+}
+
+impl Rules<'_> {
+    /// No rules but the moved object's.
+    #[cfg(test)]
+    pub fn moved(actuated: &[bool]) -> Rules<'_> {
+        Rules {
+            actuated,
+            normals: &[],
+            kinds: None,
+            kinematics: &[],
+        }
+    }
+}
+
 /// Every support's relation that a mode's scaled step pairs (`pairs`, rows
 /// of `2k`) meet to within the noise `sigma` (scaled, per feature) and that
-/// weighs the features of objects the cost does not move: smallest
-/// supports first, best ratio first within a size.
-///
-/// Each relation is orthogonal to every row of `normals` (the invariance
-/// normals, scaled: a relation may not change when a group of features
-/// shifts together); a support on which none is, has none.
-pub(super) fn candidates(
-    pairs: &[Vec<f64>],
-    sigma: &[f64],
-    actuated: &[bool],
-    normals: &[Vec<f64>],
-) -> Vec<Candidate> {
+/// `rules` allow: smallest supports first, within a size those within one
+/// step first, then the best ratio.
+/// Each relation is orthogonal to every one of the rules' normals; a
+/// support on which none is, has none. A support joins features of one
+/// kind only (a world constant joins any).
+pub(super) fn candidates(pairs: &[Vec<f64>], sigma: &[f64], rules: &Rules<'_>) -> Vec<Candidate> {
+    let Rules {
+        actuated,
+        normals,
+        kinds,
+        kinematics,
+    } = *rules;
     let k = sigma.len();
     let n = 2 * k;
     let mut all = Vec::new();
     // A support needs at least twice as many pairs as columns for its
     // residual to say anything.
     for size in (1..=MAX_SUPPORT.min(n)).filter(|s| pairs.len() >= 2 * s) {
+        let one_kind = |cols: &[usize]| {
+            kinds.is_none_or(|kinds| {
+                let mut of = cols.iter().filter_map(|&c| kinds.get(c % k).copied().flatten());
+                of.next().is_none_or(|first| of.all(|x| x == first))
+            })
+        };
         let mut found: Vec<Candidate> = supports(n, size)
             .into_iter()
+            .filter(|cols| one_kind(cols))
             .filter_map(|cols| {
                 let sub: Vec<Vec<f64>> = pairs
                     .iter()
@@ -187,21 +312,34 @@ pub(super) fn candidates(
                 // relation (almost) all on its features is a path or a
                 // time law of the expert's, which the cost and the goals
                 // explain in the demonstrations' scenes and which would
-                // forbid any other path (a detour) in a new one.
-                let other: f64 = w
-                    .iter()
-                    .enumerate()
-                    .filter(|(c, _)| !actuated.get(c % k).copied().unwrap_or(false))
-                    .map(|(_, v)| v * v)
-                    .sum();
-                if other < OTHER_SHARE * w.iter().map(|v| v * v).sum::<f64>() {
+                // forbid any other path (a detour) in a new one. Shares
+                // are of the noise each column brings (`w_c sigma_c`, the
+                // same in raw and scaled units): by scaled weight alone,
+                // "gripper and block at one height" lies 98 % on the
+                // gripper, whose height varies far more than the block's.
+                // A position at both steps and its own velocity
+                // (continuity: x' = x + dt v) are kinematics, not an
+                // expert's law, whoever moves them.
+                let kinematic = kinematics.iter().any(|&(p, v)| {
+                    cols.iter().all(|&c| c % k == p || c % k == v)
+                        && cols.contains(&p)
+                        && cols.contains(&(p + k))
+                        && (cols.contains(&v) || cols.contains(&(v + k)))
+                });
+                if !kinematic && moved_only(&w, sigma, actuated) {
                     return None;
                 }
                 let ratio = noise_ratio(&w, pairs, sigma);
                 (ratio <= NOISE_FACTOR).then_some(Candidate { ratio, w })
             })
             .collect();
-        found.sort_by(|a, b| a.ratio.total_cmp(&b.ratio));
+        // Within a size, relations within one step first (with their
+        // twins they hold at every state; "the block's height is a sixth
+        // of the opening" before "the block's next height is a sixth of
+        // this opening", which says the same only while both rest), then
+        // the best ratio.
+        let across = |c: &Candidate| twin(&c.w, k).is_none();
+        found.sort_by(|a, b| across(a).cmp(&across(b)).then(a.ratio.total_cmp(&b.ratio)));
         all.append(&mut found);
     }
     all
@@ -252,6 +390,21 @@ fn constrained_null(sub: &[Vec<f64>], cols: &[usize], normals: &[Vec<f64>]) -> O
     )
 }
 
+/// Whether less than [`OTHER_SHARE`] of the noise `w` brings (`w_c
+/// sigma_c` per column, the same in raw and scaled units) comes from
+/// features of objects the cost does not move.
+fn moved_only(w: &[f64], sigma: &[f64], actuated: &[bool]) -> bool {
+    let k = sigma.len();
+    let share = |c: usize, v: f64| (v * sigma[c % k]).powi(2);
+    let other: f64 = w
+        .iter()
+        .enumerate()
+        .filter(|(c, _)| !actuated.get(c % k).copied().unwrap_or(false))
+        .map(|(c, &v)| share(c, v))
+        .sum();
+    other < OTHER_SHARE * w.iter().enumerate().map(|(c, &v)| share(c, v)).sum::<f64>()
+}
+
 /// The rows chosen from a mode's `candidates` (in their order): each kept
 /// unless the rows already kept and `excluded` (the fixed rows and the
 /// invariance normals, scaled) imply it, what it adds to them is not
@@ -259,16 +412,12 @@ fn constrained_null(sub: &[Vec<f64>], cols: &[usize], normals: &[Vec<f64>]) -> O
 /// perturbation of a kept row by moving features is not), or it and the
 /// rows kept before it do not jointly explain the demonstrated paths
 /// ([`super::joint::explains`]: each may hold alone while together they
-/// imply a law the paths break). With `each` non-empty, only
-/// candidates that every pair of `each` meets to within [`EACH_FACTOR`]
-/// predicted noise deviations are considered (a mode's boundary rows: what
-/// its last pairs obey too). Unit rows in scaled units.
+/// imply a law the paths break). Unit rows in scaled units.
 pub(super) fn select(
     candidates: &[Candidate],
     data: &ModeData,
     excluded: &[Vec<f64>],
     sigma: &[f64],
-    each: &[Vec<f64>],
 ) -> Vec<Vec<f64>> {
     let pairs = data.pairs;
     let mut basis: Vec<Vec<f64>> = Vec::new();
@@ -292,12 +441,32 @@ pub(super) fn select(
     for e in excluded {
         keep(&mut basis, e, false);
     }
-    candidates
-        .iter()
-        .filter(|c| holds_at_each(&c.w, each, sigma))
-        .filter(|c| keep(&mut basis, &c.w, true))
-        .map(|c| c.w.clone())
-        .collect()
+    let k = sigma.len();
+    let mut rows = Vec::new();
+    for c in candidates {
+        if !keep(&mut basis, &c.w, true) {
+            continue;
+        }
+        rows.push(c.w.clone());
+        // A relation among one step's features holds at every state of the
+        // mode, so on both sides of each pair; its twin on the other side
+        // adds only the condition at the mode's first or last state, where
+        // the next mode's rows may not reach (a carry's "block beside the
+        // gripper" on x_t alone leaves the last state's block free).
+        if let Some(twin) = twin(&c.w, k) {
+            if keep(&mut basis, &twin, false) {
+                rows.push(twin);
+            }
+        }
+    }
+    rows
+}
+
+/// The same relation on the other step, when `w` weighs one step only.
+fn twin(w: &[f64], k: usize) -> Option<Vec<f64>> {
+    let (now, next) = w.split_at(k);
+    let zero = |v: &[f64]| v.iter().all(|x| *x == 0.0);
+    (zero(now) != zero(next)).then(|| next.iter().chain(now).copied().collect())
 }
 
 /// A mode's demonstrated data in scaled units: its step pairs (rows of
@@ -308,124 +477,5 @@ pub(super) struct ModeData<'a> {
     pub paths: &'a [Vec<Vec<f64>>],
 }
 
-/// Whether every pair of `pairs` meets `w` to within [`EACH_FACTOR`]
-/// predicted noise deviations.
-fn holds_at_each(w: &[f64], pairs: &[Vec<f64>], sigma: &[f64]) -> bool {
-    let tol = EACH_FACTOR * predicted_noise(w, sigma) * norm(w);
-    pairs
-        .iter()
-        .all(|p| p.iter().zip(w).map(|(a, b)| a * b).sum::<f64>().abs() <= tol)
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn sparse_relations(
-        pairs: &[Vec<f64>],
-        excluded: &[Vec<f64>],
-        sigma: &[f64],
-        each: &[Vec<f64>],
-        actuated: &[bool],
-    ) -> Vec<Vec<f64>> {
-        let data = ModeData { pairs, paths: &[] };
-        select(
-            &candidates(pairs, sigma, actuated, &[]),
-            &data,
-            excluded,
-            sigma,
-            each,
-        )
-    }
-
-    #[test]
-    fn supports_are_every_subset_once() {
-        assert_eq!(supports(4, 2).len(), 6);
-        assert_eq!(supports(14, 4).len(), 1001);
-        assert_eq!(supports(3, 3), vec![vec![0, 1, 2]]);
-        assert!(supports(2, 3).is_empty());
-    }
-
-    /// Pairs of (gripper, block) positions: the gripper moves freely, the
-    /// block rests (with observation noise of deviation 0.01).
-    fn resting_block() -> Vec<Vec<f64>> {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut noise = move || {
-            // A deterministic bell-shaped draw of deviation ~0.01.
-            (0..4)
-                .map(|_| {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-                })
-                .sum::<f64>()
-                * 0.01
-                / (4.0f64 / 12.0).sqrt()
-        };
-        let mut pairs = Vec::new();
-        for d in 0..4 {
-            let b = 0.3 * d as f64 - 0.4;
-            for t in 0..12 {
-                let g = |t: f64| (0.7 * t + d as f64).sin();
-                pairs.push(vec![
-                    g(t as f64) + noise(),
-                    b + noise(),
-                    g(t as f64 + 1.0) + noise(),
-                    b + noise(),
-                ]);
-            }
-        }
-        pairs
-    }
-
-    #[test]
-    fn a_resting_block_gives_one_relation_and_the_gripper_none() {
-        let pairs = resting_block();
-        let w = sparse_relations(&pairs, &[], &[0.01, 0.01], &[], &[true, false]);
-        assert_eq!(w.len(), 1, "{w:?}");
-        // block' - block = 0 (either sign).
-        let r = &w[0];
-        assert!(r[0].abs() < 1e-9 && r[2].abs() < 1e-9, "{r:?}");
-        assert!((r[1] + r[3]).abs() < 1e-2, "{r:?}");
-        // With noise four times smaller than the data's, no relation.
-        assert!(sparse_relations(&pairs, &[], &[0.0025, 0.0025], &[], &[true, false]).is_empty());
-        // A relation already given is not found again.
-        let given = vec![0.0, -1.0, 0.0, 1.0];
-        assert!(sparse_relations(&pairs, &[given], &[0.01, 0.01], &[], &[true, false]).is_empty());
-    }
-
-    #[test]
-    fn relations_of_the_moved_object_alone_are_left_to_the_cost() {
-        // The gripper rests too in every second pair: "gripper still"
-        // holds there, but it is the cost's to decide.
-        let pairs: Vec<Vec<f64>> = resting_block()
-            .into_iter()
-            .map(|mut p| {
-                p[2] = p[0] + 1e-4 * p[3];
-                p
-            })
-            .collect();
-        let moved = sparse_relations(&pairs, &[], &[0.01, 0.01], &[], &[true, false]);
-        assert_eq!(moved.len(), 1, "{moved:?}");
-        let free = sparse_relations(&pairs, &[], &[0.01, 0.01], &[], &[false, false]);
-        assert_eq!(free.len(), 2, "{free:?}");
-        // Only relations every `each` pair meets are candidates.
-        let mut broken = pairs[0].clone();
-        broken[3] += 0.5;
-        assert!(sparse_relations(&pairs, &[], &[0.01, 0.01], &[broken], &[true, false]).is_empty());
-    }
-
-    #[test]
-    fn the_cost_names_the_moved_objects() {
-        let f: Vec<String> = ["grip_x", "grip_vx", "block_x", "grasp"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let cost = crate::task::CostSpec {
-            squared: vec![1],
-            differences: vec![],
-        };
-        assert_eq!(actuated(&f, &cost), vec![true, true, false, false]);
-    }
-}
+mod tests;

@@ -153,12 +153,27 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     // Invariances: shifting a group of features together (a gripper and a
     // block along x) must not change any learned relation, so the shift
     // directions are kept out of the candidates, as the fixed rows are.
+    let held_out = settings.selection == Selection::HeldOut
+        && settings.constraints_per_mode.is_none()
+        && settings.init == Init::DataDriven;
+    let sparse = settings.null_rule == super::init::NullRule::Noise
+        && settings.constraints_per_mode.is_none()
+        && settings.init == Init::DataDriven
+        && !held_out;
+    let sigma = super::sparse::noise_sigmas(&set.demos, &segs, &scales);
+    let actuated = super::sparse::actuated(&set.features, &set.cost);
     let mut invariances = settings.invariances.clone();
-    if settings.translation_invariance {
-        for g in crate::task::features::axis_groups(&set.features) {
-            if !invariances.contains(&g) {
-                invariances.push(g);
-            }
+    let axes = if settings.translation_invariance {
+        crate::task::features::axis_groups(&set.features)
+    } else if sparse {
+        // Sparse relations keep to the axes along which the scenes differ.
+        super::sparse::scene_axes(&set.demos, &set.features, &actuated, &sigma, &scales)
+    } else {
+        Vec::new()
+    };
+    for g in axes {
+        if !invariances.contains(&g) {
+            invariances.push(g);
         }
     }
     for (g, group) in invariances.iter().enumerate() {
@@ -171,21 +186,25 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     let normals = invariance_normals(&invariances, &scales);
     fixed_scaled.extend(normals.iter().cloned());
     // Initial constraints per mode, in scaled space.
-    let held_out = settings.selection == Selection::HeldOut
-        && settings.constraints_per_mode.is_none()
-        && settings.init == Init::DataDriven;
-    let sparse = settings.null_rule == super::init::NullRule::Noise
-        && settings.constraints_per_mode.is_none()
-        && settings.init == Init::DataDriven
-        && !held_out;
-    let sigma = super::sparse::noise_sigmas(&set.demos, &segs, &scales);
-    let actuated = super::sparse::actuated(&set.features, &set.cost);
+    let kinds = sparse.then(|| super::sparse::kinds(&set.demos, &set.features, &sigma, &scales));
+    let kinematics = crate::task::features::position_velocity_pairs(&set.features);
+    let rules = super::sparse::Rules {
+        actuated: &actuated,
+        normals: &normals,
+        kinds: kinds.as_deref(),
+        kinematics: &kinematics,
+    };
     let mut w_s: Vec<Vec<Vec<f64>>> = Vec::with_capacity(m);
     let mut boundary: Vec<Option<Vec<Vec<f64>>>> = Vec::with_capacity(m);
     let mut spectra = Vec::with_capacity(m);
     #[allow(clippy::needless_range_loop)]
     for j in 0..m {
-        let with_boundary = settings.boundary_rows && j + 1 < m && !held_out;
+        // Sparse relations are tested at the median of a mode's pairs, so
+        // the few pairs a segmentation puts across a switch do not decide
+        // them, and they hold at a mode's last pair too: a boundary
+        // relaxation would leave the switching state free to the planner
+        // (a block moved to the gripper in one step).
+        let with_boundary = settings.boundary_rows && j + 1 < m && !held_out && !sparse;
         let mut pairs = Vec::new();
         let mut last_pairs = Vec::new();
         let mut paths = Vec::new();
@@ -219,20 +238,15 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         // identify any: it keeps the fixed rows only (unless a count is given).
         let few = pairs.len() + last_pairs.len() < 2 * k && !held_out && !sparse;
         let with_boundary = with_boundary && !few;
-        // Boundary rows: what every pair of the mode obeys, its last one included.
-        let candidates = sparse.then(|| super::sparse::candidates(&pairs, &sigma, &actuated, &normals));
+        let candidates = sparse.then(|| super::sparse::candidates(&pairs, &sigma, &rules));
         let data = super::sparse::ModeData {
             pairs: &pairs,
             paths: &paths,
         };
         let sparse_rows = candidates
             .as_ref()
-            .map(|c| super::sparse::select(c, &data, &fixed_scaled, &sigma, &[]));
-        boundary.push(if let (true, Some(c)) = (with_boundary, &candidates) {
-            // What every pair of the mode obeys, the last ones included.
-            let at_end = super::sparse::select(c, &data, &fixed_scaled, &sigma, &last_pairs);
-            Some(unscale(&at_end, &scales))
-        } else if with_boundary {
+            .map(|c| super::sparse::select(c, &data, &fixed_scaled, &sigma));
+        boundary.push(if with_boundary {
             let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();
             let (s, v) = spectrum(&all, &fixed_scaled, 2 * k);
             let c = choose_count(&s, fixed_scaled.len(), settings.null_rule).min(2 * k);

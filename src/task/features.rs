@@ -64,6 +64,38 @@ pub fn axis_groups(features: &[String]) -> Vec<Vec<usize>> {
     groups.into_iter().map(|(_, g)| g).collect()
 }
 
+/// Each feature's kind: the positions and velocities of one axis share a
+/// kind (`grip_x`, `grip_vx` and `block_x` are all "x"), every other
+/// feature is a kind of its own, and the [`CONSTANT_FEATURE`] is `None`
+/// (of every kind). Kinds are numbered in order of their first feature.
+pub fn feature_kinds(features: &[String]) -> Vec<Option<usize>> {
+    let velocities: Vec<usize> = position_velocity_pairs(features)
+        .iter()
+        .map(|&(_, v)| v)
+        .collect();
+    let mut names: Vec<String> = Vec::new();
+    features
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            if name == CONSTANT_FEATURE {
+                return None;
+            }
+            let kind = match name.rsplit_once('_') {
+                Some((obj, axis)) if !obj.is_empty() && !axis.is_empty() => {
+                    let axis = if velocities.contains(&i) { &axis[1..] } else { axis };
+                    format!("axis {axis}")
+                }
+                _ => format!("feature {name}"),
+            };
+            Some(names.iter().position(|n| *n == kind).unwrap_or_else(|| {
+                names.push(kind);
+                names.len() - 1
+            }))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -77,6 +109,20 @@ mod tests {
         assert_eq!(position_velocity_pairs(&names), vec![(0, 1), (3, 2)]);
         assert_eq!(constant_feature(&names), Some(4));
         assert_eq!(constant_feature(&names[..4]), None);
+    }
+
+    #[test]
+    fn kinds_join_an_axis_positions_and_velocities() {
+        let names: Vec<String> = [
+            "grip_x", "grip_vx", "block_x", "grip_y", "opening", "one", "grasp",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(
+            feature_kinds(&names),
+            vec![Some(0), Some(0), Some(0), Some(1), Some(2), None, Some(3)]
+        );
     }
 
     #[test]

@@ -47,12 +47,7 @@ fn realistic_pick_gives_the_physical_relations_and_leaves_the_gripper_free() {
                 a < 5.0,
                 "seed {seed}: block still on axis {axis} is {a:.1} deg off the approach's rows"
             );
-            // Carry: the block moves with the gripper, along the table (x
-            // and y; the height is held by relations among constants, whose
-            // basis does not always imply it: 45 degrees on seed 2).
-            if axis == 2 {
-                continue;
-            }
+            // Carry: the block moves with the gripper.
             let with = row(&[
                 (axis, -1.0),
                 (K + axis, 1.0),
