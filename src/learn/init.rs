@@ -36,13 +36,13 @@ pub const NULL_GAP: f64 = 1e3;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum NullRule {
     /// The values below [`NULL_REL`] of the largest.
-    #[default]
     Relative,
     /// Up to the last gap of [`NULL_GAP`] below [`NULL_MAX_REL`] of the largest.
     Gap,
     /// Not read off the spectrum: the sparse relations the data meet to
     /// within their observation noise (`src/learn/sparse.rs`); where a
     /// count is needed from a spectrum (a random start), as `Relative`.
+    #[default]
     Noise,
 }
 

@@ -124,7 +124,7 @@ impl Default for TrainSettings {
             plan_compatible: true,
             segment_lengths: crate::traj::SegmentLengths::Equal,
             invariances: Vec::new(),
-            null_rule: NullRule::Relative,
+            null_rule: NullRule::Noise,
             boundary_rows: true,
             scale_floor: 0.0,
             selection: Selection::Spectrum,

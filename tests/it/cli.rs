@@ -404,11 +404,32 @@ fn train_options_reach_the_learner() {
             "b2.json",
         ],
     );
+    // Under the spectrum's rule, where each fixed row takes one row of the
+    // count (the sparse relations, the default, learn continuity as
+    // kinematics when it is not given).
     ok(
         &dir,
-        &["train", "b2.json", "--fixed-continuity", "-o", "b2-fixed.json"],
+        &[
+            "train",
+            "b2.json",
+            "--fixed-continuity",
+            "--null-rule",
+            "relative",
+            "-o",
+            "b2-fixed.json",
+        ],
     );
-    ok(&dir, &["train", "b2.json", "-o", "b2-free.json"]);
+    ok(
+        &dir,
+        &[
+            "train",
+            "b2.json",
+            "--null-rule",
+            "relative",
+            "-o",
+            "b2-free.json",
+        ],
+    );
     let fixed = ModeModel::from_path(&dir.join("b2-fixed.json")).unwrap();
     let free = ModeModel::from_path(&dir.join("b2-free.json")).unwrap();
     assert_eq!(fixed.fixed.len(), 1);

@@ -2,7 +2,7 @@
 //! reconstructing held-out demonstrations.
 #![cfg(feature = "sim")]
 use modeplan::experiments;
-use modeplan::learn::{reconstruct, TrainSettings};
+use modeplan::learn::{reconstruct, NullRule, TrainSettings};
 
 /// Gripper and block positions (m): the velocities are per-step
 /// displacements and the grasp flag has no unit.
@@ -43,8 +43,11 @@ fn held_out_error(task: &str, settings: &TrainSettings) -> f64 {
 fn block2d_pick_and_push_reconstruct_held_out_demos() {
     for task in ["block2d-pick", "block2d-push"] {
         let features = modeplan::envs::feature_names(modeplan::envs::Task::parse(task).unwrap());
+        // The spectrum's rule (the default before the sparse relations,
+        // which on the 2-D pair reconstruct worse: docs/RESULTS.md).
         let default = TrainSettings {
             fixed: vec![experiments::continuity(&features)],
+            null_rule: NullRule::Relative,
             ..TrainSettings::default()
         };
         let e = held_out_error(task, &default);

@@ -68,7 +68,10 @@ fn data_driven_start_beats_random_at_the_documented_held_out_errors() {
         assert_eq!(task, doc_task);
         let set = experiments::demos(task, n, 0, segments).unwrap();
         let held = experiments::demos(task, 10, 1000, segments).unwrap();
+        // The spectrum's rule, whose data-driven start these figures
+        // document (the default before the sparse relations).
         let base = TrainSettings {
+            null_rule: modeplan::learn::NullRule::Relative,
             fixed: if task.starts_with("block2d") {
                 vec![experiments::continuity(&set.features)]
             } else {

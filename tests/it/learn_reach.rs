@@ -118,7 +118,14 @@ fn one_long_demonstration_generalises_worse_than_five_short_ones() {
         ..five.clone()
     };
     let held = experiments::demos("reach", 20, 1000, Some(1)).unwrap();
-    let settings = TrainSettings::default();
+    // The spectrum's rule: with it one long reach leaves relations that
+    // only its own path meets. The sparse relations (the default) learn
+    // continuity alone from either (held-out 2.4e-6 m per step from the
+    // long one, 1.5e-4 from the five).
+    let settings = TrainSettings {
+        null_rule: modeplan::learn::NullRule::Relative,
+        ..TrainSettings::default()
+    };
     let evaluate = |set: &modeplan::task::DemoSet| -> (f64, usize) {
         let m = experiments::train(set, &settings).unwrap().model;
         let mut err = 0.0;

@@ -41,7 +41,7 @@ pub struct Args {
     #[arg(long = "invariant", value_name = "FEATURES")]
     invariants: Vec<String>,
     /// How the number of constraints is read off each mode's spectrum.
-    #[arg(long, value_enum, default_value_t = NullRuleArg::Relative)]
+    #[arg(long, value_enum, default_value_t = NullRuleArg::Noise)]
     null_rule: NullRuleArg,
     /// How each mode's number of constraints is chosen.
     #[arg(long, value_enum, default_value_t = SelectionArg::Spectrum)]
