@@ -13,13 +13,14 @@
 //! candidates by appending them, scaled far above the data, to the stacked
 //! pairs. The spectrum is saved with the model, so the choice can be checked.
 //!
-//! That is [`NullRule::Relative`], the default. [`NullRule::Gap`] instead
+//! That is [`NullRule::Relative`]. [`NullRule::Gap`] instead
 //! cuts the spectrum at its last clear gap (consecutive values at least
 //! [`NULL_GAP`] apart) below [`NULL_MAX_REL`] of the largest value, so it
 //! also keeps relations the data obeys only to, say, `1e-5` of its scale
 //! (a released block settling on the table) when nothing lies between them
 //! and the data's own directions; it falls back to the relative rule when
-//! the spectrum has no such gap.
+//! the spectrum has no such gap. The default, [`NullRule::Noise`], reads
+//! no spectrum: the sparse relations (`src/learn/sparse.rs`).
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -73,7 +73,8 @@ pub struct TrainSettings {
     /// only tie each demonstration's start to its own goal (the paper's
     /// footnote 2). Default: none.
     pub invariances: Vec<Vec<usize>>,
-    /// How each mode's number of constraints is read off its spectrum.
+    /// How each mode's rows are chosen (default: the sparse relations,
+    /// [`NullRule::Noise`]; or read off its spectrum).
     pub null_rule: NullRule,
     /// The planner's segment lengths the model is made compatible with
     /// (default: equal, the planner's default).

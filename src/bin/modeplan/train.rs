@@ -40,7 +40,7 @@ pub struct Args {
     /// names (e.g. `grip_x,block_x`); repeat for several groups.
     #[arg(long = "invariant", value_name = "FEATURES")]
     invariants: Vec<String>,
-    /// How the number of constraints is read off each mode's spectrum.
+    /// How each mode's rows are chosen: the sparse relations the data meet to within their noise (default), or read off its spectrum.
     #[arg(long, value_enum, default_value_t = NullRuleArg::Noise)]
     null_rule: NullRuleArg,
     /// How each mode's number of constraints is chosen.
