@@ -61,8 +61,8 @@ use crate::linalg::small::{median_abs, norm, outside_span, svd_right};
 pub const MAX_SUPPORT: usize = 4;
 /// How many predicted noise deviations a relation's residual may reach.
 pub const NOISE_FACTOR: f64 = 2.0;
-/// Smallest share of a relation's squared weight (scaled units) on
-/// features of objects the cost does not move.
+/// Smallest share of the noise a relation carries (`w_c sigma_c`, squared)
+/// that must come from features of objects the cost does not move.
 pub const OTHER_SHARE: f64 = 0.1;
 /// Smallest noise deviation of a feature, as a fraction of its scale.
 pub const NOISE_FLOOR: f64 = 1e-5;
@@ -175,12 +175,12 @@ pub(super) fn scene_axes(
     crate::task::features::axis_groups(features)
         .into_iter()
         .filter(|g| {
-            g.iter().any(|&i| {
+            g.iter().filter(|&&i| !actuated[i]).any(|&i| {
                 let starts = demos.iter().filter_map(|d| d.states.first().map(|s| s[i]));
                 let (lo, hi) = starts.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                     (a.min(v), b.max(v))
                 });
-                !actuated[i] && hi - lo > SCENE_SPREAD * sigma[i] * scales[i]
+                hi - lo > SCENE_SPREAD * sigma[i] * scales[i]
             })
         })
         .collect()
@@ -285,13 +285,13 @@ pub(super) fn candidates(pairs: &[Vec<f64>], sigma: &[f64], rules: &Rules<'_>) -
     let mut all = Vec::new();
     // A support needs at least twice as many pairs as columns for its
     // residual to say anything.
+    let one_kind = |cols: &[usize]| {
+        kinds.is_none_or(|kinds| {
+            let mut of = cols.iter().filter_map(|&c| kinds.get(c % k).copied().flatten());
+            of.next().is_none_or(|first| of.all(|x| x == first))
+        })
+    };
     for size in (1..=MAX_SUPPORT.min(n)).filter(|s| pairs.len() >= 2 * s) {
-        let one_kind = |cols: &[usize]| {
-            kinds.is_none_or(|kinds| {
-                let mut of = cols.iter().filter_map(|&c| kinds.get(c % k).copied().flatten());
-                of.next().is_none_or(|first| of.all(|x| x == first))
-            })
-        };
         let mut found: Vec<Candidate> = supports(n, size)
             .into_iter()
             .filter(|cols| one_kind(cols))

@@ -212,18 +212,17 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
             let range = segs[d][j].pairs.clone();
             let scaled =
                 |t: usize| -> Vec<f64> { demo.states[t].iter().zip(&scales).map(|(v, s)| v / s).collect() };
-            // The states the interior pairs join, without the first and
-            // the last pair, which a segmentation may put a step off.
-            let interior = range
-                .end
-                .saturating_sub(usize::from(with_boundary))
-                .max(range.start);
-            let (a, b) = if interior >= range.start + 4 {
-                (range.start + 1, interior - 1)
-            } else {
-                (range.start, interior)
-            };
-            paths.push((a..=b).map(scaled).collect::<Vec<_>>());
+            // Sparse relations are tested on the mode's path too (every
+            // pair holds them: no boundary rows), without its first and
+            // last pair, which a segmentation may put a step off.
+            if sparse {
+                let (a, b) = if range.end >= range.start + 4 {
+                    (range.start + 1, range.end - 1)
+                } else {
+                    (range.start, range.end)
+                };
+                paths.push((a..=b).map(scaled).collect::<Vec<_>>());
+            }
             for t in range.clone() {
                 let mut row = scaled(t);
                 row.extend(scaled(t + 1));

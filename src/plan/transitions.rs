@@ -4,7 +4,7 @@
 //! The paper's breadth-first search ([`Transitions::Any`]) tries every
 //! sequence with no mode twice in a row: `m (m - 1)^(d - 1)` sequences at
 //! depth `d`, which is 134,456 at depth 6 over the eight lifted stacking
-//! modes. [`Transitions::Demonstrated`] (the default) follows the order the
+//! modes. [`Transitions::Demonstrated`] follows the order the
 //! demonstrations went, as each model's `mode_sequence` records it:
 //!
 //! - within a model, mode `b` may follow mode `a` when `b` followed `a` in
@@ -21,7 +21,7 @@
 //!   reach through the next state free, and the planner would move the
 //!   carried block to its goal in the last step.
 //!
-//! [`Transitions::Approaches`] adds one rule to these: a first mode (the
+//! [`Transitions::Approaches`] (the default) adds one rule to these: a first mode (the
 //! approach that began a demonstration, before it touched anything) may
 //! hand over to any first mode, itself included (a repeat is a change of
 //! velocity). Recombinations that approach one task, do it, back off and
