@@ -1,8 +1,8 @@
 //! End-to-end training time of each experiment's models, on the
 //! demonstrations `modeplan reproduce` trains on (seed 0), generated and
-//! segmented once outside the timed loop: Reach (5 demos, one mode), Pick
-//! (5 demos, 5 segments, `experiments::pick_train_settings` as `reproduce`
-//! trains it) and the 2-D pick and push models of Pick+Push
+//! segmented once outside the timed loop (`experiments::training_demos`):
+//! Reach (5 realistic demos, one mode) and Pick (5 realistic demos,
+//! segmented automatically), both with the default settings, and the 2-D pick and push models of Pick+Push
 //! (4 demos each, `experiments::block2d_train_settings` as `reproduce`
 //! trains them; both models per iteration). Each iteration is one `experiments::train` per model.
 //!
@@ -47,17 +47,13 @@ fn report(name: &str, set: &DemoSet, settings: &TrainSettings) {
 }
 
 fn bench(c: &mut Criterion) {
-    let reach = experiments::demos("reach", 5, 0, Some(1)).expect("reach demos");
-    let pick = experiments::demos("pick", 5, 0, Some(5)).expect("pick demos");
-    // As `experiments::train_all` (what `reproduce` runs): the number of
-    // segments of the 2-D demos is chosen automatically.
-    let pick2d = experiments::demos("block2d-pick", 4, 0, None).expect("block2d-pick demos");
-    let push2d = experiments::demos("block2d-push", 4, 0, None).expect("block2d-push demos");
+    let demos = |task| experiments::training_demos(task, 0).expect(task);
+    let (reach, pick) = (demos("reach"), demos("pick"));
+    let (pick2d, push2d) = (demos("block2d-pick"), demos("block2d-push"));
     let default = TrainSettings::default();
     let s2d = experiments::block2d_train_settings(&pick2d.features);
     report("reach", &reach, &default);
-    let pick_settings = experiments::pick_train_settings();
-    report("pick", &pick, &pick_settings);
+    report("pick", &pick, &default);
     report("block2d-pick", &pick2d, &s2d);
     report("block2d-push", &push2d, &s2d);
 
@@ -70,7 +66,7 @@ fn bench(c: &mut Criterion) {
     });
     g.measurement_time(Duration::from_secs(20));
     g.bench_function("pick (5 demos, 5 modes)", |b| {
-        b.iter(|| experiments::train(black_box(&pick), &pick_settings).map(|o| o.model))
+        b.iter(|| experiments::train(black_box(&pick), &default).map(|o| o.model))
     });
     g.bench_function("pick+push (4 + 4 demos, 2-D pick and push)", |b| {
         b.iter(|| {

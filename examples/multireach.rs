@@ -1,4 +1,5 @@
-//! Experiment VI-A: train on 5 Reach demonstrations (one mode), test on
+//! Experiment VI-A: train on 5 realistic Reach demonstrations (one mode,
+//! the default settings, as `reproduce` does), test on
 //! Multireach with 1, 2, 4 and 8 goals, 100 seeded trials each, executed in
 //! the simulator.
 //!
@@ -16,7 +17,7 @@ fn main() -> std::process::ExitCode {
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
     let run = || -> Result<Results, experiments::ExperimentError> {
-        let set = experiments::demos("reach", 5, 0, Some(1))?;
+        let set = experiments::training_demos("reach", 0)?;
         let model = experiments::train(&set, &TrainSettings::default())?.model;
         let mut conditions = Vec::new();
         for goals in [1, 2, 4, 8] {

@@ -1,5 +1,5 @@
-//! Experiment VI-B: train on 5 Pick demonstrations segmented into 5 modes,
-//! test on Pick with an obstacle (the training mode sequence as the
+//! Experiment VI-B: train on 5 realistic Pick demonstrations (segmented
+//! automatically, the default settings, as `reproduce` does), test on Pick with an obstacle (the training mode sequence as the
 //! high-level plan, SQP for the low level), 100 seeded trials executed in
 //! the simulator.
 //!
@@ -16,8 +16,8 @@ fn main() -> std::process::ExitCode {
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
     let run = || -> Result<Results, experiments::ExperimentError> {
-        let set = experiments::demos("pick", 5, 0, Some(5))?;
-        let model = experiments::train(&set, &experiments::pick_train_settings())?.model;
+        let set = experiments::training_demos("pick", 0)?;
+        let model = experiments::train(&set, &modeplan::learn::TrainSettings::default())?.model;
         let task = Task::PickObstacle;
         let c = experiments::evaluate(task, &[model], trials, 0, &experiments::plan_settings(task), None)?;
         Ok(Results {

@@ -1,5 +1,5 @@
-//! Experiment VI-C: train separately on 4 pick and 4 push demonstrations of
-//! the 2-D world (continuity given as a fixed constraint,
+//! Experiment VI-C: train separately on 4 pick and 4 push idealised
+//! demonstrations of the 2-D world (continuity given as a fixed constraint,
 //! `experiments::block2d_train_settings`), lift both models to two blocks,
 //! and test on stacking under an overhang: the mode sequence found by a
 //! best-first search over sequences of up to 5 modes (no sequence given),
@@ -19,8 +19,8 @@ fn main() -> std::process::ExitCode {
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
     let run = || -> Result<Results, experiments::ExperimentError> {
-        let pick = experiments::demos("block2d-pick", 4, 0, None)?;
-        let push = experiments::demos("block2d-push", 4, 0, None)?;
+        let pick = experiments::training_demos("block2d-pick", 0)?;
+        let push = experiments::training_demos("block2d-push", 0)?;
         let settings = experiments::block2d_train_settings(&pick.features);
         let models = vec![
             experiments::train(&pick, &settings)?.model,

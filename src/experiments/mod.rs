@@ -127,14 +127,17 @@ fn median(v: &mut [f64]) -> f64 {
 
 pub use crate::learn::continuity;
 
-/// Demonstrations of a training task, segmented (`segments`: `Some(1)` for
-/// one mode, `Some(K)` fixed, `None` automatic).
-///
-/// The experts are the idealised ones ([`envs::ExpertStyle::ideal`]): the
-/// learner does not yet generalise from the realistic demonstrations that
-/// `modeplan demos` writes by default (measured in docs/RESULTS.md).
-pub fn demos(task: &str, n: usize, seed: u64, segments: Option<usize>) -> Result<DemoSet, ExperimentError> {
-    let mut set = envs::make_demos_with(task, n, seed, &envs::ExpertStyle::ideal())?;
+/// Demonstrations of a training task from the experts of `style`,
+/// segmented (`segments`: `Some(1)` for one mode, `Some(K)` fixed, `None`
+/// automatic).
+pub fn demos(
+    task: &str,
+    n: usize,
+    seed: u64,
+    segments: Option<usize>,
+    style: &envs::ExpertStyle,
+) -> Result<DemoSet, ExperimentError> {
+    let mut set = envs::make_demos_with(task, n, seed, style)?;
     match segments {
         Some(1) => set
             .demos
@@ -342,21 +345,6 @@ pub struct TrainedModels {
     pub block2d: Result<(ModeModel, ModeModel), String>,
 }
 
-/// How the Pick model is trained: compatible with the demonstrated segment
-/// lengths [`plan_settings`] plans pick-obstacle with; invariant to shifting
-/// the gripper and the block together along `x` and along `y` (a flat
-/// table: this removes the relations that only tie each demonstration's
-/// start to its own goal); the constraint counts read at the spectra's gaps
-/// (which keeps the released block's settling relations).
-pub fn pick_train_settings() -> TrainSettings {
-    TrainSettings {
-        segment_lengths: SegmentLengths::Demonstrated,
-        invariances: vec![vec![0, 3], vec![1, 4]],
-        null_rule: crate::learn::NullRule::Gap,
-        ..TrainSettings::default()
-    }
-}
-
 /// How the 2-D pick and push models are trained: continuity (and the
 /// constant feature) given as a fixed constraint, as the paper does; the
 /// rows read off the data-driven start, without gradient epochs or the
@@ -380,21 +368,39 @@ pub fn block2d_train_settings(features: &[String]) -> TrainSettings {
     }
 }
 
-/// Trains the models of the three experiments from the built-in experts.
-/// A model whose training fails is reported, not fatal: its conditions
-/// score 0 with the reason.
+/// The demonstrations `reproduce` trains `task`'s model on, from the
+/// demonstration seed `seed`:
+/// - `reach`: 5 from the realistic experts (`modeplan demos`' default), one
+///   mode, as the paper's Reach;
+/// - `pick`: 5 from the realistic experts, segmented automatically, as
+///   `modeplan demos --task pick --n 5` and `modeplan train` do;
+/// - `block2d-pick`, `block2d-push`: 4 from the idealised experts,
+///   segmented automatically (the learner does not yet plan a stack from
+///   the realistic 2-D demonstrations: docs/RESULTS.md).
+pub fn training_demos(task: &str, seed: u64) -> Result<DemoSet, ExperimentError> {
+    let real = envs::ExpertStyle::default();
+    match task {
+        "reach" => demos(task, 5, seed, Some(1), &real),
+        "pick" => demos(task, 5, seed, None, &real),
+        _ => demos(task, 4, seed, None, &envs::ExpertStyle::ideal()),
+    }
+}
+
+/// Trains the models of the three experiments from the built-in experts
+/// ([`training_demos`]): Reach and Pick with [`TrainSettings::default`],
+/// the 2-D pair with [`block2d_train_settings`]. A model whose training
+/// fails is reported, not fatal: its conditions score 0 with the reason.
 pub fn train_all(seed: u64) -> TrainedModels {
-    let reach = demos("reach", 5, seed, Some(1))
-        .and_then(|set| train(&set, &TrainSettings::default()))
-        .map(|o| o.model)
-        .map_err(|e| e.to_string());
-    let pick = demos("pick", 5, seed, Some(5))
-        .and_then(|set| train(&set, &pick_train_settings()))
-        .map(|o| o.model)
-        .map_err(|e| e.to_string());
+    let default = |task: &str| {
+        training_demos(task, seed)
+            .and_then(|set| train(&set, &TrainSettings::default()))
+            .map(|o| o.model)
+            .map_err(|e| e.to_string())
+    };
+    let (reach, pick) = (default("reach"), default("pick"));
     let block2d = (|| -> Result<(ModeModel, ModeModel), ExperimentError> {
-        let pick2d_set = demos("block2d-pick", 4, seed, None)?;
-        let push2d_set = demos("block2d-push", 4, seed, None)?;
+        let pick2d_set = training_demos("block2d-pick", seed)?;
+        let push2d_set = training_demos("block2d-push", seed)?;
         let s2d = block2d_train_settings(&pick2d_set.features);
         Ok((train(&pick2d_set, &s2d)?.model, train(&push2d_set, &s2d)?.model))
     })()

@@ -74,6 +74,9 @@ impl<'a> Problem<'a> {
                         let u = &sol.z[t * k..(t + 2) * k];
                         let du = &dz[t * k..(t + 2) * k];
                         for (c, row) in w.iter().enumerate() {
+                            if qp.observes_only(row, t) {
+                                continue;
+                            }
                             let uw: f64 = u.iter().zip(row).map(|(a, b)| a * b).sum();
                             let duw: f64 = du.iter().zip(row).map(|(a, b)| a * b).sum();
                             for (j, gj) in g[seg.mode][c].iter_mut().enumerate() {

@@ -230,7 +230,7 @@ pub fn add_goal(p: &mut Problem, layout: &Layout, goal: &Goal) -> Result<Vec<Lin
 }
 
 /// Rows of `2k` finite numbers, pairs inside the horizon.
-fn check_mode(layout: &Layout, w: &[Vec<f64>], pairs: &Range<usize>) -> Result<(), TrajError> {
+pub(crate) fn check_mode(layout: &Layout, w: &[Vec<f64>], pairs: &Range<usize>) -> Result<(), TrajError> {
     let k = layout.features;
     for row in w {
         if row.len() != 2 * k {
@@ -517,6 +517,54 @@ mod tests {
         assert_eq!(ids.len(), 3);
         assert_eq!(p.linear()[2].coeffs, vec![(4, 1.0), (6, -1.0)]);
         assert!(add_mode(&mut p, &l, &w, 0..4).is_err());
+    }
+
+    #[test]
+    fn rows_on_the_given_initial_state_alone_are_not_constraints() {
+        // Row 0 weighs only x_t's feature 1 ("x_t[1] = 0"); row 1 is a law
+        // across the pair ("x_{t+1}[0] = x_t[0]").
+        let l = Layout::new(3, 2);
+        let w = vec![vec![vec![0.0, 1.0, 0.0, 0.0], vec![1.0, 0.0, -1.0, 0.0]]];
+        let segs = [Segment { mode: 0, pairs: 0..2 }];
+        let cost = CostSpec::default();
+        let scales = [1.0, 1.0];
+        // The observation breaks row 0: x_0[1] = 0.5.
+        let x0 = [1.0, 0.5];
+        let qp = TrajectoryQp::new(l, &x0, &[], &cost, &scales)
+            .with_modes(&w, &segs)
+            .with_weight(None);
+        let (p, rows) = qp.build().unwrap();
+        // 2 initial rows; pair 0: row 1 only; pair 1: both.
+        assert_eq!(p.linear().len(), 2 + 1 + 2);
+        assert_eq!(
+            rows.rows.iter().map(|r| (r.1, r.2)).collect::<Vec<_>>(),
+            vec![(1, 0), (0, 1), (1, 1)]
+        );
+        // A trajectory from the observation that meets the rows from then on.
+        let z = [1.0, 0.5, 1.0, 0.0, 1.0, 0.0];
+        assert_eq!(qp.row_residuals(&z), vec![vec![0.0, 0.0]]);
+        assert_eq!(qp.mode_residual(&z), 0.0);
+        // Breaking row 0 at pair 1 counts.
+        let z = [1.0, 0.5, 1.0, 0.25, 1.0, 0.0];
+        assert_eq!(qp.row_residuals(&z), vec![vec![0.25, 0.0]]);
+        // With feature 1 of the initial state free the row constrains it.
+        let free = [1];
+        let qp = qp.with_free_initial(&free);
+        let (p, _) = qp.build().unwrap();
+        assert_eq!(p.linear().len(), 1 + 2 + 2);
+        assert_eq!(
+            qp.row_residuals(&[1.0, 0.5, 1.0, 0.0, 1.0, 0.0]),
+            vec![vec![0.5, 0.0]]
+        );
+        // The penalty form leaves it out too: no objective term on x_0[1].
+        let qp = TrajectoryQp::new(l, &x0, &[], &cost, &scales)
+            .with_modes(&w, &segs)
+            .with_regularization(0.0);
+        let (p, _) = qp.build().unwrap();
+        let mut bumped = [1.0, 0.5, 1.0, 0.0, 1.0, 0.0];
+        let base = p.objective_value(&bumped);
+        bumped[1] = 3.0;
+        assert_eq!(p.objective_value(&bumped), base);
     }
 
     #[test]

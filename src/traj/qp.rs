@@ -224,7 +224,7 @@ impl TrajectoryQp<'_> {
         add_acceleration(&mut p, &l, self.cost, self.acceleration);
         let pairs = 0..l.steps.saturating_sub(1);
         for w in self.fixed {
-            super::add_mode(&mut p, &l, w, pairs.clone())?;
+            self.add_rows(&mut p, w, pairs.clone())?;
         }
         let mut rows = Vec::new();
         for (si, seg) in self.segments.iter().enumerate() {
@@ -235,23 +235,91 @@ impl TrajectoryQp<'_> {
             let (inner, last) = self.split(si);
             if let Some((b, t)) = last {
                 match self.weight {
-                    Some(weight) => super::add_mode_penalty(&mut p, &l, b, t..t + 1, weight)?,
+                    Some(weight) => self.add_penalty(&mut p, b, t..t + 1, weight)?,
                     None => {
-                        super::add_mode(&mut p, &l, b, t..t + 1)?;
+                        self.add_rows(&mut p, b, t..t + 1)?;
                     }
                 }
             }
             if let Some(weight) = self.weight {
-                super::add_mode_penalty(&mut p, &l, w, inner, weight)?;
+                self.add_penalty(&mut p, w, inner, weight)?;
                 continue;
             }
-            let ids = super::add_mode(&mut p, &l, w, inner.clone())?;
-            let c = w.len();
-            for (n, id) in ids.into_iter().enumerate() {
-                rows.push((seg.mode, n % c.max(1), inner.start + n / c.max(1), id.index()));
+            for (c, t, id) in self.add_rows(&mut p, w, inner)? {
+                rows.push((seg.mode, c, t, id));
             }
         }
         Ok((p, ModeRows { rows }))
+    }
+}
+
+impl TrajectoryQp<'_> {
+    /// Whether `row` at pair `t` weighs only given values: at the first pair,
+    /// a row with no `x_{t+1}` part whose `x_t` part lies on features of the
+    /// initial state that are fixed (not in `free_initial`). Such a row is a
+    /// statement about the observation, not a constraint on the trajectory:
+    /// it holds or not whatever the plan does (a replan from a state the
+    /// demonstrations never started from breaks it without being wrong), so
+    /// it is neither added to the problem nor counted in the residuals.
+    pub fn observes_only(&self, row: &[f64], t: usize) -> bool {
+        let k = self.layout.features;
+        t == 0
+            && row.len() == 2 * k
+            && row[k..].iter().all(|&c| c == 0.0)
+            && row[..k]
+                .iter()
+                .enumerate()
+                .all(|(i, &c)| c == 0.0 || !self.free_initial.contains(&i))
+    }
+
+    /// The rows of `w` that constrain pair `t` (see [`Self::observes_only`]),
+    /// with their indices in `w`.
+    fn rows_at<'w>(&self, w: &'w [Vec<f64>], t: usize) -> Vec<(usize, &'w Vec<f64>)> {
+        w.iter()
+            .enumerate()
+            .filter(|(_, r)| !self.observes_only(r, t))
+            .collect()
+    }
+
+    /// Adds `w`'s rows at `pairs` as hard rows, pair by pair in `w`'s order,
+    /// leaving out rows that observe only; returns `(row of w, pair,
+    /// linear-row index)` for each row added.
+    fn add_rows(
+        &self,
+        p: &mut Problem,
+        w: &[Vec<f64>],
+        pairs: Range<usize>,
+    ) -> Result<Vec<(usize, usize, usize)>, TrajError> {
+        let l = self.layout;
+        // Validates every row and the range, whatever is left out below.
+        super::check_mode(&l, w, &pairs)?;
+        let mut out = Vec::with_capacity(pairs.len() * w.len());
+        for t in pairs {
+            for (c, row) in self.rows_at(w, t) {
+                let id = super::add_mode(p, &l, std::slice::from_ref(row), t..t + 1)?;
+                out.extend(id.into_iter().map(|id| (c, t, id.index())));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Adds `w`'s rows at `pairs` as the penalty of weight `weight`
+    /// ([`super::add_mode_penalty`]), leaving out rows that observe only.
+    fn add_penalty(
+        &self,
+        p: &mut Problem,
+        w: &[Vec<f64>],
+        pairs: Range<usize>,
+        weight: f64,
+    ) -> Result<(), TrajError> {
+        let l = self.layout;
+        super::check_mode(&l, w, &pairs)?;
+        if pairs.start == 0 && !pairs.is_empty() {
+            let kept: Vec<Vec<f64>> = self.rows_at(w, 0).into_iter().map(|(_, r)| r.clone()).collect();
+            super::add_mode_penalty(p, &l, &kept, 0..1, weight)?;
+            return super::add_mode_penalty(p, &l, w, 1..pairs.end, weight);
+        }
+        super::add_mode_penalty(p, &l, w, pairs, weight)
     }
 }
 
@@ -291,7 +359,7 @@ impl TrajectoryQp<'_> {
                 continue;
             };
             let (inner, _) = self.split(si);
-            residuals_into(w, inner, self.layout.features, z, res);
+            self.residuals_into(w, inner, z, res);
         }
         out
     }
@@ -302,23 +370,29 @@ impl TrajectoryQp<'_> {
         for si in 0..self.segments.len() {
             if let (_, Some((b, t))) = self.split(si) {
                 let mut res = vec![0.0; b.len()];
-                residuals_into(b, t..t + 1, self.layout.features, z, &mut res);
+                self.residuals_into(b, t..t + 1, z, &mut res);
                 worst = res.iter().fold(worst, |m, &r| m.max(r));
             }
         }
         worst
     }
-}
 
-fn residuals_into(w: &[Vec<f64>], pairs: Range<usize>, k: usize, z: &[f64], res: &mut [f64]) {
-    for t in pairs {
-        let u = z.get(t * k..(t + 2) * k);
-        for (row, r) in w.iter().zip(res.iter_mut()) {
-            let v = match u {
-                Some(u) => row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>().abs(),
-                None => f64::INFINITY,
-            };
-            *r = r.max(if v.is_nan() { f64::INFINITY } else { v });
+    /// Per row of `w`, the largest residual over `pairs` into `res`, rows
+    /// that observe only left out ([`Self::observes_only`]).
+    fn residuals_into(&self, w: &[Vec<f64>], pairs: Range<usize>, z: &[f64], res: &mut [f64]) {
+        let k = self.layout.features;
+        for t in pairs {
+            let u = z.get(t * k..(t + 2) * k);
+            for (row, r) in w.iter().zip(res.iter_mut()) {
+                if self.observes_only(row, t) {
+                    continue;
+                }
+                let v = match u {
+                    Some(u) => row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>().abs(),
+                    None => f64::INFINITY,
+                };
+                *r = r.max(if v.is_nan() { f64::INFINITY } else { v });
+            }
         }
     }
 }

@@ -442,9 +442,9 @@ fn train_options_reach_the_learner() {
         row_counts(&dir.join("b2-free.json")),
     );
     assert!(f.iter().zip(&n).all(|(a, b)| a + 5 <= *b), "{f:?} vs {n:?}");
-    // The Pick experiment's options on the command line give the model
-    // `reproduce` trains with `experiments::pick_train_settings` (on the
-    // idealised demonstrations `reproduce` uses).
+    // The command line with no option gives the Pick model `reproduce`
+    // trains (realistic demonstrations, automatic segmentation, the
+    // defaults).
     ok(
         &dir,
         &[
@@ -455,33 +455,14 @@ fn train_options_reach_the_learner() {
             "5",
             "--seed",
             "0",
-            "--ideal",
             "-o",
             "pick.json",
         ],
     );
-    ok(
-        &dir,
-        &[
-            "train",
-            "pick.json",
-            "--segments",
-            "5",
-            "--segment-lengths",
-            "demonstrated",
-            "--invariant",
-            "grip_x,block_x",
-            "--invariant",
-            "grip_y,block_y",
-            "--null-rule",
-            "gap",
-            "-o",
-            "pick-model.json",
-        ],
-    );
+    ok(&dir, &["train", "pick.json", "-o", "pick-model.json"]);
     let cli = ModeModel::from_path(&dir.join("pick-model.json")).unwrap();
-    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
-    let lib = experiments::train(&set, &experiments::pick_train_settings())
+    let set = experiments::training_demos("pick", 0).unwrap();
+    let lib = experiments::train(&set, &modeplan::learn::TrainSettings::default())
         .unwrap()
         .model;
     assert!(

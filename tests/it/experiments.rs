@@ -9,7 +9,7 @@ use modeplan::task::Search;
 
 #[test]
 fn multireach_pipeline_succeeds_in_simulation() {
-    let set = experiments::demos("reach", 5, 0, Some(1)).unwrap();
+    let set = experiments::demos("reach", 5, 0, Some(1), &modeplan::envs::ExpertStyle::ideal()).unwrap();
     let model = experiments::train(&set, &TrainSettings::default()).unwrap().model;
     for goals in [1, 8] {
         let task = Task::Multireach { goals };
@@ -95,10 +95,7 @@ fn eval_and_reproduce_reject_bad_arguments_with_one_line() {
     std::fs::write(&bad, "{ not json").unwrap();
     // A valid Pick model from before durations were recorded.
     let old = dir.join("old_pick.json");
-    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
-    let mut m = experiments::train(&set, &experiments::pick_train_settings())
-        .unwrap()
-        .model;
+    let mut m = experiments::train_all(0).pick.unwrap();
     m.modes.iter_mut().for_each(|c| c.duration = None);
     std::fs::write(&old, m.to_json()).unwrap();
     let cases: Vec<Vec<String>> = vec![
@@ -186,10 +183,8 @@ fn demos_train_eval_round_trip_through_files() {
 /// The pick-obstacle success itself is checked by `headline.rs`.
 #[test]
 fn pick_model_remembers_the_demonstrated_mode_durations() {
-    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
-    let model = experiments::train(&set, &experiments::pick_train_settings())
-        .unwrap()
-        .model;
+    let set = experiments::demos("pick", 5, 0, Some(5), &modeplan::envs::ExpertStyle::ideal()).unwrap();
+    let model = experiments::train(&set, &TrainSettings::default()).unwrap().model;
     // Each mode remembers its share of the demonstrations (14, 4, 16, 4
     // and 11 of the 49 step pairs in every demonstration).
     let shares: Vec<f64> = model.modes.iter().map(|m| m.duration.unwrap()).collect();

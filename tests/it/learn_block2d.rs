@@ -11,7 +11,7 @@ const POSITIONS: [usize; 4] = [0, 1, 4, 5];
 /// Mean per-step distance of the positions over 10 held-out
 /// demonstrations, for a model trained with `settings`.
 fn held_out_error(task: &str, settings: &TrainSettings) -> f64 {
-    let set = experiments::demos(task, 4, 0, None).unwrap();
+    let set = experiments::demos(task, 4, 0, None, &modeplan::envs::ExpertStyle::ideal()).unwrap();
     let m = experiments::train(&set, settings).unwrap().model;
     assert_eq!(m.modes.len(), 2, "{task}");
     if settings.boundary_rows {
@@ -19,7 +19,7 @@ fn held_out_error(task: &str, settings: &TrainSettings) -> f64 {
         // already carries the next mode's velocities and grasp flag).
         assert!(m.modes[0].boundary.is_some() && m.modes[1].boundary.is_none());
     }
-    let held = experiments::demos(task, 10, 1000, None).unwrap();
+    let held = experiments::demos(task, 10, 1000, None, &modeplan::envs::ExpertStyle::ideal()).unwrap();
     let mut err = 0.0;
     for d in &held.demos {
         let r = reconstruct(&m, d, &held.cost, settings.regularization).unwrap();
@@ -136,7 +136,7 @@ fn stacking_models_hold_the_contacts() {
         ),
     ];
     for (task, mode, relations) in cases {
-        let set = experiments::demos(task, 4, 0, None).unwrap();
+        let set = experiments::demos(task, 4, 0, None, &modeplan::envs::ExpertStyle::ideal()).unwrap();
         let settings = experiments::block2d_train_settings(&set.features);
         let m = experiments::train(&set, &settings).unwrap().model;
         let mut rows: Vec<Vec<f64>> = settings.fixed.iter().flat_map(|c| c.w.clone()).collect();

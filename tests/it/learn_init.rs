@@ -66,8 +66,9 @@ fn data_driven_start_beats_random_at_the_documented_held_out_errors() {
     let mut ok = true;
     for ((task, n, segments, feats), (doc_task, doc_dd, doc_rnd)) in tasks.into_iter().zip(DOCUMENTED) {
         assert_eq!(task, doc_task);
-        let set = experiments::demos(task, n, 0, segments).unwrap();
-        let held = experiments::demos(task, 10, 1000, segments).unwrap();
+        let set = experiments::demos(task, n, 0, segments, &modeplan::envs::ExpertStyle::ideal()).unwrap();
+        let held =
+            experiments::demos(task, 10, 1000, segments, &modeplan::envs::ExpertStyle::ideal()).unwrap();
         // The spectrum's rule, whose data-driven start these figures
         // document (the default before the sparse relations).
         let base = TrainSettings {

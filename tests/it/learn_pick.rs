@@ -20,10 +20,25 @@ fn carry_relation() -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The recipe `reproduce` once trained Pick with, on the idealised
+/// demonstrations: demonstrated segment lengths, the hand-given
+/// invariances to shifting the gripper and the block together along `x`
+/// and along `y`, the constraint counts read at the spectra's gaps. Kept as
+/// a comparison; `reproduce` now trains Pick on realistic demonstrations
+/// with the defaults.
+fn idealised_recipe() -> TrainSettings {
+    TrainSettings {
+        segment_lengths: modeplan::plan::SegmentLengths::Demonstrated,
+        invariances: vec![vec![0, 3], vec![1, 4]],
+        null_rule: modeplan::learn::NullRule::Gap,
+        ..TrainSettings::default()
+    }
+}
+
 /// Mean per-step distance over all 7 features of 10 held-out
 /// demonstrations reconstructed with their own switch times.
 fn held_out_error(m: &modeplan::learn::ModeModel) -> f64 {
-    let held = experiments::demos("pick", 10, 1000, Some(5)).unwrap();
+    let held = experiments::demos("pick", 10, 1000, Some(5), &modeplan::envs::ExpertStyle::ideal()).unwrap();
     let mut err = 0.0;
     for d in &held.demos {
         let r = reconstruct(m, d, &held.cost, TrainSettings::default().regularization).unwrap();
@@ -40,7 +55,7 @@ fn held_out_error(m: &modeplan::learn::ModeModel) -> f64 {
 
 #[test]
 fn pick_learns_five_modes_and_the_grasp() {
-    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
+    let set = experiments::demos("pick", 5, 0, Some(5), &modeplan::envs::ExpertStyle::ideal()).unwrap();
     let out = experiments::train(&set, &TrainSettings::default()).unwrap();
     let m = &out.model;
     assert_eq!(m.modes.len(), 5);
@@ -51,16 +66,13 @@ fn pick_learns_five_modes_and_the_grasp() {
         m.modes.iter().map(|c| c.w.len()).collect::<Vec<_>>()
     );
     assert!(err < 0.01, "held-out error {err} m/step");
-    // The model `reproduce` plans with (its training settings) reconstructs
-    // held-out idealised demonstrations almost exactly: 0.1 mm per step
-    // (docs/RESULTS.md); the bound, 1 mm, fails on any regression a plan
-    // would feel.
-    let shipped = experiments::train(&set, &experiments::pick_train_settings())
-        .unwrap()
-        .model;
+    // The idealised recipe reconstructs held-out idealised demonstrations
+    // almost exactly: 0.1 mm per step (docs/RESULTS.md); the bound, 1 mm,
+    // fails on any regression a plan would feel.
+    let shipped = experiments::train(&set, &idealised_recipe()).unwrap().model;
     let err = held_out_error(&shipped);
-    eprintln!("reproduce's settings: held-out error {err:.5} m/step");
-    assert!(err < 1e-3, "reproduce's settings: held-out error {err} m/step");
+    eprintln!("idealised recipe: held-out error {err:.5} m/step");
+    assert!(err < 1e-3, "idealised recipe: held-out error {err} m/step");
 
     // Carry (mode 2): the block's displacement equals the gripper's,
     // (b_{t+1} - b_t) - (g_{t+1} - g_t) = 0 on each axis, lies in the
@@ -75,20 +87,18 @@ fn pick_learns_five_modes_and_the_grasp() {
     assert!(ang.len() == 3 && ang.iter().all(|&a| a < 5.0), "{ang:?}");
 }
 
-/// The model `reproduce` plans pick-obstacle with: invariant to shifting
-/// the gripper and the block together along x and along y.
+/// The idealised recipe's model: invariant to shifting the gripper and the
+/// block together along x and along y.
 #[test]
 fn invariant_pick_model_keeps_the_physics_and_drops_the_start_goal_relations() {
-    let set = experiments::demos("pick", 5, 0, Some(5)).unwrap();
+    let set = experiments::demos("pick", 5, 0, Some(5), &modeplan::envs::ExpertStyle::ideal()).unwrap();
     let plain = TrainSettings {
         invariances: Vec::new(),
         null_rule: modeplan::learn::NullRule::Relative,
-        ..experiments::pick_train_settings()
+        ..idealised_recipe()
     };
     let p = experiments::train(&set, &plain).unwrap().model;
-    let inv = experiments::train(&set, &experiments::pick_train_settings())
-        .unwrap()
-        .model;
+    let inv = experiments::train(&set, &idealised_recipe()).unwrap().model;
     // Every learned row is unchanged by the shifts (in raw units: the
     // weights of a group's features at t and t+1 sum to zero).
     for (j, m) in inv.modes.iter().enumerate() {
@@ -122,7 +132,7 @@ fn invariant_pick_model_keeps_the_physics_and_drops_the_start_goal_relations() {
     // A bad group is refused.
     let bad = TrainSettings {
         invariances: vec![vec![0, 9]],
-        ..experiments::pick_train_settings()
+        ..idealised_recipe()
     };
     let e = experiments::train(&set, &bad).unwrap_err().to_string();
     assert!(e.contains("invariances[0]"), "{e}");

@@ -15,7 +15,7 @@ fn per_step_error(a: &[Vec<f64>], b: &[Vec<f64>], feats: &[usize]) -> f64 {
 
 #[test]
 fn reach_learns_continuity_and_reconstructs_held_out_demos() {
-    let set = experiments::demos("reach", 5, 0, Some(1)).unwrap();
+    let set = experiments::demos("reach", 5, 0, Some(1), &modeplan::envs::ExpertStyle::ideal()).unwrap();
     for init in [Init::DataDriven, Init::Random] {
         let out = experiments::train(
             &set,
@@ -41,7 +41,8 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
             .iter()
             .map(|a| a.to_degrees())
             .collect();
-        let held = experiments::demos("reach", 20, 1000, Some(1)).unwrap();
+        let held =
+            experiments::demos("reach", 20, 1000, Some(1), &modeplan::envs::ExpertStyle::ideal()).unwrap();
         let mut err = 0.0;
         for d in &held.demos {
             let r = reconstruct(m, d, &held.cost, TrainSettings::default().regularization).unwrap();
@@ -94,7 +95,7 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
 fn one_long_demonstration_generalises_worse_than_five_short_ones() {
     use modeplan::envs::reach::{ReachScene, STEPS_PER_GOAL};
     use modeplan::task::{Demo, DemoSet};
-    let five = experiments::demos("reach", 5, 0, Some(1)).unwrap();
+    let five = experiments::demos("reach", 5, 0, Some(1), &modeplan::envs::ExpertStyle::ideal()).unwrap();
     let steps: usize = five.demos.iter().map(|d| d.states.len()).sum();
     assert_eq!(steps, 5 * STEPS_PER_GOAL);
     // One reach to one goal, stretched over the same number of steps.
@@ -117,7 +118,7 @@ fn one_long_demonstration_generalises_worse_than_five_short_ones() {
         }],
         ..five.clone()
     };
-    let held = experiments::demos("reach", 20, 1000, Some(1)).unwrap();
+    let held = experiments::demos("reach", 20, 1000, Some(1), &modeplan::envs::ExpertStyle::ideal()).unwrap();
     // The spectrum's rule: with it one long reach leaves relations that
     // only its own path meets. The sparse relations (the default) learn
     // continuity alone from either (held-out 2.4e-6 m per step from the

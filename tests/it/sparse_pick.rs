@@ -78,7 +78,7 @@ fn idealised_pick_gives_the_physical_relations_and_leaves_the_gripper_free() {
         ..TrainSettings::default()
     };
     for seed in 0..3 {
-        let set = demos("pick", 5, seed, None).unwrap();
+        let set = demos("pick", 5, seed, None, &modeplan::envs::ExpertStyle::ideal()).unwrap();
         check_physical_rows(&train(&set, &settings).unwrap().model, seed, &[0, 1, 2]);
     }
 }
