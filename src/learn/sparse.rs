@@ -46,7 +46,7 @@
 //! would leave the switching state free to the planner.
 //!
 //! The noise of each feature is estimated from the demonstrations
-//! ([`noise_sigmas`]: its steps in the mode where it rests), at least
+//! ([`noise_sigmas`]: its third differences, pooled over the modes), at least
 //! [`NOISE_FLOOR`] of its scale (noise-free data still carry a
 //! simulator's jitter and rounding). A
 //! relation `w` (unit norm in scaled units) over columns with noise
@@ -87,37 +87,61 @@ pub(super) fn actuated(features: &[String], cost: &crate::task::CostSpec) -> Vec
         .collect()
 }
 
-/// Each feature's observation-noise deviation in scaled units: over the
-/// modes, the least robust deviation of its steps `x_{t+1} - x_t` (median
-/// absolute step / 0.6745, over `sqrt(2)`): in a mode where a feature
-/// rests, its steps are its noise alone; a feature that moves in every
-/// mode gets an upper bound. At least [`NOISE_FLOOR`].
+/// Order of the finite differences whose robust deviation estimates a
+/// feature's noise (see [`noise_sigmas`]).
+pub const NOISE_ORDER: usize = 3;
+
+/// Each feature's observation-noise deviation in scaled units: the robust
+/// deviation (median absolute value / 0.6745) of its [`NOISE_ORDER`]-th
+/// differences, pooled over every segment of every demonstration (each
+/// difference within one segment), over `sqrt(binom(2n, n))`, the factor
+/// white noise grows by. A motion's own part shrinks with each order
+/// (`dt^n` times its `n`-th derivative) while the noise's grows only by
+/// that factor, so the estimate holds for a feature that rests and for
+/// one that moves smoothly in every mode (a gripper under a controller,
+/// which may never rest); pooled, it is not biased low as the least of
+/// several small samples is. At least [`NOISE_FLOOR`].
 pub(super) fn noise_sigmas(
     demos: &[crate::task::Demo],
     segs: &[Vec<crate::traj::Segment>],
     scales: &[f64],
 ) -> Vec<f64> {
-    let modes = segs.iter().map(|s| s.len()).max().unwrap_or(0);
+    let n = NOISE_ORDER;
+    let growth = (binomial(2 * n, n) as f64).sqrt();
     (0..scales.len())
         .map(|j| {
-            let quietest = (0..modes)
-                .filter_map(|m| {
-                    let steps: Vec<f64> = demos
-                        .iter()
-                        .zip(segs)
-                        .filter_map(|(d, s)| s.get(m).map(|g| (d, g.pairs.clone())))
-                        .flat_map(|(d, r)| r.map(move |t| (d.states[t + 1][j] - d.states[t][j]) / scales[j]))
+            let diffs: Vec<f64> = demos
+                .iter()
+                .zip(segs)
+                .flat_map(|(d, s)| s.iter().map(move |g| (d, g.pairs.clone())))
+                .flat_map(|(d, r)| {
+                    // States r.start ..= r.end belong to the segment.
+                    let x: Vec<f64> = (r.start..=r.end)
+                        .filter_map(|t| d.states.get(t).map(|s| s[j] / scales[j]))
                         .collect();
-                    (steps.len() >= 4).then(|| median_abs(steps) / 0.6745 / std::f64::consts::SQRT_2)
+                    difference(&x, n)
                 })
-                .fold(f64::INFINITY, f64::min);
-            if quietest.is_finite() {
-                quietest.max(NOISE_FLOOR)
+                .collect();
+            if diffs.len() >= 4 {
+                (median_abs(diffs) / 0.6745 / growth).max(NOISE_FLOOR)
             } else {
                 NOISE_FLOOR
             }
         })
         .collect()
+}
+
+/// The `n`-th finite differences of `x` (empty when `x` is too short).
+fn difference(x: &[f64], n: usize) -> Vec<f64> {
+    let mut d = x.to_vec();
+    for _ in 0..n {
+        d = d.windows(2).map(|w| w[1] - w[0]).collect();
+    }
+    d
+}
+
+fn binomial(n: usize, k: usize) -> usize {
+    (0..k).fold(1, |acc, i| acc * (n - i) / (i + 1))
 }
 
 /// Each feature's kind for the sparse relations
@@ -234,6 +258,8 @@ fn supports(n: usize, s: usize) -> Vec<Vec<usize>> {
 pub(super) struct Candidate {
     ratio: f64,
     w: Vec<f64>,
+    /// Continuity of one position: exempt from the moved-object rule.
+    kinematic: bool,
 }
 
 /// What a relation may be, from the features' names, the cost and the
@@ -330,7 +356,7 @@ pub(super) fn candidates(pairs: &[Vec<f64>], sigma: &[f64], rules: &Rules<'_>) -
                     return None;
                 }
                 let ratio = noise_ratio(&w, pairs, sigma);
-                (ratio <= NOISE_FACTOR).then_some(Candidate { ratio, w })
+                (ratio <= NOISE_FACTOR).then_some(Candidate { ratio, w, kinematic })
             })
             .collect();
         // Within a size, relations within one step first (with their
@@ -418,6 +444,7 @@ pub(super) fn select(
     data: &ModeData,
     excluded: &[Vec<f64>],
     sigma: &[f64],
+    rules: &Rules<'_>,
 ) -> Vec<Vec<f64>> {
     let pairs = data.pairs;
     let mut basis: Vec<Vec<f64>> = Vec::new();
@@ -443,11 +470,20 @@ pub(super) fn select(
     }
     let k = sigma.len();
     let mut rows = Vec::new();
+    // Features of the moved object, and of what it carries in this mode.
+    let mut moved = rules.actuated.to_vec();
+    moved.resize(k, false);
     for c in candidates {
+        if !c.kinematic && moved_only(&c.w, sigma, &moved) {
+            continue;
+        }
         if !keep(&mut basis, &c.w, true) {
             continue;
         }
         rows.push(c.w.clone());
+        if let Some(f) = carried(&c.w, &moved, rules) {
+            moved[f] = true;
+        }
         // A relation among one step's features holds at every state of the
         // mode, so on both sides of each pair; its twin on the other side
         // adds only the condition at the mode's first or last state, where
@@ -460,6 +496,41 @@ pub(super) fn select(
         }
     }
     rows
+}
+
+/// The feature a kept row says moves with the moved object, if it says so:
+/// a relation of motion (on velocities only, or on steps only: its weights
+/// at `x_t` and `x_{t+1}` cancel feature by feature) between features of
+/// the moved object and exactly one other feature (world constants aside).
+/// In the mode, that feature is then carried (a held block's velocity, a
+/// pushed block's step): a later relation almost all on it and the moved
+/// object is the expert's time law carried along, which the cost decides
+/// as it does the moved object's own.
+fn carried(w: &[f64], moved: &[bool], rules: &Rules<'_>) -> Option<usize> {
+    let k = moved.len();
+    let constant = |j: usize| {
+        rules
+            .kinds
+            .is_some_and(|kinds| kinds.get(j).is_some_and(|x| x.is_none()))
+    };
+    let mut support: Vec<usize> = (0..2 * k).filter(|&c| w[c] != 0.0).map(|c| c % k).collect();
+    support.sort_unstable();
+    support.dedup();
+    let scale = w.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let velocities = support
+        .iter()
+        .all(|&j| rules.kinematics.iter().any(|&(_, v)| v == j));
+    let steps = (0..k).all(|j| (w[j] + w[k + j]).abs() <= 1e-9 * scale);
+    let others: Vec<usize> = support
+        .iter()
+        .copied()
+        .filter(|&j| !moved[j] && !constant(j))
+        .collect();
+    let any_moved = support.iter().any(|&j| moved[j]);
+    match others[..] {
+        [f] if any_moved && (velocities || steps) => Some(f),
+        _ => None,
+    }
 }
 
 /// The same relation on the other step, when `w` weighs one step only.

@@ -244,7 +244,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         };
         let sparse_rows = candidates
             .as_ref()
-            .map(|c| super::sparse::select(c, &data, &fixed_scaled, &sigma));
+            .map(|c| super::sparse::select(c, &data, &fixed_scaled, &sigma, &rules));
         boundary.push(if with_boundary {
             let all: Vec<Vec<f64>> = pairs.iter().chain(&last_pairs).cloned().collect();
             let (s, v) = spectrum(&all, &fixed_scaled, 2 * k);
@@ -468,9 +468,14 @@ mod tests {
 
     #[test]
     fn a_mode_too_short_to_identify_a_row_keeps_the_fixed_rows_only() {
-        // Mode 1 has 1 step pair per demonstration: 2 < 2k = 6.
+        // Mode 1 has 1 step pair per demonstration: 2 < 2k = 6. Feature
+        // `b` rests (exactly: the data have no noise), which mode 0 has
+        // the pairs to learn.
         let mut few = set();
-        few.demos.iter_mut().for_each(|d| d.switch_times = Some(vec![10]));
+        few.demos.iter_mut().for_each(|d| {
+            d.switch_times = Some(vec![10]);
+            d.states.iter_mut().for_each(|s| s[1] = 0.3);
+        });
         let o = train(&few, &TrainSettings::default()).unwrap();
         assert!(!o.model.modes[0].w.is_empty());
         assert!(o.model.modes[1].w.is_empty(), "{:?}", o.model.modes[1].w);

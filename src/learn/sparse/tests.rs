@@ -8,12 +8,8 @@ fn sparse_relations(
     actuated: &[bool],
 ) -> Vec<Vec<f64>> {
     let data = ModeData { pairs, paths: &[] };
-    select(
-        &candidates(pairs, sigma, &Rules::moved(actuated)),
-        &data,
-        excluded,
-        sigma,
-    )
+    let rules = Rules::moved(actuated);
+    select(&candidates(pairs, sigma, &rules), &data, excluded, sigma, &rules)
 }
 
 #[test]
@@ -157,6 +153,7 @@ fn continuity_is_kinematics_and_a_speed_law_is_not() {
         },
         &[],
         &sigma,
+        &rules,
     );
     assert_eq!(rows.len(), 1, "{rows:?}");
     // x' - x - 0.1 vx = 0 (either sign), nothing on vx'.
@@ -174,7 +171,8 @@ fn continuity_is_kinematics_and_a_speed_law_is_not() {
             paths: &[]
         },
         &[],
-        &sigma
+        &sigma,
+        &Rules::moved(&actuated)
     )
     .is_empty());
 }
@@ -199,4 +197,127 @@ fn scene_axes_are_those_the_scenes_differ_along() {
         kinds(&demos, &f, &sigma, &scales),
         vec![Some(0), Some(1), Some(0), None]
     );
+}
+
+#[test]
+fn the_noise_of_a_feature_that_never_rests_is_read_off_its_higher_differences() {
+    use rand::{Rng, SeedableRng};
+    // Feature 0 moves smoothly in every mode (a minimum-jerk ramp of 0.5
+    // over 20 steps, then back), feature 1 rests; both carry noise of
+    // deviation 1e-3.
+    let sigma = 1e-3;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    // Box-Muller draws of deviation `sigma`.
+    let mut normal = move || {
+        let (u, v): (f64, f64) = (rng.random(), rng.random());
+        sigma * (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let ramp = |s: f64| 0.5 * (10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5));
+    let demos: Vec<crate::task::Demo> = (0..4)
+        .map(|_| {
+            demo(
+                (0..=40)
+                    .map(|t| {
+                        let s = t as f64 / 20.0;
+                        let x = if s <= 1.0 { ramp(s) } else { 0.5 - ramp(s - 1.0) };
+                        vec![x + normal(), 0.2 + normal()]
+                    })
+                    .collect(),
+            )
+        })
+        .collect();
+    let segs: Vec<Vec<crate::traj::Segment>> = (0..4)
+        .map(|_| {
+            vec![
+                crate::traj::Segment {
+                    mode: 0,
+                    pairs: 0..20,
+                },
+                crate::traj::Segment {
+                    mode: 1,
+                    pairs: 20..40,
+                },
+            ]
+        })
+        .collect();
+    let est = noise_sigmas(&demos, &segs, &[1.0, 1.0]);
+    // Its steps alone say about 0.027 (the ramp's mean speed): 27 times
+    // the noise; its third differences say the noise.
+    for (j, e) in est.iter().enumerate() {
+        assert!(
+            (0.6 * sigma..1.5 * sigma).contains(e),
+            "feature {j}: {e} for a noise of {sigma}"
+        );
+    }
+    assert_eq!(difference(&[1.0, 4.0, 9.0, 16.0], 2), vec![2.0, 2.0]);
+    assert!(difference(&[1.0, 2.0], 2).is_empty());
+    assert_eq!(binomial(6, 3), 20);
+}
+
+#[test]
+fn a_carried_object_s_time_law_is_the_moved_object_s() {
+    // Features: grip_x, grip_vx, block_x, block_vx; the cost moves the
+    // gripper. In a carry the block moves with the gripper (same
+    // velocity), and both follow the expert's time law v' = 0.8 v + 0.1:
+    // once the block is known to move with the gripper, the law on the
+    // block's velocity is the gripper's, left to the cost.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut noise = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-4
+    };
+    let mut pairs = Vec::new();
+    for d in 0..4 {
+        let (mut x, mut v) = (0.1 * d as f64, 0.05 * d as f64);
+        for _ in 0..12 {
+            let (x1, v1) = (x + v, 0.8 * v + 0.1);
+            pairs.push(vec![
+                x + noise(),
+                v + noise(),
+                x - 0.3 + noise(),
+                v + noise(),
+                x1 + noise(),
+                v1 + noise(),
+                x1 - 0.3 + noise(),
+                v1 + noise(),
+            ]);
+            (x, v) = (x1, v1);
+        }
+    }
+    let sigma = [1e-4; 4];
+    let actuated = [true, true, false, false];
+    let rules = Rules {
+        kinematics: &[(0, 1), (2, 3)],
+        ..Rules::moved(&actuated)
+    };
+    let data = ModeData {
+        pairs: &pairs,
+        paths: &[],
+    };
+    let cands = candidates(&pairs, &sigma, &rules);
+    let law = |r: &Vec<f64>| r[3].abs() > 1e-3 && r[7].abs() > 1e-3 && r[1].abs() < 1e-9 && r[5].abs() < 1e-9;
+    // The block's time law alone is a candidate (on the block only) ...
+    assert!(cands.iter().any(|c| law(&c.w) && c.w[0] == 0.0 && c.w[2] == 0.0));
+    let rows = select(&cands, &data, &[], &sigma, &rules);
+    // ... but with "block_vx = grip_vx" kept it is not.
+    let with = |a: usize, b: usize| {
+        rows.iter().any(|r| {
+            let n = r.iter().filter(|v| **v != 0.0).count();
+            n == 2 && r[a] != 0.0 && r[b] != 0.0
+        })
+    };
+    assert!(with(1, 3), "{rows:?}");
+    assert!(!rows.iter().any(law), "{rows:?}");
+    // The tie names the block's velocity as carried; a rest relation of
+    // the block names nothing.
+    let tie = rows
+        .iter()
+        .find(|r| r.iter().filter(|v| **v != 0.0).count() == 2 && r[1] != 0.0 && r[3] != 0.0)
+        .unwrap();
+    assert_eq!(carried(tie, &actuated, &rules), Some(3));
+    let mut rest = vec![0.0; 8];
+    (rest[2], rest[6]) = (1.0, -1.0);
+    assert_eq!(carried(&rest, &actuated, &rules), None);
 }
