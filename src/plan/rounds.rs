@@ -417,11 +417,12 @@ fn rounds(
     let mut active: Vec<Vec<bool>> = vec![vec![false; l.steps]; n_obs];
     let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps.saturating_sub(1) * per_move]; n_obs];
     let mut faces = Faces::default();
+    let mut refitted = false;
     for _round in 0..MAX_OBSTACLE_ROUNDS {
         if sol.x.len() < l.len() {
             break;
         }
-        let mut added = false;
+        let mut added = refitted;
         let seed_now = seed.take().filter(|x| x.len() >= l.len());
         for (o, obs) in obstacles.iter().enumerate() {
             for t in 1..l.steps {
@@ -491,8 +492,70 @@ fn rounds(
             p = impose(&mut faces, &prev, true)?;
             sol = solve(&p, None)?;
         }
+        refitted = form == ObstacleForm::Faces
+            && sol.is_solved()
+            && sol.x.len() >= l.len()
+            && refit_faces(&mut faces, obstacles, &sol.x, l.features);
     }
     Ok((p, sol))
+}
+
+/// Moves each chosen box face to the face its points are farthest outside
+/// of in the trajectory `x`, where that is farther than the chosen one
+/// (by more than [`FEASIBILITY_TOL`]); whether any moved.
+///
+/// A face is chosen from the trajectory of the round that first found its
+/// point inside the obstacle; the trajectory then moves, and a point held
+/// on that face may by now be clear of the obstacle through another one,
+/// by a margin (a gripper that went under an overhang in the obstacle-free
+/// solution is held below it after it has left it sideways, and cannot
+/// rise to the block it must grasp). Its face then follows it: `x` meets
+/// the new face too, so the next round's objective is no worse, and the
+/// point is free to move away from the face it was held on.
+fn refit_faces(faces: &mut Faces, obstacles: &[Obstacle], x: &[f64], k: usize) -> bool {
+    let mut moved = false;
+    for (&(o, at), face) in faces.iter_mut() {
+        let Some(obs @ Obstacle::Box { .. }) = obstacles.get(o) else {
+            continue;
+        };
+        let ends = match at {
+            traj::Along::Between(0, ..) => vec![at, traj::Along::Step(1)],
+            traj::Along::Between(t, ..) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
+            traj::Along::Step(_) => vec![at],
+        };
+        let Some(points) = ends
+            .iter()
+            .map(|e| obs.point(|f| e.value(x, k, f)))
+            .collect::<Option<Vec<Vec<f64>>>>()
+        else {
+            continue;
+        };
+        let slack = |n: &[f64], b: f64| {
+            points
+                .iter()
+                .map(|q| n.iter().zip(q).map(|(a, v)| a * v).sum::<f64>() - b)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let (_, center, half) = obs.axes();
+        let now = slack(&face.0, face.1);
+        let best = (0..center.len())
+            .flat_map(|j| [(j, -1.0), (j, 1.0)])
+            .map(|(j, side)| {
+                let mut n = vec![0.0; center.len()];
+                n[j] = side;
+                let b = side * center[j] + half[j];
+                let s = slack(&n, b);
+                (n, b, s)
+            })
+            .max_by(|a, b| a.2.total_cmp(&b.2));
+        if let Some((n, b, s)) = best {
+            if s >= -FEASIBILITY_TOL && s > now + FEASIBILITY_TOL {
+                *face = (n, b);
+                moved = true;
+            }
+        }
+    }
+    moved
 }
 
 /// How many checked points of the trajectory `x` (per obstacle) lie deeper
@@ -511,6 +574,27 @@ pub(super) fn points_inside(obstacles: &[Obstacle], x: &[f64], l: &traj::Layout,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_face_follows_its_point_out_through_another_face() {
+        // An overhang x in (0.2, 0.6), y in (0.1, 0.3); one feature pair
+        // (x, y) per step, 3 steps.
+        let o = Obstacle::cuboid(vec![0, 1], vec![0.4, 0.2], vec![0.2, 0.1]);
+        let below = (vec![0.0, -1.0], -0.1);
+        let mut faces = Faces::default();
+        faces.insert((0, traj::Along::Step(1)), below.clone());
+        faces.insert((0, traj::Along::Step(2)), below.clone());
+        // Step 1 has left the overhang sideways (x = 0.7, still held at
+        // y = 0.1); step 2 is still under it.
+        let x = [0.0, 0.0, 0.7, 0.1, 0.5, 0.05];
+        assert!(refit_faces(&mut faces, std::slice::from_ref(&o), &x, 2));
+        let (n, b) = &faces[&(0, traj::Along::Step(1))];
+        assert_eq!(n, &vec![1.0, 0.0]);
+        assert!((b - 0.6).abs() < 1e-12, "{b}");
+        assert_eq!(faces[&(0, traj::Along::Step(2))], below);
+        // Nothing left to move.
+        assert!(!refit_faces(&mut faces, &[o], &x, 2));
+    }
 
     #[test]
     fn a_point_on_a_face_is_clear_within_the_tolerance() {
