@@ -470,11 +470,13 @@ pub(super) fn select(
     }
     let k = sigma.len();
     let mut rows = Vec::new();
-    // Features of the moved object, and of what it carries in this mode.
+    // Features of the moved object, and of what it carries in this mode
+    // (`candidates` already left out the moved object's own laws).
     let mut moved = rules.actuated.to_vec();
     moved.resize(k, false);
+    let mut carrying = false;
     for c in candidates {
-        if !c.kinematic && moved_only(&c.w, sigma, &moved) {
+        if carrying && !c.kinematic && moved_only(&c.w, sigma, &moved) {
             continue;
         }
         if !keep(&mut basis, &c.w, true) {
@@ -483,6 +485,7 @@ pub(super) fn select(
         rows.push(c.w.clone());
         if let Some(f) = carried(&c.w, &moved, rules) {
             moved[f] = true;
+            carrying = true;
         }
         // A relation among one step's features holds at every state of the
         // mode, so on both sides of each pair; its twin on the other side

@@ -36,14 +36,7 @@ fn with_obstacles(
                     traj::add_obstacle_bigm_at(&mut p, l, obs, at)?;
                 }
                 ObstacleForm::Faces => {
-                    // A point between two steps puts the whole move on the
-                    // free side: the face is imposed at both of its ends (the
-                    // initial state only when it is already there).
-                    let ends = match at {
-                        traj::Along::Between(0, ..) => vec![at, traj::Along::Step(1)],
-                        traj::Along::Between(t, ..) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
-                        traj::Along::Step(_) => vec![at],
-                    };
+                    let ends = face_ends(at);
                     let h = faces.entry((o, at)).or_insert_with(|| {
                         let span = if runs {
                             run(obs, x, l.features, l.steps, per_move, at)
@@ -60,6 +53,17 @@ fn with_obstacles(
         }
     }
     Ok(p)
+}
+
+/// Where a face chosen for the point `at` is imposed: a point between two
+/// steps puts the whole move on the free side, so both of its ends (the
+/// initial state only when it is already there).
+fn face_ends(at: traj::Along) -> Vec<traj::Along> {
+    match at {
+        traj::Along::Between(0, ..) => vec![at, traj::Along::Step(1)],
+        traj::Along::Between(t, ..) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
+        traj::Along::Step(_) => vec![at],
+    }
 }
 
 /// The face [`Obstacle::separating_halfspace_of`] picks for the points `at` of
@@ -515,15 +519,10 @@ fn rounds(
 fn refit_faces(faces: &mut Faces, obstacles: &[Obstacle], x: &[f64], k: usize) -> bool {
     let mut moved = false;
     for (&(o, at), face) in faces.iter_mut() {
-        let Some(obs @ Obstacle::Box { .. }) = obstacles.get(o) else {
+        let Some(obs) = obstacles.get(o) else {
             continue;
         };
-        let ends = match at {
-            traj::Along::Between(0, ..) => vec![at, traj::Along::Step(1)],
-            traj::Along::Between(t, ..) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
-            traj::Along::Step(_) => vec![at],
-        };
-        let Some(points) = ends
+        let Some(points) = face_ends(at)
             .iter()
             .map(|e| obs.point(|f| e.value(x, k, f)))
             .collect::<Option<Vec<Vec<f64>>>>()
@@ -536,14 +535,11 @@ fn refit_faces(faces: &mut Faces, obstacles: &[Obstacle], x: &[f64], k: usize) -
                 .map(|q| n.iter().zip(q).map(|(a, v)| a * v).sum::<f64>() - b)
                 .fold(f64::INFINITY, f64::min)
         };
-        let (_, center, half) = obs.axes();
         let now = slack(&face.0, face.1);
-        let best = (0..center.len())
-            .flat_map(|j| [(j, -1.0), (j, 1.0)])
-            .map(|(j, side)| {
-                let mut n = vec![0.0; center.len()];
-                n[j] = side;
-                let b = side * center[j] + half[j];
+        let best = obs
+            .box_faces()
+            .into_iter()
+            .map(|(n, b)| {
                 let s = slack(&n, b);
                 (n, b, s)
             })

@@ -138,6 +138,24 @@ impl Obstacle {
         self.separating_halfspace_of(&[q])
     }
 
+    /// A box's faces as half-spaces `(n, b)` of its point `q` (free side
+    /// `n . q >= b`), per axis the lower face then the upper one; none for
+    /// a sphere.
+    pub fn box_faces(&self) -> Vec<(Vec<f64>, f64)> {
+        let Obstacle::Box { .. } = self else {
+            return Vec::new();
+        };
+        let (_, center, half) = self.axes();
+        (0..center.len())
+            .flat_map(|j| [(j, -1.0), (j, 1.0)])
+            .map(|(j, side)| {
+                let mut n = vec![0.0; center.len()];
+                n[j] = side;
+                (n, side * center[j] + half[j])
+            })
+            .collect()
+    }
+
     /// As [`Obstacle::separating_halfspace`] for several points that must all be on the
     /// free side (the two ends of a straight move): for a box the face that
     /// needs the smallest largest shift of the points, for a sphere the tangent
@@ -238,6 +256,27 @@ impl Obstacle {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_box_has_two_faces_per_axis_and_a_sphere_none() {
+        let b = Obstacle::cuboid(vec![0, 1], vec![0.4, 0.2], vec![0.2, 0.1]);
+        let f = b.box_faces();
+        assert_eq!(f.len(), 4);
+        // x <= 0.2 (left), x >= 0.6 (right), y <= 0.1, y >= 0.3.
+        let want = [
+            ([-1.0, 0.0], -0.2),
+            ([1.0, 0.0], 0.6),
+            ([0.0, -1.0], -0.1),
+            ([0.0, 1.0], 0.3),
+        ];
+        for ((n, c), (wn, wc)) in f.iter().zip(want) {
+            assert_eq!(n.as_slice(), &wn);
+            assert!((c - wc).abs() < 1e-12, "{c} vs {wc}");
+        }
+        assert!(Obstacle::sphere(vec![0, 1], vec![0.0, 0.0], 1.0)
+            .box_faces()
+            .is_empty());
+    }
 
     #[test]
     fn a_box_point_leaves_through_its_nearest_face() {

@@ -261,21 +261,26 @@ pub fn add_mode(
     w: &[Vec<f64>],
     pairs: Range<usize>,
 ) -> Result<Vec<LinId>, TrajError> {
-    let k = layout.features;
     check_mode(layout, w, &pairs)?;
     let mut ids = Vec::with_capacity(pairs.len() * w.len());
     for t in pairs {
         for row in w {
-            let coeffs: Vec<(usize, f64)> = row
-                .iter()
-                .enumerate()
-                .filter(|(_, &c)| c != 0.0)
-                .map(|(j, &c)| (t * k + j, c))
-                .collect();
-            ids.push(p.add_linear_raw(coeffs, 0.0, 0.0));
+            ids.push(push_mode_row(p, layout, row, t));
         }
     }
     Ok(ids)
+}
+
+/// Adds `row [x_t; x_{t+1}] = 0` (a row [`check_mode`] accepted).
+pub(crate) fn push_mode_row(p: &mut Problem, layout: &Layout, row: &[f64], t: usize) -> LinId {
+    let k = layout.features;
+    let coeffs: Vec<(usize, f64)> = row
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c != 0.0)
+        .map(|(j, &c)| (t * k + j, c))
+        .collect();
+    p.add_linear_raw(coeffs, 0.0, 0.0)
 }
 
 /// Adds `weight * sum_t |W [x_t; x_{t+1}]|^2` to the objective for every

@@ -272,15 +272,6 @@ impl TrajectoryQp<'_> {
                 .all(|(i, &c)| c == 0.0 || !self.free_initial.contains(&i))
     }
 
-    /// The rows of `w` that constrain pair `t` (see [`Self::observes_only`]),
-    /// with their indices in `w`.
-    fn rows_at<'w>(&self, w: &'w [Vec<f64>], t: usize) -> Vec<(usize, &'w Vec<f64>)> {
-        w.iter()
-            .enumerate()
-            .filter(|(_, r)| !self.observes_only(r, t))
-            .collect()
-    }
-
     /// Adds `w`'s rows at `pairs` as hard rows, pair by pair in `w`'s order,
     /// leaving out rows that observe only; returns `(row of w, pair,
     /// linear-row index)` for each row added.
@@ -291,13 +282,13 @@ impl TrajectoryQp<'_> {
         pairs: Range<usize>,
     ) -> Result<Vec<(usize, usize, usize)>, TrajError> {
         let l = self.layout;
-        // Validates every row and the range, whatever is left out below.
         super::check_mode(&l, w, &pairs)?;
         let mut out = Vec::with_capacity(pairs.len() * w.len());
         for t in pairs {
-            for (c, row) in self.rows_at(w, t) {
-                let id = super::add_mode(p, &l, std::slice::from_ref(row), t..t + 1)?;
-                out.extend(id.into_iter().map(|id| (c, t, id.index())));
+            for (c, row) in w.iter().enumerate() {
+                if !self.observes_only(row, t) {
+                    out.push((c, t, super::push_mode_row(p, &l, row, t).index()));
+                }
             }
         }
         Ok(out)
@@ -315,7 +306,7 @@ impl TrajectoryQp<'_> {
         let l = self.layout;
         super::check_mode(&l, w, &pairs)?;
         if pairs.start == 0 && !pairs.is_empty() {
-            let kept: Vec<Vec<f64>> = self.rows_at(w, 0).into_iter().map(|(_, r)| r.clone()).collect();
+            let kept: Vec<Vec<f64>> = w.iter().filter(|r| !self.observes_only(r, 0)).cloned().collect();
             super::add_mode_penalty(p, &l, &kept, 0..1, weight)?;
             return super::add_mode_penalty(p, &l, w, 1..pairs.end, weight);
         }

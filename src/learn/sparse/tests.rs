@@ -22,21 +22,21 @@ fn supports_are_every_subset_once() {
 
 /// Pairs of (gripper, block) positions: the gripper moves freely, the
 /// block rests (with observation noise of deviation 0.01).
+/// Deterministic draws, uniform on `[-width / 2, width / 2)` (xorshift
+/// from `state`).
+fn uniform(mut state: u64, width: f64) -> impl FnMut() -> f64 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * width
+    }
+}
+
 fn resting_block() -> Vec<Vec<f64>> {
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut noise = move || {
-        // A deterministic bell-shaped draw of deviation ~0.01.
-        (0..4)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .sum::<f64>()
-            * 0.01
-            / (4.0f64 / 12.0).sqrt()
-    };
+    let mut u = uniform(0x2545_f491_4f6c_dd1du64, 1.0);
+    // A deterministic bell-shaped draw of deviation ~0.01.
+    let mut noise = move || (0..4).map(|_| u()).sum::<f64>() * 0.01 / (4.0f64 / 12.0).sqrt();
     let mut pairs = Vec::new();
     for d in 0..4 {
         let b = 0.3 * d as f64 - 0.4;
@@ -123,13 +123,7 @@ fn a_one_step_relation_has_a_twin_on_the_other_step() {
 fn continuity_is_kinematics_and_a_speed_law_is_not() {
     // A gripper [x, vx] with x' = x + 0.1 vx, speeding up and slowing
     // down, observed with noise; the cost moves it.
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut noise = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-4
-    };
+    let mut noise = uniform(0x9e37_79b9_7f4a_7c15, 1e-4);
     let mut pairs = Vec::new();
     for d in 0..3 {
         let (mut x, mut v) = (d as f64, 0.1);
@@ -261,13 +255,7 @@ fn a_carried_object_s_time_law_is_the_moved_object_s() {
     // velocity), and both follow the expert's time law v' = 0.8 v + 0.1:
     // once the block is known to move with the gripper, the law on the
     // block's velocity is the gripper's, left to the cost.
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut noise = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-4
-    };
+    let mut noise = uniform(0x9e37_79b9_7f4a_7c15, 2e-4);
     let mut pairs = Vec::new();
     for d in 0..4 {
         let (mut x, mut v) = (0.1 * d as f64, 0.05 * d as f64);
