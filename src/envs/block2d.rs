@@ -27,7 +27,9 @@
 //!
 //! Control: `[vx, vy, g]`: move the gripper by `(vx, vy)` during the step
 //! (`|v| ≤ 0.3` m per step), then set the grasp signal `g ∈ [0, 1]`
-//! (`g ≥ 0.5` is on).
+//! (`g ≥ 0.5` is on). A signal that is on when the step starts with the
+//! gripper already on a block closes first, and the block moves with the
+//! gripper during that step.
 //!
 //! # Grasp model
 //!
@@ -74,6 +76,20 @@ pub const OVERHANG: ([f64; 2], [f64; 2]) = ([0.4, 0.2], [0.2, 0.06]);
 const HELD_FLOOR_SLACK: f64 = 0.005;
 /// Safety margin added to the grown obstacle boxes of the problem (m).
 pub const MARGIN: f64 = 0.005;
+/// Half width of the column above a block that what is put on it (the
+/// gripper, a carried block) comes down through in the last
+/// [`PLACE_HEIGHT`] above its top (m).
+pub const PLACE_COLUMN: f64 = 0.01;
+/// How far above a block's top what is put on it comes down vertically
+/// (m): a block carried across another's corner a few millimetres above
+/// it still pushes it (contacts are predicted 10 cm ahead).
+pub const PLACE_HEIGHT: f64 = 0.02;
+/// How far the gripper may come into a block's box in the problem (m):
+/// the gripper touches the block it pushes or grasps, and a learned
+/// contact offset holds only to the demonstrations' noise (1 mm), so a
+/// contact planned a fraction of a millimetre deep is a contact, not a
+/// collision.
+pub const CONTACT: f64 = 0.002;
 
 /// Which task the scene is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -254,9 +270,9 @@ impl Block2dScene {
     /// gripper kept out of each block and the orange block out of the pink
     /// one (boxes relative to the moving block: the learned modes say how
     /// objects move together, not that they cannot pass through each
-    /// other). The orange-pink box is 1.5 blocks wide so that the carried
-    /// block comes down onto the pink one from above instead of across its
-    /// corner; its top face is the goal's height.
+    /// other), each as [`contact_boxes`]. The orange-pink box is 1.5 blocks
+    /// wide so that the carried block comes down onto the pink one from
+    /// above instead of across its corner.
     pub fn obstacles(&self) -> Vec<Obstacle> {
         let Some((c, h)) = self.overhang else {
             return vec![];
@@ -275,14 +291,13 @@ impl Block2dScene {
         if self.blocks.len() == 2 {
             for i in 0..2 {
                 let b = 4 + 4 * i;
-                o.push(
-                    Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![GRIPPER[0] + 0.5 * BLOCK, BLOCK])
-                        .relative(vec![b, b + 1]),
-                );
+                o.extend(contact_boxes(
+                    vec![0, 1],
+                    vec![b, b + 1],
+                    GRIPPER[0] + 0.5 * BLOCK,
+                ));
             }
-            o.push(
-                Obstacle::cuboid(vec![4, 5], vec![0.0, 0.0], vec![1.5 * BLOCK, BLOCK]).relative(vec![8, 9]),
-            );
+            o.extend(contact_boxes(vec![4, 5], vec![8, 9], 1.5 * BLOCK));
         }
         o
     }
@@ -389,6 +404,33 @@ impl Block2dScene {
         let score = states.last().map_or(0.0, |s| self.score(s));
         Ok(Outcome::new(score, states, w.collided))
     }
+}
+
+/// The boxes that keep the point `features` (a bottom centre) out of an
+/// object of height [`BLOCK`] whose bottom centre is `under`, within
+/// `half_width` of it: the box itself, [`CONTACT`] smaller on every side
+/// (the point touches it: pushes, grasps, a block put on another), and
+/// beside the column of half width [`PLACE_COLUMN`] above its centre, two
+/// boxes up to [`PLACE_HEIGHT`] above its top, so that the point comes down onto
+/// the top from above instead of sliding across it (which pushes the
+/// object away).
+pub fn contact_boxes(features: Vec<usize>, under: Vec<usize>, half_width: f64) -> Vec<Obstacle> {
+    let outer = half_width - CONTACT;
+    let mut o = vec![
+        Obstacle::cuboid(features.clone(), vec![0.0, 0.0], vec![outer, BLOCK - CONTACT])
+            .relative(under.clone()),
+    ];
+    for side in [-1.0, 1.0] {
+        o.push(
+            Obstacle::cuboid(
+                features.clone(),
+                vec![side * 0.5 * (PLACE_COLUMN + outer), 0.5 * PLACE_HEIGHT],
+                vec![0.5 * (outer - PLACE_COLUMN), BLOCK + 0.5 * PLACE_HEIGHT],
+            )
+            .relative(under.clone()),
+        );
+    }
+    o
 }
 
 /// The 2-D block world.
@@ -594,6 +636,12 @@ impl World for Block2dWorld {
     fn step(&mut self, control: &[f64]) -> Result<(), EnvError> {
         check_control(control, &self.control_bounds())?;
         self.last = self.positions();
+        // A grasp signal that finds the gripper already on a block closes
+        // before the move (the block then moves with it); otherwise it
+        // acts after the move, as a release always does.
+        if control[2] >= 0.5 {
+            self.set_grasp(true);
+        }
         let from = self.grip;
         for s in 1..=SUBSTEPS {
             let f = s as f64 / SUBSTEPS as f64;

@@ -345,25 +345,12 @@ pub struct TrainedModels {
     pub block2d: Result<(ModeModel, ModeModel), String>,
 }
 
-/// How the 2-D pick and push models are trained: continuity (and the
-/// constant feature) given as a fixed constraint, as the paper does; the
-/// rows read off the data-driven start, without gradient epochs or the
-/// plan-compatibility pass (with either, no stacking plan of 20 worked in
-/// the simulator), and with one `W` per mode, not separate rows for its
-/// last pair (four demonstrations cannot pin those: with them the first
-/// carrying step was tied to where the demonstrations went); feature
-/// scales floored at 1e-2 of the largest and the gap rule, which keep the
-/// contact rows (see the README). Demonstrated segment lengths, as
-/// [`plan_settings`] plans the stack with.
+/// The 2-D pair's training settings: [`TrainSettings::default`] with
+/// continuity as a fixed constraint (the paper gives it for the 2-D tasks,
+/// and `modeplan train --fixed-continuity` adds the same).
 pub fn block2d_train_settings(features: &[String]) -> TrainSettings {
     TrainSettings {
         fixed: vec![continuity(features)],
-        epochs: 0,
-        plan_compatible: false,
-        boundary_rows: false,
-        segment_lengths: SegmentLengths::Demonstrated,
-        scale_floor: 1e-2,
-        null_rule: crate::learn::NullRule::Gap,
         ..TrainSettings::default()
     }
 }
@@ -374,21 +361,22 @@ pub fn block2d_train_settings(features: &[String]) -> TrainSettings {
 ///   mode, as the paper's Reach;
 /// - `pick`: 5 from the realistic experts, segmented automatically, as
 ///   `modeplan demos --task pick --n 5` and `modeplan train` do;
-/// - `block2d-pick`, `block2d-push`: 4 from the idealised experts,
-///   segmented automatically (the learner does not yet plan a stack from
-///   the realistic 2-D demonstrations: docs/RESULTS.md).
+/// - `block2d-pick`, `block2d-push`: 5 from the realistic experts,
+///   segmented automatically, as `modeplan demos --task block2d-pick --n 5`
+///   and `modeplan train` do.
 pub fn training_demos(task: &str, seed: u64) -> Result<DemoSet, ExperimentError> {
     let real = envs::ExpertStyle::default();
     match task {
         "reach" => demos(task, 5, seed, Some(1), &real),
         "pick" => demos(task, 5, seed, None, &real),
-        _ => demos(task, 4, seed, None, &envs::ExpertStyle::ideal()),
+        _ => demos(task, 5, seed, None, &real),
     }
 }
 
 /// Trains the models of the three experiments from the built-in experts
 /// ([`training_demos`]): Reach and Pick with [`TrainSettings::default`],
-/// the 2-D pair with [`block2d_train_settings`]. A model whose training
+/// the 2-D pair with the same and continuity fixed
+/// ([`block2d_train_settings`]). A model whose training
 /// fails is reported, not fatal: its conditions score 0 with the reason.
 pub fn train_all(seed: u64) -> TrainedModels {
     let default = |task: &str| {

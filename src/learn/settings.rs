@@ -189,4 +189,9 @@ pub struct TrainOutcome {
     pub selection: Option<SelectionReport>,
     /// How the acceleration weight was fitted (when it was).
     pub acceleration: Option<super::accel::AccelerationFit>,
+    /// The loss the descent reached when its rows were undone because the
+    /// planner could not re-plan the demonstrations with them, while it
+    /// could with the starting rows (the model then keeps the starting
+    /// rows and loss; see [`TrainSettings::plan_compatible`]).
+    pub rejected_loss: Option<f64>,
 }

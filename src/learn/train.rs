@@ -318,7 +318,8 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         && settings.constraints_per_mode.is_none()
         && settings.init == Init::DataDriven
     {
-        super::compat::drop_timing_rows(&prob, &mut w_s, &scales, &sigma, &durations, settings)?;
+        let ctx = super::compat::Replanning::new(&prob, &scales, &sigma, &durations, settings);
+        super::compat::drop_timing_rows(&ctx, &mut w_s)?;
     }
 
     let acceleration = match settings.acceleration {
@@ -337,9 +338,26 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         rows: w_s,
         loss: start_loss,
     };
+    let start_rows = start.rows.clone();
     let descent = super::optimise::descend(start, settings, progress_bar(settings))?;
     let curve = descent.curve;
-    let best = (descent.loss, descent.rows);
+    let mut best = (descent.loss, descent.rows);
+    // The descent lowers the demonstrations' loss, also by bending a
+    // relation to their time law (a carried block moving at 0.96 of the
+    // gripper's speed); rows the planner cannot re-plan the demonstrations
+    // with are no model. A descent whose rows break what the starting rows
+    // met is undone (TrainOutcome::rejected_loss says so).
+    let mut rejected_loss = None;
+    let ctx = super::compat::Replanning::new(&prob, &scales, &sigma, &durations, settings);
+    if settings.plan_compatible
+        && settings.init == Init::DataDriven
+        && best.1 != start_rows
+        && super::compat::replans_demonstrations(&ctx, &start_rows)?
+        && !super::compat::replans_demonstrations(&ctx, &best.1)?
+    {
+        rejected_loss = Some(best.0);
+        best = (start_loss, start_rows);
+    }
     let final_w = unscaled(&best.1);
     let model = ModeModel {
         format: MODEL_FORMAT.to_string(),
@@ -382,6 +400,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         loss_curve: curve,
         selection,
         acceleration,
+        rejected_loss,
     })
 }
 

@@ -20,6 +20,7 @@
 //! status [`PlanStatus::Infeasible`](crate::task::PlanStatus::Infeasible),
 //! to its [`PlanFailure`].
 mod error;
+mod faces;
 mod lift;
 mod node;
 mod prepare;

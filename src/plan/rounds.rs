@@ -1,5 +1,6 @@
 //! The lazy obstacle rounds of a node: obstacles imposed only where the
 //! last trajectory entered them, in the node's obstacle form.
+use super::faces::{face_ends, face_of, flip_broken_faces, refit_faces, Faces};
 use super::{ObstacleForm, PlanError, FEASIBILITY_TOL, MAX_OBSTACLE_ROUNDS};
 use crate::ir::Problem;
 use crate::solver::{Solution, Status, WarmStart};
@@ -10,12 +11,19 @@ use crate::traj;
 /// points between steps.
 type Active<'a> = (&'a [Vec<bool>], &'a [Vec<bool>], usize);
 
-/// Faces of the face form already chosen, per obstacle and point.
-type Faces = std::collections::HashMap<(usize, traj::Along), (Vec<f64>, f64)>;
+/// Weight per unit of violation (m) of a face as an exact penalty: far above
+/// any trajectory cost per metre, so a face that can be met is met.
+pub const ELASTIC_WEIGHT: f64 = 1e3;
+
+/// Times a node's faces are chosen again from the least-breaking
+/// trajectory (over all its rounds).
+pub const ELASTIC_ROUNDS: usize = 6;
 
 /// `base` with the obstacles imposed at the active points. The face form
 /// uses the faces already chosen and chooses the missing ones from the
-/// trajectory `x`: per move, or per pass through the obstacle when `runs`.
+/// trajectory `x`: per move, or per pass through the obstacle when `runs`;
+/// with `elastic`, each face as an exact penalty of that weight per unit
+/// of violation ([`traj::add_obstacle_halfspace_elastic_at`]).
 fn with_obstacles(
     base: &Problem,
     l: &traj::Layout,
@@ -23,7 +31,7 @@ fn with_obstacles(
     form: ObstacleForm,
     (active, active_mid, per_move): Active<'_>,
     faces: &mut Faces,
-    (x, runs): (&[f64], bool),
+    (x, runs, elastic): (&[f64], bool, Option<f64>),
 ) -> Result<Problem, PlanError> {
     let mut p = base.clone();
     for (o, obs) in obstacles.iter().enumerate() {
@@ -46,35 +54,20 @@ fn with_obstacles(
                         face_of(obs, x, l.features, &span)
                     });
                     for end in ends {
-                        traj::add_obstacle_halfspace_at(&mut p, l, obs, end, h)?;
+                        match elastic {
+                            Some(w) => {
+                                traj::add_obstacle_halfspace_elastic_at(&mut p, l, obs, end, h, w)?;
+                            }
+                            None => {
+                                traj::add_obstacle_halfspace_at(&mut p, l, obs, end, h)?;
+                            }
+                        }
                     }
                 }
             }
         }
     }
     Ok(p)
-}
-
-/// Where a face chosen for the point `at` is imposed: a point between two
-/// steps puts the whole move on the free side, so both of its ends (the
-/// initial state only when it is already there).
-fn face_ends(at: traj::Along) -> Vec<traj::Along> {
-    match at {
-        traj::Along::Between(0, ..) => vec![at, traj::Along::Step(1)],
-        traj::Along::Between(t, ..) => vec![traj::Along::Step(t), traj::Along::Step(t + 1)],
-        traj::Along::Step(_) => vec![at],
-    }
-}
-
-/// The face [`Obstacle::separating_halfspace_of`] picks for the points `at` of
-/// the trajectory `x`.
-fn face_of(obs: &Obstacle, x: &[f64], k: usize, at: &[traj::Along]) -> (Vec<f64>, f64) {
-    let points: Vec<Vec<f64>> = at
-        .iter()
-        .map(|e| obs.point(|f| e.value(x, k, f)).unwrap_or_default())
-        .collect();
-    let refs: Vec<&[f64]> = points.iter().map(|q| q.as_slice()).collect();
-    obs.separating_halfspace_of(&refs)
 }
 
 /// The steps of the pass through `obs` that the point `at` of `x` is part
@@ -215,7 +208,15 @@ pub(super) fn impose_lazily(
         return disjunctive(base, sol, l, obstacles, per_move, solve, (seed, modes_hold));
     }
     let Some(x) = seed.filter(|x| form == ObstacleForm::Nonconvex && x.len() >= l.len()) else {
-        return rounds(base, sol, l, obstacles, (form, per_move), solve, seed);
+        return rounds(
+            base,
+            sol,
+            l,
+            obstacles,
+            (form, per_move),
+            solve,
+            (seed, modes_hold),
+        );
     };
     let (p, s) = rounds(
         base,
@@ -224,12 +225,20 @@ pub(super) fn impose_lazily(
         obstacles,
         (ObstacleForm::Faces, per_move),
         solve,
-        Some(x),
+        (Some(x), modes_hold),
     )?;
     if passes(&p, &s, l, obstacles, per_move, modes_hold) {
         return Ok((p, s));
     }
-    rounds(base, sol, l, obstacles, (form, per_move), solve, Some(x))
+    rounds(
+        base,
+        sol,
+        l,
+        obstacles,
+        (form, per_move),
+        solve,
+        (Some(x), modes_hold),
+    )
 }
 
 /// Whether `s` (a solve of `p`) would be certified: a status that leaves a
@@ -270,7 +279,7 @@ fn disjunctive(
     (seed, modes_hold): (Option<&[f64]>, &ModesHold<'_>),
 ) -> Result<(Problem, Solution), PlanError> {
     let faces = (ObstacleForm::Faces, per_move);
-    let (pf, sf) = rounds(base, sol.clone(), l, obstacles, faces, solve, seed)?;
+    let (pf, sf) = rounds(base, sol.clone(), l, obstacles, faces, solve, (seed, modes_hold))?;
     if !passes(&pf, &sf, l, obstacles, per_move, modes_hold) {
         return rounds(
             base,
@@ -279,7 +288,7 @@ fn disjunctive(
             obstacles,
             (ObstacleForm::Disjunctive, per_move),
             solve,
-            seed,
+            (seed, modes_hold),
         );
     }
     let x = &sf.x[..l.len()];
@@ -407,7 +416,7 @@ fn rounds(
     obstacles: &[Obstacle],
     (form, per_move): (ObstacleForm, usize),
     solve: &SolveFn<'_>,
-    mut seed: Option<&[f64]>,
+    (mut seed, modes_hold): (Option<&[f64]>, &ModesHold<'_>),
 ) -> Result<(Problem, Solution), PlanError> {
     let mut p = base.clone();
     // Obstacles are added lazily: solve without them, then impose each
@@ -422,6 +431,8 @@ fn rounds(
     let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps.saturating_sub(1) * per_move]; n_obs];
     let mut faces = Faces::default();
     let mut refitted = false;
+    // Face re-choices from the least-breaking trajectory, over all rounds.
+    let mut elastic = 0;
     for _round in 0..MAX_OBSTACLE_ROUNDS {
         if sol.x.len() < l.len() {
             break;
@@ -460,7 +471,7 @@ fn rounds(
                 }
             }
         }
-        let impose = |faces: &mut Faces, x: &[f64], runs: bool| {
+        let impose = |faces: &mut Faces, x: &[f64], runs: bool, elastic: Option<f64>| {
             with_obstacles(
                 base,
                 l,
@@ -468,11 +479,11 @@ fn rounds(
                 form,
                 (&active, &active_mid, per_move),
                 faces,
-                (x, runs),
+                (x, runs, elastic),
             )
         };
         let from = seed_now.unwrap_or(&sol.x);
-        p = impose(&mut faces, from, false)?;
+        p = impose(&mut faces, from, false, None)?;
         let warm = (form == ObstacleForm::Nonconvex && from.len() >= l.len()).then(|| {
             let mut x = from[..l.len()].to_vec();
             for (o, obs) in obstacles.iter().enumerate() {
@@ -493,7 +504,30 @@ fn rounds(
         // through the obstacle, from the last trajectory.
         if form == ObstacleForm::Faces && sol.status == Status::PrimalInfeasible && prev.len() >= l.len() {
             faces.clear();
-            p = impose(&mut faces, &prev, true)?;
+            p = impose(&mut faces, &prev, true, None)?;
+            sol = solve(&p, None)?;
+        }
+        // Faces that no trajectory meets together (a point held below an
+        // overhang on one face and on top of a block on another at the
+        // next step) are chosen again from the trajectory that breaks the
+        // faces least: the same faces as exact penalties
+        // ([`ELASTIC_WEIGHT`]), which keep every other constraint.
+        let stuck = |sol: &Solution| {
+            matches!(sol.status, Status::PrimalInfeasible | Status::NumericalError)
+                || (sol.is_solved() && sol.x.len() >= l.len() && !modes_hold(&sol.x))
+        };
+        while form == ObstacleForm::Faces && prev.len() >= l.len() && stuck(&sol) && elastic < ELASTIC_ROUNDS
+        {
+            elastic += 1;
+            let soft = impose(&mut faces, &prev, false, Some(ELASTIC_WEIGHT))?;
+            let near = solve(&soft, None)?;
+            if !near.is_solved() || near.x.len() < l.len() {
+                break;
+            }
+            if !flip_broken_faces(&mut faces, obstacles, &near.x, l.features) {
+                break;
+            }
+            p = impose(&mut faces, &near.x, false, None)?;
             sol = solve(&p, None)?;
         }
         refitted = form == ObstacleForm::Faces
@@ -502,56 +536,6 @@ fn rounds(
             && refit_faces(&mut faces, obstacles, &sol.x, l.features);
     }
     Ok((p, sol))
-}
-
-/// Moves each chosen box face to the face its points are farthest outside
-/// of in the trajectory `x`, where that is farther than the chosen one
-/// (by more than [`FEASIBILITY_TOL`]); whether any moved.
-///
-/// A face is chosen from the trajectory of the round that first found its
-/// point inside the obstacle; the trajectory then moves, and a point held
-/// on that face may by now be clear of the obstacle through another one,
-/// by a margin (a gripper that went under an overhang in the obstacle-free
-/// solution is held below it after it has left it sideways, and cannot
-/// rise to the block it must grasp). Its face then follows it: `x` meets
-/// the new face too, so the next round's objective is no worse, and the
-/// point is free to move away from the face it was held on.
-fn refit_faces(faces: &mut Faces, obstacles: &[Obstacle], x: &[f64], k: usize) -> bool {
-    let mut moved = false;
-    for (&(o, at), face) in faces.iter_mut() {
-        let Some(obs) = obstacles.get(o) else {
-            continue;
-        };
-        let Some(points) = face_ends(at)
-            .iter()
-            .map(|e| obs.point(|f| e.value(x, k, f)))
-            .collect::<Option<Vec<Vec<f64>>>>()
-        else {
-            continue;
-        };
-        let slack = |n: &[f64], b: f64| {
-            points
-                .iter()
-                .map(|q| n.iter().zip(q).map(|(a, v)| a * v).sum::<f64>() - b)
-                .fold(f64::INFINITY, f64::min)
-        };
-        let now = slack(&face.0, face.1);
-        let best = obs
-            .box_faces()
-            .into_iter()
-            .map(|(n, b)| {
-                let s = slack(&n, b);
-                (n, b, s)
-            })
-            .max_by(|a, b| a.2.total_cmp(&b.2));
-        if let Some((n, b, s)) = best {
-            if s >= -FEASIBILITY_TOL && s > now + FEASIBILITY_TOL {
-                *face = (n, b);
-                moved = true;
-            }
-        }
-    }
-    moved
 }
 
 /// How many checked points of the trajectory `x` (per obstacle) lie deeper
@@ -570,27 +554,6 @@ pub(super) fn points_inside(obstacles: &[Obstacle], x: &[f64], l: &traj::Layout,
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_face_follows_its_point_out_through_another_face() {
-        // An overhang x in (0.2, 0.6), y in (0.1, 0.3); one feature pair
-        // (x, y) per step, 3 steps.
-        let o = Obstacle::cuboid(vec![0, 1], vec![0.4, 0.2], vec![0.2, 0.1]);
-        let below = (vec![0.0, -1.0], -0.1);
-        let mut faces = Faces::default();
-        faces.insert((0, traj::Along::Step(1)), below.clone());
-        faces.insert((0, traj::Along::Step(2)), below.clone());
-        // Step 1 has left the overhang sideways (x = 0.7, still held at
-        // y = 0.1); step 2 is still under it.
-        let x = [0.0, 0.0, 0.7, 0.1, 0.5, 0.05];
-        assert!(refit_faces(&mut faces, std::slice::from_ref(&o), &x, 2));
-        let (n, b) = &faces[&(0, traj::Along::Step(1))];
-        assert_eq!(n, &vec![1.0, 0.0]);
-        assert!((b - 0.6).abs() < 1e-12, "{b}");
-        assert_eq!(faces[&(0, traj::Along::Step(2))], below);
-        // Nothing left to move.
-        assert!(!refit_faces(&mut faces, &[o], &x, 2));
-    }
 
     #[test]
     fn a_point_on_a_face_is_clear_within_the_tolerance() {

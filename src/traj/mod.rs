@@ -15,8 +15,8 @@ use crate::task::{CostSpec, Goal};
 mod obstacles;
 mod qp;
 pub use obstacles::{
-    add_obstacle_bigm, add_obstacle_bigm_at, add_obstacle_halfspace_at, add_obstacle_nonconvex,
-    add_obstacle_nonconvex_at, Along, ObstacleError,
+    add_obstacle_bigm, add_obstacle_bigm_at, add_obstacle_halfspace_at, add_obstacle_halfspace_elastic_at,
+    add_obstacle_nonconvex, add_obstacle_nonconvex_at, Along, ObstacleError,
 };
 pub use qp::{
     add_acceleration, add_smoothness, unit_scaled_boundaries, unit_scaled_rows, BoundaryPair, ModeRows,

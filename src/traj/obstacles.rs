@@ -219,9 +219,43 @@ pub fn add_obstacle_halfspace_at(
     at: Along,
     halfspace: &(Vec<f64>, f64),
 ) -> Result<LinId, ObstacleError> {
+    let (e, b) = halfspace_expr(layout, o, at, halfspace)?;
+    Ok(p.add_constraint(e.ge(b)))
+}
+
+/// Adds `n' q + s >= b` for the obstacle's point `q` at `at`, with a new
+/// slack `s >= 0` that costs `weight * s`: the half-space of
+/// [`add_obstacle_halfspace_at`] as an exact (L1) penalty, met whenever it
+/// can be at a cost below `weight` per unit of violation. Returns the slack.
+pub fn add_obstacle_halfspace_elastic_at(
+    p: &mut Problem,
+    layout: &Layout,
+    o: &Obstacle,
+    at: Along,
+    halfspace: &(Vec<f64>, f64),
+    weight: f64,
+) -> Result<VarId, ObstacleError> {
+    if !(weight.is_finite() && weight > 0.0) {
+        return Err(ObstacleError::Shape(format!(
+            "an elastic half-space needs a finite weight > 0, got {weight}"
+        )));
+    }
+    let (e, b) = halfspace_expr(layout, o, at, halfspace)?;
+    let slack = p.add_var("", 0.0, f64::INFINITY);
+    p.add_linear_objective(LinExpr::from(slack) * weight);
+    p.add_constraint((e + slack).ge(b));
+    Ok(slack)
+}
+
+/// `n' q` for the obstacle's point `q` at `at`, and `b`.
+fn halfspace_expr(
+    layout: &Layout,
+    o: &Obstacle,
+    at: Along,
+    (n, b): &(Vec<f64>, f64),
+) -> Result<(LinExpr, f64), ObstacleError> {
     let s = shape(layout, o)?;
     at.check(layout)?;
-    let (n, b) = halfspace;
     if n.len() != s.features.len() || n.iter().chain([b]).any(|v| !v.is_finite()) {
         return Err(ObstacleError::Shape(format!(
             "half-space needs {} finite coefficients",
@@ -234,7 +268,7 @@ pub fn add_obstacle_halfspace_at(
             e += at.axis(layout, &s, j) * a;
         }
     }
-    Ok(p.add_constraint(e.ge(*b)))
+    Ok((e, *b))
 }
 
 /// Adds the big-M (indicator) disjunctive form of `o` at every step in `steps`.
@@ -294,6 +328,43 @@ fn bigm_point(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_elastic_face_is_met_when_meeting_it_costs_less_than_its_weight() {
+        // min x0^2 + x1^2 (+ w s) with x1 + s >= 1: meeting the face costs
+        // x1 = 1, i.e. 1; breaking it by s costs (1 - s)^2 + w s, least at
+        // s = 1 - w / 2 while w < 2.
+        let l = Layout::new(2, 2);
+        let o = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![1.0, 1.0]);
+        let face = (vec![1.0, 0.0], 1.0);
+        for (w, x1, slack) in [(10.0, 1.0, 0.0), (1.0, 0.5, 0.5)] {
+            let mut p = l.new_problem();
+            for i in 0..l.len() {
+                p.add_squared_cost(LinExpr::from(VarId(i)), 1.0);
+            }
+            let s = add_obstacle_halfspace_elastic_at(&mut p, &l, &o, Along::Step(1), &face, w).unwrap();
+            let sol = crate::backends::SolveRequest::new(&p).solve().unwrap();
+            assert!(sol.is_solved(), "{:?}", sol.status);
+            assert!(
+                (sol.x[l.index(1, 0)] - x1).abs() < 1e-6,
+                "w {w}: x1 {}",
+                sol.x[l.index(1, 0)]
+            );
+            assert!(
+                (sol.x[s.index()] - slack).abs() < 1e-6,
+                "w {w}: slack {}",
+                sol.x[s.index()]
+            );
+        }
+        let mut p = l.new_problem();
+        for w in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(add_obstacle_halfspace_elastic_at(&mut p, &l, &o, Along::Step(1), &face, w).is_err());
+        }
+        assert!(
+            add_obstacle_halfspace_elastic_at(&mut p, &l, &o, Along::Step(1), &(vec![1.0], 1.0), 1.0)
+                .is_err()
+        );
+    }
 
     #[test]
     fn relative_points_and_bad_shapes() {

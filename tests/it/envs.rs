@@ -420,3 +420,25 @@ fn training_experts_move_in_one_straight_line_per_mode() {
         }
     }
 }
+
+#[test]
+fn contact_boxes_allow_touching_and_coming_down_from_above_only() {
+    use modeplan::envs::block2d::{contact_boxes, CONTACT, PLACE_HEIGHT};
+    // The gripper's bottom centre (0, 1) against a block's (2, 3) at the
+    // origin; 8 cm is the gripper's and the block's half widths together.
+    let boxes = contact_boxes(vec![0, 1], vec![2, 3], 0.08);
+    let inside = |g: [f64; 2]| boxes.iter().any(|o| o.contains_state(&[g[0], g[1], 0.0, 0.0]));
+    // Grasped: on top, a learned offset a fraction of a millimetre low.
+    assert!(!inside([0.0, 0.0997]));
+    // Pushing at the left face, a fraction of a millimetre in.
+    assert!(!inside([-0.0799, 0.011]));
+    // Through the block, or deeper into its side than the contact allowance.
+    assert!(inside([0.0, 0.05]));
+    assert!(inside([-0.08 + 2.0 * CONTACT, 0.011]));
+    // Across its top a few millimetres up, beside the column: a collision.
+    assert!(inside([-0.04, 0.105]));
+    assert!(inside([0.04, 0.1 + 0.9 * PLACE_HEIGHT]));
+    // Coming down in the column, or higher than the column's boxes.
+    assert!(!inside([0.0, 0.105]));
+    assert!(!inside([-0.04, 0.1 + 1.1 * PLACE_HEIGHT]));
+}

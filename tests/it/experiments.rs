@@ -272,21 +272,24 @@ fn parallel_search_returns_the_sequential_plan() {
             found.push((a.mode_sequence, a.stats.nodes_expanded, a.stats.nodes_screened));
         }
         if name == "paper's" {
-            // Pick's own sequence, [2, 3]: the 13th node (4 of depth 1, then
-            // the 9th of depth 2), after every push node before it failed.
+            // The push model's approach (a free move: the block rests) then
+            // the pick model's carry, [0, 3]: the 7th node (4 of depth 1,
+            // then the 3rd of depth 2).
             assert!(
                 found
                     .iter()
-                    .all(|(s, n, k)| *s == vec![2, 3] && *n == 13 && *k == 0),
+                    .all(|(s, n, k)| *s == vec![0, 3] && *n == 7 && *k == 0),
                 "{found:?}"
             );
         } else {
-            // The same plan, after fewer full solves: the screen skips
-            // nodes, and the order puts cheaper relaxations first.
+            // A two-mode plan ending in the pick model's carry (its own
+            // approach first, or the push model's), after fewer full solves
+            // (2 of 15 measured): the screen skips nodes, and the order puts
+            // cheaper relaxations first.
             assert!(
                 found
                     .iter()
-                    .all(|(s, n, k)| *s == vec![2, 3] && *n + *k <= 16 && *n < 13),
+                    .all(|(s, n, _)| (*s == vec![0, 3] || *s == vec![2, 3]) && *n < 7),
                 "{found:?}"
             );
         }

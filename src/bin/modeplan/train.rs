@@ -178,5 +178,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         out.loss_curve.first().copied().unwrap_or(f64::NAN),
         out.model.training.as_ref().map_or(f64::NAN, |t| t.final_loss)
     );
+    if let Some(l) = out.rejected_loss {
+        eprintln!(
+            "the descent reached loss {l:.5} with rows the demonstrations cannot be re-planned with; kept the starting rows"
+        );
+    }
     Ok(())
 }
