@@ -15,8 +15,8 @@ type Active<'a> = (&'a [Vec<bool>], &'a [Vec<bool>], usize);
 /// any trajectory cost per metre, so a face that can be met is met.
 pub const ELASTIC_WEIGHT: f64 = 1e3;
 
-/// Times a node's faces are chosen again from the least-breaking
-/// trajectory (over all its rounds).
+/// Times the faces are chosen again from the least-breaking trajectory in
+/// one round.
 pub const ELASTIC_ROUNDS: usize = 6;
 
 /// `base` with the obstacles imposed at the active points. The face form
@@ -431,8 +431,6 @@ fn rounds(
     let mut active_mid: Vec<Vec<bool>> = vec![vec![false; l.steps.saturating_sub(1) * per_move]; n_obs];
     let mut faces = Faces::default();
     let mut refitted = false;
-    // Face re-choices from the least-breaking trajectory, over all rounds.
-    let mut elastic = 0;
     for _round in 0..MAX_OBSTACLE_ROUNDS {
         if sol.x.len() < l.len() {
             break;
@@ -512,6 +510,7 @@ fn rounds(
         // next step) are chosen again from the trajectory that breaks the
         // faces least: the same faces as exact penalties
         // ([`ELASTIC_WEIGHT`]), which keep every other constraint.
+        let mut elastic = 0;
         let stuck = |sol: &Solution| {
             matches!(sol.status, Status::PrimalInfeasible | Status::NumericalError)
                 || (sol.is_solved() && sol.x.len() >= l.len() && !modes_hold(&sol.x))
