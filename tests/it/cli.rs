@@ -998,3 +998,62 @@ fn reproduce_writes_the_table_results_and_figures() {
         "cannot create a-file/out",
     );
 }
+
+#[test]
+fn stacking_from_the_command_line_lifts_models_and_finds_the_sequence() {
+    // `modeplan demos` (realistic) and `modeplan train --fixed-continuity`
+    // for the 2-D pick and push, then `modeplan plan` on a stacking problem
+    // file that names its features and lifts the one-block models to both
+    // blocks, with no mode sequence: the search finds one, and the plan
+    // stacks when executed (as `modeplan eval` scores it).
+    use modeplan::envs::block2d::{Block2dKind, Block2dScene};
+    use modeplan::task::{Plan, Search};
+    let dir = scratch("stack");
+    for task in ["block2d-pick", "block2d-push"] {
+        let demos = format!("{task}.json");
+        let model = format!("{task}.model.json");
+        ok(
+            &dir,
+            &["demos", "--task", task, "--n", "5", "--seed", "0", "-o", &demos],
+        );
+        ok(&dir, &["train", &demos, "--fixed-continuity", "-o", &model]);
+    }
+    let scene = Block2dScene::sample(0, 0, Block2dKind::Stack);
+    let problem = scene.problem();
+    assert!(problem.lift.is_some() && problem.features.is_some());
+    assert!(matches!(problem.search, Search::Bfs { .. }));
+    std::fs::write(dir.join("stack.problem.json"), problem.to_json()).unwrap();
+    ok(
+        &dir,
+        &[
+            "plan",
+            "--model",
+            "block2d-pick.model.json",
+            "--model",
+            "block2d-push.model.json",
+            "--problem",
+            "stack.problem.json",
+            "--obstacle-form",
+            "faces",
+            "--segment-lengths",
+            "demonstrated",
+            "--checks-per-move",
+            "3",
+            "-o",
+            "stack.plan.json",
+        ],
+    );
+    let plan = Plan::from_path(dir.join("stack.plan.json")).unwrap();
+    // Push first (the lifted push model's modes come after the pick
+    // model's four), the carry of the orange block last.
+    assert!(plan.mode_sequence.len() >= 4, "{:?}", plan.mode_sequence);
+    assert_eq!(plan.mode_sequence[..2], [4, 5], "{:?}", plan.mode_sequence);
+    assert_eq!(plan.mode_sequence.last(), Some(&1), "{:?}", plan.mode_sequence);
+    let out = scene.execute(&plan.states).unwrap();
+    assert_eq!(
+        out.score, 1.0,
+        "the plan does not stack: {:?}",
+        plan.mode_sequence
+    );
+    assert!(!out.collided);
+}

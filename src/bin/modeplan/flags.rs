@@ -58,6 +58,11 @@ pub struct PlanFlags {
     /// paper's search).
     #[arg(long, value_enum, default_value_t = TransitionsArg::Approaches)]
     transitions: TransitionsArg,
+    /// Points checked against the obstacles between two steps, evenly
+    /// spaced (a straight move between two clear steps can cut a corner);
+    /// the stacking experiment checks 3.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
+    checks_per_move: u64,
     #[command(flatten)]
     search: SearchFlags,
 }
@@ -151,6 +156,7 @@ impl PlanFlags {
             segment_lengths: self.segment_lengths.into(),
             obstacle_form: self.obstacle_form().into(),
             transitions: self.transitions.into(),
+            checks_per_move: self.checks_per_move as usize,
             ..PlanSettings::default()
         };
         self.search.apply(&mut settings);
