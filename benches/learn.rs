@@ -2,9 +2,12 @@
 //! demonstrations `modeplan reproduce` trains on (seed 0), generated and
 //! segmented once outside the timed loop (`experiments::training_demos`):
 //! Reach (5 realistic demos, one mode) and Pick (5 realistic demos,
-//! segmented automatically), both with the default settings, and the 2-D pick and push models of Pick+Push
-//! (4 demos each, `experiments::block2d_train_settings` as `reproduce`
-//! trains them; both models per iteration). Each iteration is one `experiments::train` per model.
+//! segmented automatically), both with the default settings, and the 2-D
+//! pick and push models of Pick+Push (5 realistic demos each, segmented
+//! automatically, the defaults and continuity:
+//! `experiments::block2d_train_settings`, as `reproduce` trains them; both
+//! models per iteration). Each iteration is one `experiments::train` per
+//! model.
 //!
 //! Before timing, each case prints (outside the measurement) the
 //! segments per demo, the epochs run, and the initial and best loss.
@@ -68,7 +71,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("pick (5 demos, 5 modes)", |b| {
         b.iter(|| experiments::train(black_box(&pick), &default).map(|o| o.model))
     });
-    g.bench_function("pick+push (4 + 4 demos, 2-D pick and push)", |b| {
+    g.bench_function("pick+push (5 + 5 demos, 2-D pick and push)", |b| {
         b.iter(|| {
             let a = experiments::train(black_box(&pick2d), &s2d).map(|o| o.model);
             let p = experiments::train(black_box(&push2d), &s2d).map(|o| o.model);

@@ -1,6 +1,7 @@
-//! Experiment VI-C: train separately on 4 pick and 4 push idealised
-//! demonstrations of the 2-D world (continuity given as a fixed constraint,
-//! `experiments::block2d_train_settings`), lift both models to two blocks,
+//! Experiment VI-C: train separately on 5 pick and 5 push realistic
+//! demonstrations of the 2-D world (the defaults, continuity given as a
+//! fixed constraint: `experiments::block2d_train_settings`), lift both
+//! models to two blocks,
 //! and test on stacking under an overhang: the mode sequence found by a
 //! best-first search over sequences of up to 5 modes (no sequence given),
 //! obstacles in the face form (convex QPs), 100 seeded trials executed in

@@ -1017,6 +1017,16 @@ fn stacking_from_the_command_line_lifts_models_and_finds_the_sequence() {
             &["demos", "--task", task, "--n", "5", "--seed", "0", "-o", &demos],
         );
         ok(&dir, &["train", &demos, "--fixed-continuity", "-o", &model]);
+        // The models `reproduce` trains (its stacking numbers are these).
+        let cli = ModeModel::from_path(&dir.join(&model)).unwrap();
+        let set = experiments::training_demos(task, 0).unwrap();
+        let lib = experiments::train(&set, &experiments::block2d_train_settings(&set.features))
+            .unwrap()
+            .model;
+        assert!(
+            cli.modes == lib.modes,
+            "{task}: the command line's model differs from reproduce's"
+        );
     }
     let scene = Block2dScene::sample(0, 0, Block2dKind::Stack);
     let problem = scene.problem();
