@@ -329,6 +329,9 @@ fn bigm_point(
 mod tests {
     use super::*;
 
+    // Solved by the default convex backend (clarabel; without it only the
+    // equality-only `kkt` is compiled, which takes no inequality).
+    #[cfg(feature = "clarabel")]
     #[test]
     fn an_elastic_face_is_met_when_meeting_it_costs_less_than_its_weight() {
         // min x0^2 + x1^2 (+ w s) with x1 + s >= 1: meeting the face costs
