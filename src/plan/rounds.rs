@@ -23,7 +23,8 @@ pub const ELASTIC_ROUNDS: usize = 6;
 /// uses the faces already chosen and chooses the missing ones from the
 /// trajectory `x`: per move, or per pass through the obstacle when `runs`;
 /// with `elastic`, each face as an exact penalty of that weight per unit
-/// of violation ([`traj::add_obstacle_halfspace_elastic_at`]).
+/// of violation ([`traj::add_obstacle_halfspace_elastic_at`]). A face is
+/// imposed once per step, however many of the step's points chose it.
 fn with_obstacles(
     base: &Problem,
     l: &traj::Layout,
@@ -34,6 +35,7 @@ fn with_obstacles(
     (x, runs, elastic): (&[f64], bool, Option<f64>),
 ) -> Result<Problem, PlanError> {
     let mut p = base.clone();
+    let mut imposed = std::collections::HashSet::new();
     for (o, obs) in obstacles.iter().enumerate() {
         for at in active_points(&active[o], &active_mid[o], per_move) {
             match form {
@@ -54,6 +56,18 @@ fn with_obstacles(
                         face_of(obs, x, l.features, &span)
                     });
                     for end in ends {
+                        // A face shared by a step and the moves on either
+                        // side (and the points of one move) is one row: the
+                        // same half-space twice makes the QP degenerate.
+                        let key = (
+                            o,
+                            end,
+                            h.0.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            h.1.to_bits(),
+                        );
+                        if !imposed.insert(key) {
+                            continue;
+                        }
                         match elastic {
                             Some(w) => {
                                 traj::add_obstacle_halfspace_elastic_at(&mut p, l, obs, end, h, w)?;
@@ -568,5 +582,43 @@ mod tests {
             let deeper = [-0.08 + 1e-4, 0.0];
             assert!(inside_beyond_tolerance(o, &deeper, 2, traj::Along::Step(0)));
         }
+    }
+
+    #[test]
+    fn a_face_chosen_by_a_step_and_the_moves_around_it_is_one_row() {
+        // A point moving along x = -0.5 under a box at the origin: every
+        // step and every checked point between steps is inside it and
+        // leaves it through the face x <= -0.1.
+        let (steps, k, per_move) = (4, 2, 3);
+        let l = traj::Layout::new(steps, k);
+        let obs = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![0.1, 1.0]);
+        let x: Vec<f64> = (0..steps).flat_map(|t| [-0.09, 0.1 * t as f64]).collect();
+        let active = vec![vec![true; steps]];
+        let active_mid = vec![vec![true; (steps - 1) * per_move]];
+        let base = l.new_problem();
+        let mut faces = Faces::default();
+        let p = with_obstacles(
+            &base,
+            &l,
+            std::slice::from_ref(&obs),
+            ObstacleForm::Faces,
+            (&active, &active_mid, per_move),
+            &mut faces,
+            (&x, false, None),
+        )
+        .unwrap();
+        // 3 steps and 9 points between them all chose one face ...
+        assert_eq!(faces.len(), 3 + 9);
+        assert!(faces.values().all(|h| h == faces.values().next().unwrap()));
+        // ... which holds once at each of the steps 1, 2 and 3, and at the
+        // points of the first move (its start is the fixed initial state).
+        assert_eq!(p.linear().len() - base.linear().len(), 3 + 3);
+        // Every step still meets it: on the face, nothing is broken; one
+        // step back inside breaks it by its depth.
+        let on_face: Vec<f64> = (0..steps).flat_map(|t| [-0.1, 0.1 * t as f64]).collect();
+        assert!(p.max_violation(&on_face) < 1e-12);
+        let mut moved = on_face.clone();
+        moved[2 * k] = -0.05;
+        assert!((p.max_violation(&moved) - 0.05).abs() < 1e-9);
     }
 }
