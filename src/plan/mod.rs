@@ -35,7 +35,7 @@ pub use crate::traj::SegmentLengths;
 pub use error::{PlanError, PlanFailure};
 pub use lift::{lift, match_models};
 pub use node::Verdict;
-pub use prepare::check_segment_lengths;
+pub use prepare::{check_segment_lengths, SAME_MODE_ANGLE};
 pub use replan::{replan, Progress, REPLAN_SEARCH_NODES};
 pub use search::{plan, plan_best_effort, sequences};
 pub use settings::{ObstacleForm, PlanSettings, SearchOrder};

@@ -93,6 +93,43 @@ impl Prepared {
     }
 }
 
+/// Largest principal angle (radians) between two modes' row spaces at which
+/// [`Prepared::representatives`] counts them as one mode: rounding only.
+pub const SAME_MODE_ANGLE: f64 = 1e-6;
+
+impl Prepared {
+    /// Each mode's representative: the first mode (by index) with the same
+    /// relations, itself when none comes before it. Two modes are the same
+    /// when their rows span one space (of one rank, every principal angle
+    /// at most [`SAME_MODE_ANGLE`]) and so do their boundary rows (or
+    /// neither has any): a node's constraints are then the same with
+    /// either. A pick and a push approach learned apart (the gripper moves
+    /// freely, the blocks stay) and the copies that lifting makes of them
+    /// are such modes. Their demonstrated durations may differ.
+    pub fn representatives(&self) -> Vec<usize> {
+        use crate::linalg::small::{orthonormal_basis, principal_angles};
+        let same_rows = |a: &[Vec<f64>], b: &[Vec<f64>]| {
+            let rank = orthonormal_basis(a).len();
+            if rank != orthonormal_basis(b).len() {
+                return false;
+            }
+            let angles = principal_angles(a, b);
+            angles.len() == rank && angles.iter().all(|t| *t <= SAME_MODE_ANGLE)
+        };
+        let same = |i: usize, j: usize| {
+            same_rows(&self.modes[i], &self.modes[j])
+                && match (&self.boundary[i], &self.boundary[j]) {
+                    (None, None) => true,
+                    (Some(a), Some(b)) => same_rows(a, b),
+                    _ => false,
+                }
+        };
+        (0..self.modes.len())
+            .map(|i| (0..i).find(|&j| same(i, j)).unwrap_or(i))
+            .collect()
+    }
+}
+
 /// Checks the models against the problem (which the search has already
 /// validated on its own); an `observed_start` (a replan's
 /// observed state) may lie inside an obstacle: only the steps after it are

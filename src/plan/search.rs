@@ -161,6 +161,7 @@ pub(super) fn search(
     };
     let mut node_ms = Vec::new();
     let mut screened = 0usize;
+    let same = ctx.prep.representatives();
     // The first sequence screened out: when no node was solved, the
     // best-effort answer solves it after all.
     let mut first_screened: Option<Vec<usize>> = None;
@@ -175,6 +176,14 @@ pub(super) fn search(
             Some(s) => vec![s.clone()],
             None => graph.sequences(d),
         };
+        // Sequences that differ only by modes with the same relations are
+        // one node: the first in breadth-first order is solved.
+        if settings.merge_same_modes && fixed_seq.is_none() {
+            let before = seqs.len();
+            let mut seen = std::collections::HashSet::new();
+            seqs.retain(|s| seen.insert(s.iter().map(|&m| same[m]).collect::<Vec<_>>()));
+            screened += before - seqs.len();
+        }
         // The screens (structural, then the equality relaxation) and the
         // best-first order; `screens` is `None` for a fixed sequence.
         let mut last_screened: Option<(Vec<usize>, &str)> = None;

@@ -127,6 +127,15 @@ pub struct PlanSettings {
     /// or inequality goals are screened (otherwise the relaxation is the
     /// node). Default on; off is the paper's search.
     pub screen: bool,
+    /// Solve only the first of the sequences of a depth that differ only
+    /// by modes with the same relations (rows and boundary rows that span
+    /// the same spaces, every principal angle at most
+    /// [`SAME_MODE_ANGLE`](super::SAME_MODE_ANGLE): a pick and a push
+    /// approach learned apart, each lifted to every object): their nodes
+    /// have the same constraints, and only the
+    /// demonstrated durations of the modes can tell them apart. The others
+    /// count as screened. Default on; off is the paper's search.
+    pub merge_same_modes: bool,
 }
 
 impl Default for PlanSettings {
@@ -152,18 +161,21 @@ impl Default for PlanSettings {
             transitions: Transitions::Approaches,
             order: SearchOrder::BestFirst,
             screen: true,
+            merge_same_modes: true,
         }
     }
 }
 
 impl PlanSettings {
     /// The paper's search: every transition, breadth-first order, no
-    /// screen; everything else as [`PlanSettings::default`].
+    /// screen, every sequence solved; everything else as
+    /// [`PlanSettings::default`].
     pub fn paper() -> PlanSettings {
         PlanSettings {
             transitions: Transitions::Any,
             order: SearchOrder::BreadthFirst,
             screen: false,
+            merge_same_modes: false,
             ..PlanSettings::default()
         }
     }

@@ -123,8 +123,9 @@ pub struct PlanStats {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mip_gap: Option<f64>,
     /// Nodes skipped by the screen before their full solve
-    /// ([`crate::plan::PlanSettings::screen`]); they are not in
-    /// `nodes_expanded`.
+    /// ([`crate::plan::PlanSettings::screen`]), or as the same as an
+    /// earlier node ([`crate::plan::PlanSettings::merge_same_modes`]); they
+    /// are not in `nodes_expanded`.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub nodes_screened: usize,
 }

@@ -512,3 +512,47 @@ fn free_initial_features_are_chosen_by_the_plan() {
         .to_string();
     assert!(e.contains("free_initial"), "{e}");
 }
+
+#[test]
+fn sequences_that_differ_only_by_the_same_mode_are_solved_once() {
+    // Two copies of the stay-move model: modes 2 and 3 have the relations
+    // of 0 and 1 (rows scaled differently), so [2] is [0], [0, 3] is
+    // [0, 1], and so on.
+    let a = model();
+    let mut b = model();
+    for m in &mut b.modes {
+        for r in &mut m.w {
+            r.iter_mut().for_each(|v| *v *= -3.0);
+        }
+    }
+    let m = [a, b];
+    let merged = PlanSettings {
+        merge_same_modes: true,
+        ..papers()
+    };
+    assert!(!papers().merge_same_modes && PlanSettings::default().merge_same_modes);
+    // The same plan either way.
+    let pr = problem(1.0, Search::Bfs { max_depth: 3 });
+    let p = plan(&m, &pr, &merged).unwrap();
+    let q = plan(&m, &pr, &papers()).unwrap();
+    assert_eq!(
+        (p.mode_sequence.clone(), p.states.clone()),
+        (q.mode_sequence, q.states)
+    );
+    assert_eq!(p.mode_sequence, vec![1]);
+    // Goals that no node meets (p = 1 and p = 2 at the end): every
+    // sequence up to depth 2 is tried. The paper's search solves all 4 + 12;
+    // merged, [0] [1], then [0, 1] [0, 0] [1, 0] [1, 1] (as [0, 2], ...).
+    let mut pr = problem(1.0, Search::Bfs { max_depth: 2 });
+    pr.goals.push(Goal::Point {
+        t: -1,
+        features: vec![0],
+        value: vec![2.0],
+    });
+    let tried = |s: &PlanSettings| match plan(&m, &pr, s).unwrap_err() {
+        PlanError::NoFeasiblePlan { nodes, .. } => nodes,
+        e => panic!("{e}"),
+    };
+    assert_eq!(tried(&papers()), 16);
+    assert_eq!(tried(&merged), 6);
+}

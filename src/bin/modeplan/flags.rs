@@ -67,7 +67,7 @@ pub struct PlanFlags {
     search: SearchFlags,
 }
 
-/// `--order` and `--screen`, shared by `plan`, `serve` and `eval`.
+/// `--order`, `--screen` and `--merge-same-modes`, shared by `plan`, `serve` and `eval`.
 #[derive(clap::Args, Debug, Clone, Copy)]
 pub struct SearchFlags {
     /// In which order a depth's mode sequences are solved: as listed (the
@@ -79,6 +79,11 @@ pub struct SearchFlags {
     /// paper's search).
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     screen: OnOff,
+    /// Solve one sequence of those that differ only by modes with the same
+    /// rows (a pick and a push approach): on (default) or off (the paper's
+    /// search).
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    merge_same_modes: OnOff,
 }
 
 impl SearchFlags {
@@ -89,6 +94,7 @@ impl SearchFlags {
             OrderArg::BestFirst => SearchOrder::BestFirst,
         };
         settings.screen = self.screen == OnOff::On;
+        settings.merge_same_modes = self.merge_same_modes == OnOff::On;
     }
 }
 
