@@ -241,6 +241,7 @@ fn parallel_search_returns_the_sequential_plan() {
         transitions: Transitions::Any,
         order: SearchOrder::BreadthFirst,
         screen: false,
+        merge_same_modes: false,
         ..stack.clone()
     };
     let default = PlanSettings {
