@@ -163,7 +163,11 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Ex
 type TrialRun = (f64, f64, f64, Option<String>);
 
 /// Plans and executes `trials` seeded trials of `task` (seeds `seed`,
-/// `seed + 1`, ...) with the given models, in parallel, deterministically.
+/// `seed + 1`, ...) with the given models, deterministically. With
+/// `settings.parallel` (the default) the trials run one after another and
+/// each plan's search uses every core, so a plan's time is its own (two
+/// plans at once would each take about twice as long); otherwise the
+/// trials run in parallel.
 pub fn evaluate(
     task: Task,
     models: &[ModeModel],
@@ -192,24 +196,26 @@ pub fn evaluate_cached(
     // condition, not each trial.
     plan::check_segment_lengths(models, settings.segment_lengths)?;
     let scope = cache::scope(cache, task, models, settings);
-    let runs: Vec<Result<TrialRun, ExperimentError>> = (0..trials as u64)
-        .into_par_iter()
-        .map(|i| {
-            let s = seed.wrapping_add(i);
-            let trial = envs::sample_trial(task, s)?;
-            let out = match cache::first_plan(scope.as_ref(), s, models, &trial.problem, settings) {
-                (Ok(p), ms) => {
-                    let o = envs::execute(&trial, &p.states)?;
-                    (o.score, ms, p.stats.nodes_expanded as f64, None)
-                }
-                (Err(e), ms) => (0.0, ms, f64::NAN, Some(format!("{s}: {e}"))),
-            };
-            if let Some(b) = progress {
-                b.inc(1);
+    let run = |i: u64| -> Result<TrialRun, ExperimentError> {
+        let s = seed.wrapping_add(i);
+        let trial = envs::sample_trial(task, s)?;
+        let out = match cache::first_plan(scope.as_ref(), s, models, &trial.problem, settings) {
+            (Ok(p), ms) => {
+                let o = envs::execute(&trial, &p.states)?;
+                (o.score, ms, p.stats.nodes_expanded as f64, None)
             }
-            Ok(out)
-        })
-        .collect();
+            (Err(e), ms) => (0.0, ms, f64::NAN, Some(format!("{s}: {e}"))),
+        };
+        if let Some(b) = progress {
+            b.inc(1);
+        }
+        Ok(out)
+    };
+    let runs: Vec<Result<TrialRun, ExperimentError>> = if settings.parallel {
+        (0..trials as u64).map(run).collect()
+    } else {
+        (0..trials as u64).into_par_iter().map(run).collect()
+    };
     let mut scores = Vec::new();
     let mut ms = Vec::new();
     let mut nodes = Vec::new();

@@ -17,7 +17,7 @@ pub const ELASTIC_WEIGHT: f64 = 1e3;
 
 /// Times the faces are chosen again from the least-breaking trajectory in
 /// one round.
-pub const ELASTIC_ROUNDS: usize = 6;
+pub const ELASTIC_ROUNDS: usize = 3;
 
 /// `base` with the obstacles imposed at the active points. The face form
 /// uses the faces already chosen and chooses the missing ones from the
