@@ -160,6 +160,8 @@ pub fn evaluate_loop_cached(
         obstacle_form: form.clone(),
         r#loop: Some(if j == 0 { "open" } else { "closed" }.to_string()),
         disturbance: disturbance.map(|d| d.name().to_string()),
+        plans: Vec::new(),
+        median_mip_gap: None,
     };
     let [mut a, mut b] = per;
     Ok(LoopComparison {

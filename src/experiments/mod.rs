@@ -87,6 +87,38 @@ pub struct ConditionResult {
     /// The disturbance's name (absent when none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub disturbance: Option<String>,
+    /// The mode sequences the trials' plans took, each with how many
+    /// trials took it, most often first (ties by sequence); open-loop
+    /// conditions that plan only.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plans: Vec<SequenceCount>,
+    /// The median of the plans' branch-and-bound gaps
+    /// ([`crate::task::PlanStats::mip_gap`]), when some plan has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub median_mip_gap: Option<f64>,
+}
+
+/// A mode sequence and how many trials' plans took it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SequenceCount {
+    /// The plan's modes, as indices into the models' union.
+    pub sequence: Vec<usize>,
+    /// Trials whose plan took it.
+    pub trials: usize,
+}
+
+/// The sequences of `plans` counted, most often first, ties by sequence.
+fn count_sequences(plans: impl IntoIterator<Item = Vec<usize>>) -> Vec<SequenceCount> {
+    let mut counts: std::collections::BTreeMap<Vec<usize>, usize> = Default::default();
+    for s in plans {
+        *counts.entry(s).or_default() += 1;
+    }
+    let mut v: Vec<SequenceCount> = counts
+        .into_iter()
+        .map(|(sequence, trials)| SequenceCount { sequence, trials })
+        .collect();
+    v.sort_by(|a, b| b.trials.cmp(&a.trials).then_with(|| a.sequence.cmp(&b.sequence)));
+    v
 }
 
 /// A results file.
@@ -159,8 +191,9 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Ex
     Ok(learn::train(set, settings)?)
 }
 
-/// One trial: score, planning ms, nodes expanded, failure reason.
-type TrialRun = (f64, f64, f64, Option<String>);
+/// One trial: score, planning ms, nodes expanded, failure reason, and the
+/// plan's sequence and branch-and-bound gap.
+type TrialRun = (f64, f64, f64, Option<String>, Option<(Vec<usize>, Option<f64>)>);
 
 /// Plans and executes `trials` seeded trials of `task` (seeds `seed`,
 /// `seed + 1`, ...) with the given models, deterministically. With
@@ -202,9 +235,10 @@ pub fn evaluate_cached(
         let out = match cache::first_plan(scope.as_ref(), s, models, &trial.problem, settings) {
             (Ok(p), ms) => {
                 let o = envs::execute(&trial, &p.states)?;
-                (o.score, ms, p.stats.nodes_expanded as f64, None)
+                let plan = Some((p.mode_sequence.clone(), p.stats.mip_gap));
+                (o.score, ms, p.stats.nodes_expanded as f64, None, plan)
             }
-            (Err(e), ms) => (0.0, ms, f64::NAN, Some(format!("{s}: {e}"))),
+            (Err(e), ms) => (0.0, ms, f64::NAN, Some(format!("{s}: {e}")), None),
         };
         if let Some(b) = progress {
             b.inc(1);
@@ -220,8 +254,14 @@ pub fn evaluate_cached(
     let mut ms = Vec::new();
     let mut nodes = Vec::new();
     let mut failures = Vec::new();
+    let mut sequences = Vec::new();
+    let mut gaps = Vec::new();
     for r in runs {
-        let (sc, t, n, f) = r?;
+        let (sc, t, n, f, plan) = r?;
+        if let Some((seq, gap)) = plan {
+            sequences.push(seq);
+            gaps.extend(gap);
+        }
         scores.push(sc);
         ms.push(t);
         if n.is_finite() {
@@ -245,6 +285,8 @@ pub fn evaluate_cached(
         obstacle_form: obstacle_form_name(task, settings)?,
         r#loop: None,
         disturbance: None,
+        plans: count_sequences(sequences),
+        median_mip_gap: (!gaps.is_empty()).then(|| median(&mut gaps)),
     })
 }
 
@@ -439,6 +481,8 @@ pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionRes
         max_plan_ms: None,
         r#loop: None,
         disturbance: None,
+        plans: Vec::new(),
+        median_mip_gap: None,
     }
 }
 
@@ -472,4 +516,20 @@ pub fn table(results: &Results) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sequences_are_counted_most_often_first_ties_by_sequence() {
+        let c = count_sequences([vec![4, 5, 0, 1], vec![2, 3], vec![4, 5, 0, 1], vec![0, 1]]);
+        let pairs: Vec<(Vec<usize>, usize)> = c.into_iter().map(|s| (s.sequence, s.trials)).collect();
+        assert_eq!(
+            pairs,
+            vec![(vec![4, 5, 0, 1], 2), (vec![0, 1], 1), (vec![2, 3], 1)]
+        );
+        assert!(count_sequences(Vec::<Vec<usize>>::new()).is_empty());
+    }
 }
