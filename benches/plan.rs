@@ -5,7 +5,10 @@
 //! obstacle (SQP per node, best-first search to depth 5) and Pick+Push
 //! stacking (lifted models, best-first search with the screens over
 //! sequences of up to 5 modes, obstacles in the face form: convex QPs).
-//! Each iteration is one `plan::plan` on a fixed trial, whether it
+//! Stacking's first trial is also planned with the paper's search
+//! (`PlanSettings::paper()`: any transition, breadth-first, no screen,
+//! every sequence solved) as the baseline of the same run. Each iteration
+//! is one `plan::plan` on a fixed trial, whether it
 //! succeeds or not (a failed search is the search's real cost).
 //!
 //! Before timing, each case prints (outside the measurement) the outcome:
@@ -93,6 +96,22 @@ fn bench(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::new(label.clone(), seed), &trial, |b, trial| {
                 b.iter(|| plan::plan(black_box(&models), &trial.problem, &settings).map(|p| p.objective))
             });
+            // The baseline in the same run: the paper's search (any
+            // transition, breadth-first, no screen, every sequence), with
+            // the task's obstacle form and segments.
+            if task == Task::Block2dStack && seed == SEEDS[0] {
+                let papers = PlanSettings {
+                    obstacle_form: settings.obstacle_form,
+                    segment_lengths: settings.segment_lengths,
+                    checks_per_move: settings.checks_per_move,
+                    ..PlanSettings::paper()
+                };
+                let name = format!("{label} paper's search");
+                report(&format!("{name} seed {seed}"), &models, &trial, &papers);
+                g.bench_with_input(BenchmarkId::new(name, seed), &trial, |b, trial| {
+                    b.iter(|| plan::plan(black_box(&models), &trial.problem, &papers).map(|p| p.objective))
+                });
+            }
         }
     }
     g.finish();

@@ -315,28 +315,36 @@ pub fn obstacle_form_name(task: Task, settings: &PlanSettings) -> Result<Option<
     Ok(has.then(|| settings.obstacle_form.name().to_string()))
 }
 
-/// The planner settings each test task uses.
+/// The planner settings each test task uses: one rule for every task.
+///
+/// - Segments as long as the modes lasted in the demonstrations
+///   ([`SegmentLengths::Demonstrated`]): a 4-step close between two
+///   10-step moves keeps its length (with equal segments it gets 10 steps,
+///   and the rows that encode its rate must go; see the README).
+/// - The quarter points of every move checked against the obstacles
+///   (`checks_per_move` 3): with the midpoints only, fast carrying moves
+///   cut a thin box's corner (stacking: 0.65 on 20 seeds).
+/// - Obstacles in the face form ([`ObstacleForm::Faces`]) when one of
+///   the task's obstacles moves with an object (`relative_to`: a gripper
+///   kept out of a block it pushes or grasps), where plans touch faces
+///   exactly and each node stays one convex QP; otherwise non-convex
+///   (SQP), which finds a way round a fixed obstacle that a local face
+///   choice misses (pick-obstacle in the face form: 0.82 over 100, 1.00
+///   non-convex).
 pub fn plan_settings(task: Task) -> PlanSettings {
-    let mut s = PlanSettings::default();
-    if task == Task::PickObstacle {
-        // The training sequence is the plan, so each mode gets the share of
-        // the horizon it had in the demonstrations (with equal segments the
-        // 4-step close and open modes get 10 steps, and the rows that
-        // encode their rates must go; see the README).
-        s.segment_lengths = SegmentLengths::Demonstrated;
+    let contact = envs::sample_trial(task, 0)
+        .map(|t| t.problem.obstacles.iter().any(|o| !o.relative_to().is_empty()))
+        .unwrap_or(false);
+    PlanSettings {
+        segment_lengths: SegmentLengths::Demonstrated,
+        checks_per_move: 3,
+        obstacle_form: if contact {
+            ObstacleForm::Faces
+        } else {
+            ObstacleForm::Nonconvex
+        },
+        ..PlanSettings::default()
     }
-    if task == Task::Block2dStack {
-        // Every obstacle point gets the face it is nearest to leaving
-        // through: each node stays one convex QP (25 ms), and the contact
-        // modes can touch a face exactly (the circumscribed ellipses of the
-        // non-convex form reach under the overhang, where the push happens).
-        s.obstacle_form = ObstacleForm::Faces;
-        s.segment_lengths = SegmentLengths::Demonstrated;
-        // The quarter points of every move: with the midpoints only, fast
-        // carrying moves cut the pink block's corner (0.65 on 20 seeds).
-        s.checks_per_move = 3;
-    }
-    s
 }
 
 /// The models a test task plans with, matched to its problems' features

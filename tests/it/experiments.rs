@@ -350,3 +350,49 @@ fn a_plan_cache_reuses_first_plans_only_for_the_same_settings() {
     experiments::evaluate_cached(task, &reach, (6, 0), &other, None, Some(&cache)).unwrap();
     assert_eq!(cache.len(), 12, "other settings do not reuse the plans");
 }
+
+#[test]
+fn every_task_plans_with_one_rule() {
+    // The same settings for every test task; only the obstacle form
+    // follows the problem: faces where an obstacle moves with an object.
+    use modeplan::plan::{ObstacleForm, SegmentLengths};
+    let reference = experiments::plan_settings(Task::Multireach { goals: 8 });
+    for task in [
+        Task::Multireach { goals: 1 },
+        Task::PickObstacle,
+        Task::Block2dStack,
+    ] {
+        let s = experiments::plan_settings(task);
+        assert_eq!(s.segment_lengths, SegmentLengths::Demonstrated);
+        assert_eq!(s.checks_per_move, 3);
+        let contact = modeplan::envs::sample_trial(task, 0)
+            .unwrap()
+            .problem
+            .obstacles
+            .iter()
+            .any(|o| !o.relative_to().is_empty());
+        let form = if contact {
+            ObstacleForm::Faces
+        } else {
+            ObstacleForm::Nonconvex
+        };
+        assert_eq!(s.obstacle_form, form, "{}", task.name());
+        assert_eq!(
+            PlanSettings {
+                obstacle_form: reference.obstacle_form,
+                ..s
+            },
+            reference,
+            "{}",
+            task.name()
+        );
+    }
+    assert_eq!(
+        experiments::plan_settings(Task::Block2dStack).obstacle_form,
+        ObstacleForm::Faces
+    );
+    assert_eq!(
+        experiments::plan_settings(Task::PickObstacle).obstacle_form,
+        ObstacleForm::Nonconvex
+    );
+}

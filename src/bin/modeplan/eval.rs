@@ -26,14 +26,19 @@ pub struct Args {
     /// Seed of the first trial.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Segment lengths [default: the task's, as `reproduce` uses them:
-    /// demonstrated on pick-obstacle, equal elsewhere].
+    /// Segment lengths [default: as `reproduce` plans every task:
+    /// demonstrated].
     #[arg(long, value_enum)]
     segment_lengths: Option<SegmentLengthsArg>,
-    /// Obstacle formulation [default: the task's, as `reproduce` uses it:
-    /// faces on block2d-stack, nonconvex elsewhere].
+    /// Obstacle formulation [default: as `reproduce` chooses it: faces
+    /// when an obstacle moves with an object (block2d-stack), nonconvex
+    /// otherwise].
     #[arg(long, value_enum)]
     obstacle_form: Option<crate::flags::ObstacleFormArg>,
+    /// Points checked against the obstacles on every move between two
+    /// steps [default: 3, as `reproduce` plans every task].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=16))]
+    checks_per_move: Option<u64>,
     /// Which mode may follow which in a searched sequence (as `plan`).
     #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Approaches)]
     transitions: crate::flags::TransitionsArg,
@@ -85,6 +90,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     if let Some(f) = args.obstacle_form {
         settings.obstacle_form = f.into();
+    }
+    if let Some(n) = args.checks_per_move {
+        settings.checks_per_move = n as usize;
     }
     settings.transitions = args.transitions.into();
     args.search.apply(&mut settings);

@@ -60,7 +60,7 @@ pub struct PlanFlags {
     transitions: TransitionsArg,
     /// Points checked against the obstacles between two steps, evenly
     /// spaced (a straight move between two clear steps can cut a corner);
-    /// the stacking experiment checks 3.
+    /// `reproduce` checks 3.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
     checks_per_move: u64,
     #[command(flatten)]
