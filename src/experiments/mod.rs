@@ -331,11 +331,16 @@ pub fn obstacle_form_name(task: Task, settings: &PlanSettings) -> Result<Option<
 ///   (SQP), which finds a way round a fixed obstacle that a local face
 ///   choice misses (pick-obstacle in the face form: 0.82 over 100, 1.00
 ///   non-convex).
-pub fn plan_settings(task: Task) -> PlanSettings {
-    let contact = envs::sample_trial(task, 0)
-        .map(|t| t.problem.obstacles.iter().any(|o| !o.relative_to().is_empty()))
-        .unwrap_or(false);
-    PlanSettings {
+///
+/// The obstacles are read off the task's first trial; a trial that cannot
+/// be drawn is the error.
+pub fn plan_settings(task: Task) -> Result<PlanSettings, ExperimentError> {
+    let contact = envs::sample_trial(task, 0)?
+        .problem
+        .obstacles
+        .iter()
+        .any(|o| !o.relative_to().is_empty());
+    Ok(PlanSettings {
         segment_lengths: SegmentLengths::Demonstrated,
         checks_per_move: 3,
         obstacle_form: if contact {
@@ -344,7 +349,7 @@ pub fn plan_settings(task: Task) -> PlanSettings {
             ObstacleForm::Nonconvex
         },
         ..PlanSettings::default()
-    }
+    })
 }
 
 /// The models a test task plans with, matched to its problems' features

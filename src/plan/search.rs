@@ -161,7 +161,7 @@ pub(super) fn search(
     };
     let mut node_ms = Vec::new();
     let mut screened = 0usize;
-    let same = ctx.prep.representatives();
+    let same = settings.merge_same_modes.then(|| ctx.prep.representatives());
     // The first sequence screened out: when no node was solved, the
     // best-effort answer solves it after all.
     let mut first_screened: Option<Vec<usize>> = None;
@@ -178,7 +178,7 @@ pub(super) fn search(
         };
         // Sequences that differ only by modes with the same relations are
         // one node: the first in breadth-first order is solved.
-        if settings.merge_same_modes && fixed_seq.is_none() {
+        if let (Some(same), None) = (&same, &fixed_seq) {
             let before = seqs.len();
             let mut seen = std::collections::HashSet::new();
             seqs.retain(|s| seen.insert(s.iter().map(|&m| same[m]).collect::<Vec<_>>()));

@@ -84,7 +84,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let models = load_models(&args.models)?;
     let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
-    let mut settings = experiments::plan_settings(task);
+    let mut settings = experiments::plan_settings(task).map_err(CliError::msg)?;
     if let Some(l) = args.segment_lengths {
         settings.segment_lengths = l.into();
     }
