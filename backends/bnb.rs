@@ -11,10 +11,16 @@
 //!   is fixed to `v`, dropped when fixed to `1 - v`, and otherwise relaxed
 //!   by big-M with `M` from the variable bounds (`max a'x - u`, `l - min a'x`;
 //!   dropped while `M` is infinite, then enforced by branching on `z`).
-//! - **Branching.** The most fractional binary (`|x - round x| > int_tol`);
-//!   else the complementarity pair with the largest `min(f, g) > feas_tol`;
-//!   else the binary of a violated indicator. The preferred child follows
-//!   the relaxation (round `x`; zero the smaller of `f`, `g`).
+//! - **Branching.** First the disjunctions (rows "at least one of these
+//!   binaries is 1" over binaries that switch indicators on, such as a
+//!   point outside one face of a box): the deepest one the relaxed point
+//!   breaks, on its nearest member, 1 first (`disjunctions`); a disjunction
+//!   the point meets is rounded to the member it meets, whatever the
+//!   relaxation's value of the binaries. Then the most fractional other
+//!   binary (`|x - round x| > int_tol`); else the complementarity pair with
+//!   the largest `min(f, g) > feas_tol`; else the binary of a violated
+//!   indicator. The preferred child follows the relaxation (round `x`;
+//!   zero the smaller of `f`, `g`).
 //! - **Node selection.** Best bound (smallest relaxation value of the
 //!   parent, ties by creation order) with depth-first dives: after a node is
 //!   branched, its preferred child is processed next and the other child
@@ -39,11 +45,14 @@ use std::collections::BinaryHeap;
 use std::rc::Rc;
 use std::time::Instant;
 
+mod disjunctions;
+
 use crate::ir::{Attribute, Attributes, Problem, VarKind};
 use crate::solver::{
     check_problem, Capabilities, Duals, Settings, Solution, SolutionDetails, SolveError, Solver, Status,
     WarmStart,
 };
+use disjunctions::{Disjunctions, Reading};
 
 const NAME: &str = "bnb";
 
@@ -326,6 +335,9 @@ fn relaxation(p: &Problem, s: &NodeState) -> Problem {
 enum Decision {
     /// Branch: preferred child first.
     Branch(Fix, Fix),
+    /// A broken disjunction: one child per listed binary, fixing it to 1
+    /// (preferred first).
+    Cover(Vec<usize>),
     /// Integral and feasible: a candidate incumbent (point, objective).
     Feasible(Vec<f64>, f64),
     /// Nothing left to branch on but the point is not feasible.
@@ -345,7 +357,7 @@ impl<S: Solver> BranchAndBound<S> {
             .map(|k| Decision::Branch(Fix::Comp(k, true), Fix::Comp(k, false)))
     }
 
-    fn decide(&self, p: &Problem, s: &NodeState, x: &[f64]) -> Decision {
+    fn decide(&self, p: &Problem, groups: &Disjunctions, s: &NodeState, x: &[f64]) -> Decision {
         let o = &self.options;
         let unfixed_bin = |i: usize| p.vars()[i].kind == VarKind::Binary && s.lower[i] < s.upper[i];
         let frac = |i: usize| (x[i] - x[i].round()).abs();
@@ -353,8 +365,13 @@ impl<S: Solver> BranchAndBound<S> {
             let up = x[i] >= 0.5;
             Decision::Branch(Fix::Bin(i, up), Fix::Bin(i, !up))
         };
+        // Disjunctions first, read off the point (see `disjunctions`).
+        let rounded = match groups.read(p, &s.lower, &s.upper, x, o.feas_tol) {
+            Reading::Broken(members) => return Decision::Cover(members),
+            Reading::Met(values) => values,
+        };
         let mut best: Option<(usize, f64)> = None;
-        for i in (0..p.num_vars()).filter(|&i| unfixed_bin(i)) {
+        for i in (0..p.num_vars()).filter(|&i| unfixed_bin(i) && !groups.is_member(i)) {
             let f = frac(i);
             if f > o.int_tol && best.is_none_or(|(_, b)| f > b) {
                 best = Some((i, f));
@@ -379,7 +396,11 @@ impl<S: Solver> BranchAndBound<S> {
         }
         for ind in p.indicators() {
             let z = ind.binary;
-            if unfixed_bin(z) && (x[z] > 0.5) == ind.active_value && ind.row.violation(x) > o.feas_tol {
+            if unfixed_bin(z)
+                && !groups.is_member(z)
+                && (x[z] > 0.5) == ind.active_value
+                && ind.row.violation(x) > o.feas_tol
+            {
                 return bin_branch(z);
             }
         }
@@ -388,6 +409,9 @@ impl<S: Solver> BranchAndBound<S> {
             if v.kind == VarKind::Binary {
                 xr[i] = xr[i].round().clamp(0.0, 1.0);
             }
+        }
+        for (i, v) in rounded {
+            xr[i] = v;
         }
         if p.max_violation(&xr) <= o.feas_tol {
             let obj = p.objective_value(&xr);
@@ -405,6 +429,35 @@ impl<S: Solver> BranchAndBound<S> {
             None => Decision::Stuck,
         }
     }
+}
+
+/// The children of `node` (relaxation value `bound`), one per fix: the
+/// first is returned (the dive goes on with it), the others are queued.
+fn children(
+    heap: &mut BinaryHeap<Node>,
+    next_id: &mut u64,
+    node: &Node,
+    bound: f64,
+    fixes: &[Fix],
+) -> Option<Node> {
+    let mut first = None;
+    for &fix in fixes {
+        *next_id += 1;
+        let child = Node {
+            fixes: Some(Rc::new(Chain {
+                fix,
+                parent: node.fixes.clone(),
+            })),
+            bound,
+            id: *next_id,
+        };
+        if first.is_none() {
+            first = Some(child);
+        } else {
+            heap.push(child);
+        }
+    }
+    first
 }
 
 impl<S: Solver> Solver for BranchAndBound<S> {
@@ -437,6 +490,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
         inner_settings.max_iter = Settings::default().max_iter;
         inner_settings.verbose = false;
         let gap = |inc: f64| o.mip_gap_abs.max(o.mip_gap_rel * inc.abs());
+        let groups = Disjunctions::find(&base);
 
         let mut incumbent: Option<(Vec<f64>, f64)> = None;
         if let Some(w) = warm {
@@ -499,7 +553,7 @@ impl<S: Solver> Solver for BranchAndBound<S> {
                             continue;
                         }
                     }
-                    (self.decide(&base, &state, &sol.x), bound)
+                    (self.decide(&base, &groups, &state, &sol.x), bound)
                 }
                 Status::DualInfeasible => match Self::first_unfixed(&base, &state) {
                     Some(d) => (d, f64::NEG_INFINITY),
@@ -518,22 +572,12 @@ impl<S: Solver> Solver for BranchAndBound<S> {
             };
             match decision {
                 Decision::Branch(first, second) => {
-                    for (k, fix) in [(0, first), (1, second)] {
-                        next_id += 1;
-                        let child = Node {
-                            fixes: Some(Rc::new(Chain {
-                                fix,
-                                parent: node.fixes.clone(),
-                            })),
-                            bound,
-                            id: next_id,
-                        };
-                        if k == 0 {
-                            dive = Some(child);
-                        } else {
-                            heap.push(child);
-                        }
-                    }
+                    let fixes = [first, second];
+                    dive = children(&mut heap, &mut next_id, &node, bound, &fixes);
+                }
+                Decision::Cover(members) => {
+                    let fixes: Vec<Fix> = members.into_iter().map(|i| Fix::Bin(i, true)).collect();
+                    dive = children(&mut heap, &mut next_id, &node, bound, &fixes);
                 }
                 Decision::Feasible(x, obj) => {
                     if incumbent.as_ref().is_none_or(|(_, inc)| obj < *inc) {

@@ -17,21 +17,27 @@ fn brute_force(d: &Data) -> Option<f64> {
     let mut best: Option<f64> = None;
     for bits in 0..(1u32 << d.nb) {
         for sides in 0..(1u32 << d.comps.len()) {
-            let sol = SolveRequest::new(&build(d, Some(bits), Some(sides)))
-                .backend(convex())
-                .settings(&settings())
-                .solve()
-                .unwrap();
-            match sol.status {
-                Status::Optimal | Status::AlmostOptimal => {
-                    best = Some(best.map_or(sol.objective, |b: f64| b.min(sol.objective)));
-                }
-                Status::PrimalInfeasible => {}
-                other => panic!("leaf QP: {other}"),
-            }
+            lower_leaf(&mut best, &build(d, Some(bits), Some(sides)));
         }
     }
     best
+}
+
+/// Solves an enumeration's leaf (a convex QP) and keeps the lower
+/// objective in `best`; an infeasible leaf leaves it.
+fn lower_leaf(best: &mut Option<f64>, leaf: &Problem) {
+    let sol = SolveRequest::new(leaf)
+        .backend(convex())
+        .settings(&settings())
+        .solve()
+        .unwrap();
+    match sol.status {
+        Status::Optimal | Status::AlmostOptimal => {
+            *best = Some(best.map_or(sol.objective, |b: f64| b.min(sol.objective)));
+        }
+        Status::PrimalInfeasible => {}
+        other => panic!("leaf QP: {other}"),
+    }
 }
 
 /// The convex backend of this build: the one `bnb` runs its relaxations on.
@@ -333,30 +339,7 @@ fn path_around_box_with_binaries() {
     let (a, b) = ([-1.0, 0.1], [1.0, 0.1]);
     let h = 0.3;
     let t = 8;
-    let mut p = Problem::new();
-    let pts: Vec<[VarId; 2]> = (0..t)
-        .map(|k| {
-            let var = |p: &mut Problem, d: usize| match k {
-                0 => p.add_var("", a[d], a[d]),
-                k if k == t - 1 => p.add_var("", b[d], b[d]),
-                _ => p.add_var("", -2.0, 2.0),
-            };
-            [var(&mut p, 0), var(&mut p, 1)]
-        })
-        .collect();
-    for k in 0..t - 1 {
-        for (&a, &b) in pts[k + 1].iter().zip(&pts[k]) {
-            p.add_squared_cost(&(a - b), 1.0);
-        }
-    }
-    for pt in &pts[1..t - 1] {
-        let faces: Vec<VarId> = (0..4).map(|_| p.add_binary("")).collect();
-        p.add_indicator(faces[0], true, LinExpr::from(pt[0]).le(-h));
-        p.add_indicator(faces[1], true, LinExpr::from(pt[0]).ge(h));
-        p.add_indicator(faces[2], true, LinExpr::from(pt[1]).le(-h));
-        p.add_indicator(faces[3], true, LinExpr::from(pt[1]).ge(h));
-        p.add_constraint(LinExpr::from_terms(faces.iter().map(|&f| (f, 1.0))).ge(1.0));
-    }
+    let (p, pts) = box_path(a, b, [0.0, 0.0], [h, h], t, None);
     let sol = bnb(&p, &settings());
     assert_eq!(sol.status, Status::Optimal, "{sol:?}");
     println!("box path: {} binaries, {} nodes", 4 * (t - 2), sol.iterations);
@@ -368,6 +351,97 @@ fn path_around_box_with_binaries() {
     // The path goes over the top (the goal side of the offset).
     assert!(pts[1..t - 1].iter().any(|pt| sol.x[pt[1].index()] >= h - 1e-6));
     assert!(pts.iter().all(|pt| sol.x[pt[1].index()] > -h));
+}
+
+/// Random paths from `a` to `b` of `t` points around a random box, each
+/// interior point outside it by a disjunction over the four faces (as
+/// `traj::add_obstacle_bigm_at` writes them), with `faces` fixing each
+/// interior point's face instead (a convex QP) when given.
+fn box_path(
+    a: [f64; 2],
+    b: [f64; 2],
+    c: [f64; 2],
+    h: [f64; 2],
+    t: usize,
+    faces: Option<&[usize]>,
+) -> (Problem, Vec<[VarId; 2]>) {
+    let mut p = Problem::new();
+    let pts: Vec<[VarId; 2]> = (0..t)
+        .map(|k| {
+            let var = |p: &mut Problem, d: usize| match k {
+                0 => p.add_var("", a[d], a[d]),
+                k if k == t - 1 => p.add_var("", b[d], b[d]),
+                _ => p.add_var("", -3.0, 3.0),
+            };
+            [var(&mut p, 0), var(&mut p, 1)]
+        })
+        .collect();
+    for k in 0..t - 1 {
+        for (&a, &b) in pts[k + 1].iter().zip(&pts[k]) {
+            p.add_squared_cost(&(a - b), 1.0);
+        }
+    }
+    let face = |pt: &[VarId; 2], f: usize| {
+        let (d, lo) = (f / 2, f % 2 == 0);
+        let e = LinExpr::from(pt[d]);
+        if lo {
+            e.le(c[d] - h[d])
+        } else {
+            e.ge(c[d] + h[d])
+        }
+    };
+    for (k, pt) in pts[1..t - 1].iter().enumerate() {
+        match faces {
+            Some(f) => {
+                p.add_constraint(face(pt, f[k]));
+            }
+            None => {
+                let zs: Vec<VarId> = (0..4).map(|_| p.add_binary("")).collect();
+                for (f, &z) in zs.iter().enumerate() {
+                    p.add_indicator(z, true, face(pt, f));
+                }
+                p.add_constraint(LinExpr::from_terms(zs.iter().map(|&z| (z, 1.0))).ge(1.0));
+            }
+        }
+    }
+    (p, pts)
+}
+
+/// Branch and bound's disjunction branching (one child per face) finds the
+/// optimum that enumerating every interior point's face finds, on random
+/// boxes, ends and horizons.
+#[test]
+#[cfg_attr(not(feature = "clarabel"), ignore = "over osqp it runs for minutes")]
+fn random_paths_around_boxes_match_enumerating_the_faces() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut nodes = Vec::new();
+    for case in 0..12 {
+        let t = 3 + case % 3;
+        let mut r = |lo: f64, hi: f64| rng.random_range(lo..hi);
+        let c = [r(-0.3, 0.3), r(-0.3, 0.3)];
+        let h = [r(0.1, 0.6), r(0.1, 0.6)];
+        let a = [r(-2.0, -1.0), r(-1.0, 1.0)];
+        let b = [r(1.0, 2.0), r(-1.0, 1.0)];
+        let n = t - 2;
+        let mut best: Option<f64> = None;
+        for code in 0..4usize.pow(n as u32) {
+            let faces: Vec<usize> = (0..n).map(|k| (code / 4usize.pow(k as u32)) % 4).collect();
+            lower_leaf(&mut best, &box_path(a, b, c, h, t, Some(&faces)).0);
+        }
+        let best = best.expect("a path outside the box exists (its points may go round)");
+        let (p, _) = box_path(a, b, c, h, t, None);
+        let sol = bnb(&p, &settings());
+        assert_eq!(sol.status, Status::Optimal, "case {case}: {sol:?}");
+        let tol = 1e-6 * (1.0 + best.abs());
+        assert!(
+            (sol.objective - best).abs() <= tol,
+            "case {case}: bnb {} vs enumeration {best}",
+            sol.objective
+        );
+        assert!(p.max_violation(&sol.x) <= 1e-6, "case {case}");
+        nodes.push(sol.iterations);
+    }
+    println!("paths around boxes: nodes {nodes:?}");
 }
 
 /// Branch and bound documents that it returns no duals: every result,
