@@ -69,6 +69,10 @@ pub struct BnbOptions {
     pub mip_gap_abs: f64,
     /// Relative optimality gap.
     pub mip_gap_rel: f64,
+    /// Read disjunctions off the relaxed point and branch on the deepest
+    /// one (module docs; default). Off: their binaries are branched on as
+    /// any binary is, most fractional first.
+    pub disjunctions: bool,
 }
 
 impl Default for BnbOptions {
@@ -79,6 +83,7 @@ impl Default for BnbOptions {
             node_limit: 100_000,
             mip_gap_abs: 1e-6,
             mip_gap_rel: 1e-6,
+            disjunctions: true,
         }
     }
 }
@@ -490,7 +495,11 @@ impl<S: Solver> Solver for BranchAndBound<S> {
         inner_settings.max_iter = Settings::default().max_iter;
         inner_settings.verbose = false;
         let gap = |inc: f64| o.mip_gap_abs.max(o.mip_gap_rel * inc.abs());
-        let groups = Disjunctions::find(&base);
+        let groups = if o.disjunctions {
+            Disjunctions::find(&base)
+        } else {
+            Disjunctions::default()
+        };
 
         let mut incumbent: Option<(Vec<f64>, f64)> = None;
         if let Some(w) = warm {

@@ -6,10 +6,16 @@
 //! (clarabel; HiGHS with `--features highs`) on the 16-binary problems,
 //! the node count printed per backend: nodes per second is that count over
 //! the median time.
+//!
+//! `bnb/box_path`: paths of 8, 12 and 16 points around a box, each interior
+//! point outside it by a disjunction over the four faces (24 to 56
+//! binaries), with the disjunction branching (`BnbOptions::disjunctions`,
+//! the default) and, as the same run's baseline, without it (most
+//! fractional binary first); the node counts printed once per problem.
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use modeplan::backends::{backend, BackendId, BranchAndBound, SolveRequest};
+use modeplan::backends::{backend, BackendId, BackendOptions, BnbOptions, BranchAndBound, SolveRequest};
 use modeplan::solver::{Settings, Solver};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -67,5 +73,37 @@ fn relaxations(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, relaxations);
+fn box_path(c: &mut Criterion) {
+    let mut g = c.benchmark_group("bnb/box_path");
+    g.sample_size(10);
+    for t in [8, 12, 16] {
+        let (p, _) = miqp::box_path([-1.0, 0.1], [1.0, 0.1], [0.0, 0.0], [0.3, 0.3], t, None);
+        for (name, disjunctions) in [("disjunctions", true), ("most_fractional", false)] {
+            let options = BackendOptions {
+                bnb: BnbOptions {
+                    disjunctions,
+                    ..BnbOptions::default()
+                },
+                ..BackendOptions::default()
+            };
+            let solve = || {
+                SolveRequest::new(&p)
+                    .backend(BackendId::Bnb)
+                    .options(&options)
+                    .solve()
+            };
+            match solve() {
+                Ok(s) => eprintln!(
+                    "{t} points, {name}: {} {} nodes, objective {:.6}",
+                    s.status, s.iterations, s.objective
+                ),
+                Err(e) => eprintln!("{t} points, {name}: {e}"),
+            }
+            g.bench_function(BenchmarkId::new(name, t), |b| b.iter(|| black_box(solve())));
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, relaxations, box_path);
 criterion_main!(benches);

@@ -10,7 +10,7 @@ use modeplan::solver::{Duals, Settings, Solution, SolutionDetails, Status};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::miqp::{build, random_data, Data};
+use crate::miqp::{box_path, build, random_data, Data};
 
 /// The optimum by enumerating every binary assignment and pair side.
 fn brute_force(d: &Data) -> Option<f64> {
@@ -351,60 +351,6 @@ fn path_around_box_with_binaries() {
     // The path goes over the top (the goal side of the offset).
     assert!(pts[1..t - 1].iter().any(|pt| sol.x[pt[1].index()] >= h - 1e-6));
     assert!(pts.iter().all(|pt| sol.x[pt[1].index()] > -h));
-}
-
-/// Random paths from `a` to `b` of `t` points around a random box, each
-/// interior point outside it by a disjunction over the four faces (as
-/// `traj::add_obstacle_bigm_at` writes them), with `faces` fixing each
-/// interior point's face instead (a convex QP) when given.
-fn box_path(
-    a: [f64; 2],
-    b: [f64; 2],
-    c: [f64; 2],
-    h: [f64; 2],
-    t: usize,
-    faces: Option<&[usize]>,
-) -> (Problem, Vec<[VarId; 2]>) {
-    let mut p = Problem::new();
-    let pts: Vec<[VarId; 2]> = (0..t)
-        .map(|k| {
-            let var = |p: &mut Problem, d: usize| match k {
-                0 => p.add_var("", a[d], a[d]),
-                k if k == t - 1 => p.add_var("", b[d], b[d]),
-                _ => p.add_var("", -3.0, 3.0),
-            };
-            [var(&mut p, 0), var(&mut p, 1)]
-        })
-        .collect();
-    for k in 0..t - 1 {
-        for (&a, &b) in pts[k + 1].iter().zip(&pts[k]) {
-            p.add_squared_cost(&(a - b), 1.0);
-        }
-    }
-    let face = |pt: &[VarId; 2], f: usize| {
-        let (d, lo) = (f / 2, f % 2 == 0);
-        let e = LinExpr::from(pt[d]);
-        if lo {
-            e.le(c[d] - h[d])
-        } else {
-            e.ge(c[d] + h[d])
-        }
-    };
-    for (k, pt) in pts[1..t - 1].iter().enumerate() {
-        match faces {
-            Some(f) => {
-                p.add_constraint(face(pt, f[k]));
-            }
-            None => {
-                let zs: Vec<VarId> = (0..4).map(|_| p.add_binary("")).collect();
-                for (f, &z) in zs.iter().enumerate() {
-                    p.add_indicator(z, true, face(pt, f));
-                }
-                p.add_constraint(LinExpr::from_terms(zs.iter().map(|&z| (z, 1.0))).ge(1.0));
-            }
-        }
-    }
-    (p, pts)
 }
 
 /// Branch and bound's disjunction branching (one child per face) finds the
