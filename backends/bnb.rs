@@ -12,19 +12,21 @@
 //!   by big-M with `M` from the variable bounds (`max a'x - u`, `l - min a'x`;
 //!   dropped while `M` is infinite, then enforced by branching on `z`).
 //! - **Branching.** First the disjunctions (rows "at least one of these
-//!   binaries is 1" over binaries that switch indicators on, such as a
-//!   point outside one face of a box): the deepest one the relaxed point
-//!   breaks, on its nearest member, 1 first (`disjunctions`); a disjunction
-//!   the point meets is rounded to the member it meets, whatever the
-//!   relaxation's value of the binaries. Then the most fractional other
+//!   binaries is 1" over binaries that switch indicators on and that the
+//!   cost does not see, such as a point outside one face of a box): the
+//!   deepest one the relaxed point breaks, one child per member not fixed
+//!   to 0, each fixing it to 1, the nearest first (`disjunctions`); a
+//!   disjunction the point meets is rounded to the member it meets,
+//!   whatever the relaxation's value of the binaries
+//!   ([`BnbOptions::disjunctions`]). Then the most fractional other
 //!   binary (`|x - round x| > int_tol`); else the complementarity pair with
 //!   the largest `min(f, g) > feas_tol`; else the binary of a violated
 //!   indicator. The preferred child follows the relaxation (round `x`;
 //!   zero the smaller of `f`, `g`).
 //! - **Node selection.** Best bound (smallest relaxation value of the
 //!   parent, ties by creation order) with depth-first dives: after a node is
-//!   branched, its preferred child is processed next and the other child
-//!   queued, until the dive is pruned, infeasible or integral.
+//!   branched, its preferred child is processed next and the other
+//!   children queued, until the dive is pruned, infeasible or integral.
 //! - **Pruning and gap.** A node is pruned when its bound is
 //!   `>= incumbent - max(mip_gap_abs, mip_gap_rel |incumbent|)`
 //!   ([`BnbOptions`]).

@@ -47,11 +47,23 @@ pub(super) enum Reading {
 
 impl Disjunctions {
     /// The rows `sum z >= l` (`0 < l <= 1`, no upper bound) over at least
-    /// two binaries with coefficient 1, each of which switches on at least
-    /// one indicator at value 1. A binary is a member of one disjunction at
-    /// most (the first row that has it).
+    /// two binaries with coefficient 1 that the cost does not see, each of
+    /// which switches on at least one indicator at value 1. A binary is a
+    /// member of one disjunction at most (the first row that has it).
+    ///
+    /// A binary in the cost is left out: rounding it would change the
+    /// objective, so the relaxation's value would no longer be the
+    /// rounded point's.
     pub(super) fn find(p: &Problem) -> Disjunctions {
         let n = p.num_vars();
+        let o = p.objective();
+        let mut in_cost: Vec<bool> = (0..n).map(|i| o.q.get(i).is_some_and(|&q| q != 0.0)).collect();
+        for &(i, j, v) in &o.p_upper {
+            if v != 0.0 {
+                in_cost[i] = true;
+                in_cost[j] = true;
+            }
+        }
         let mut rows = vec![Vec::new(); n];
         for (k, ind) in p.indicators().iter().enumerate() {
             if ind.active_value {
@@ -66,7 +78,11 @@ impl Disjunctions {
                 && row.upper == f64::INFINITY
                 && row.coeffs.len() >= 2
                 && row.coeffs.iter().all(|&(i, c)| {
-                    c == 1.0 && p.vars()[i].kind == VarKind::Binary && !rows[i].is_empty() && !member[i]
+                    c == 1.0
+                        && p.vars()[i].kind == VarKind::Binary
+                        && !rows[i].is_empty()
+                        && !member[i]
+                        && !in_cost[i]
                 });
             if cover {
                 let g: Vec<usize> = row.coeffs.iter().map(|&(i, _)| i).collect();
@@ -194,5 +210,13 @@ mod tests {
             d.read(&p, &[0.0; 4], &[1.0; 4], &[0.0; 4], 1e-6),
             Reading::Met(vec![])
         );
+    }
+
+    #[test]
+    fn binaries_the_cost_sees_are_not_read_off_the_point() {
+        let (mut p, v) = outside_interval();
+        p.add_objective_q(v[2].index(), 1.0);
+        let d = Disjunctions::find(&p);
+        assert!(!d.is_member(v[1].index()) && !d.is_member(v[2].index()));
     }
 }
