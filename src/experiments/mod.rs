@@ -528,12 +528,50 @@ pub fn table(results: &Results) -> String {
             c.median_nodes
         );
     }
+    // Branch and bound's gap, where a plan has one: how far from proven
+    // each condition's median plan is.
+    for c in results.conditions.iter().filter(|c| c.median_mip_gap.is_some()) {
+        let gap = c.median_mip_gap.unwrap_or(f64::NAN);
+        s += &format!("{}: median branch-and-bound gap {:.1} %\n", c.task, 100.0 * gap);
+    }
     s
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_states_the_median_gap_where_branch_and_bound_gave_one() {
+        let mut r = Results {
+            format: RESULTS_FORMAT.to_string(),
+            conditions: vec![ConditionResult {
+                task: "block2d-stack".into(),
+                goals: None,
+                trials: 2,
+                success: 1.0,
+                ci95: [1.0, 1.0],
+                median_plan_ms: 3.0,
+                max_plan_ms: Some(4.0),
+                median_nodes: 1.0,
+                max_nodes: Some(1.0),
+                search: None,
+                obstacle_form: None,
+                r#loop: None,
+                disturbance: None,
+                failures: Vec::new(),
+                plans: Vec::new(),
+                median_mip_gap: Some(0.5089),
+            }],
+        };
+        assert!(
+            table(&r).contains("block2d-stack: median branch-and-bound gap 50.9 %"),
+            "{}",
+            table(&r)
+        );
+        r.conditions[0].median_mip_gap = None;
+        assert!(!table(&r).contains("gap"), "{}", table(&r));
+    }
 
     #[test]
     fn sequences_are_counted_most_often_first_ties_by_sequence() {
