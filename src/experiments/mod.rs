@@ -530,9 +530,12 @@ pub fn table(results: &Results) -> String {
     }
     // Branch and bound's gap, where a plan has one: how far from proven
     // each condition's median plan is.
-    for c in results.conditions.iter().filter(|c| c.median_mip_gap.is_some()) {
-        let gap = c.median_mip_gap.unwrap_or(f64::NAN);
-        s += &format!("{}: median branch-and-bound gap {:.1} %\n", c.task, 100.0 * gap);
+    for (task, gap) in results
+        .conditions
+        .iter()
+        .filter_map(|c| c.median_mip_gap.map(|g| (&c.task, g)))
+    {
+        s += &format!("{task}: median branch-and-bound gap {:.1} %\n", 100.0 * gap);
     }
     s
 }

@@ -73,3 +73,37 @@ pub fn convex_backend_of_this_build() -> BackendId {
         BackendId::Osqp
     }
 }
+
+/// `(b_{t+1} - b_t) - (g_{t+1} - g_t) = 0` on each axis of Pick's features
+/// (gripper xyz, block xyz, opening): the carried block moves with the
+/// gripper.
+#[cfg(feature = "sim")]
+pub fn pick_carry_relation() -> Vec<Vec<f64>> {
+    (0..3)
+        .map(|a| {
+            let mut r = vec![0.0; 14];
+            r[a] = 1.0;
+            r[3 + a] = -1.0;
+            r[7 + a] = -1.0;
+            r[10 + a] = 1.0;
+            r
+        })
+        .collect()
+}
+
+/// Mean per-step distance (every feature) between the demonstrations of
+/// `held` and the model's reconstructions of them, each with its own
+/// switch times.
+#[cfg(feature = "sim")]
+pub fn mean_step_error(m: &ModeModel, held: &modeplan::task::DemoSet) -> f64 {
+    let reg = modeplan::learn::TrainSettings::default().regularization;
+    let per_demo = held.demos.iter().map(|d| {
+        let r = modeplan::learn::reconstruct(m, d, &held.cost, reg).unwrap();
+        r.iter()
+            .zip(&d.states)
+            .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt())
+            .sum::<f64>()
+            / r.len() as f64
+    });
+    per_demo.sum::<f64>() / held.demos.len() as f64
+}

@@ -2,23 +2,8 @@
 //! held-out reconstructions, and the grasp constraint of the carry mode.
 #![cfg(feature = "sim")]
 use modeplan::experiments;
-use modeplan::learn::{reconstruct, TrainSettings};
+use modeplan::learn::TrainSettings;
 use modeplan::linalg::small::principal_angles;
-
-/// `(b_{t+1} - b_t) - (g_{t+1} - g_t) = 0` on each axis: the carried block
-/// moves with the gripper.
-fn carry_relation() -> Vec<Vec<f64>> {
-    (0..3)
-        .map(|a| {
-            let mut r = vec![0.0; 14];
-            r[a] = 1.0;
-            r[3 + a] = -1.0;
-            r[7 + a] = -1.0;
-            r[10 + a] = 1.0;
-            r
-        })
-        .collect()
-}
 
 /// The recipe `reproduce` once trained Pick with, on the idealised
 /// demonstrations: demonstrated segment lengths, the hand-given
@@ -39,18 +24,7 @@ fn idealised_recipe() -> TrainSettings {
 /// demonstrations reconstructed with their own switch times.
 fn held_out_error(m: &modeplan::learn::ModeModel) -> f64 {
     let held = experiments::demos("pick", 10, 1000, Some(5), &modeplan::envs::ExpertStyle::ideal()).unwrap();
-    let mut err = 0.0;
-    for d in &held.demos {
-        let r = reconstruct(m, d, &held.cost, TrainSettings::default().regularization).unwrap();
-        let e: f64 = r
-            .iter()
-            .zip(&d.states)
-            .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt())
-            .sum::<f64>()
-            / r.len() as f64;
-        err += e;
-    }
-    err / held.demos.len() as f64
+    crate::common::mean_step_error(m, &held)
 }
 
 #[test]
@@ -77,7 +51,7 @@ fn pick_learns_five_modes_and_the_grasp() {
     // Carry (mode 2): the block's displacement equals the gripper's,
     // (b_{t+1} - b_t) - (g_{t+1} - g_t) = 0 on each axis, lies in the
     // learned rows' span.
-    let truth = carry_relation();
+    let truth = crate::common::pick_carry_relation();
     let w = &m.modes[2].w;
     // Angles between the truth and its projection on the learned span.
     let ang: Vec<f64> = principal_angles(&truth, w)
@@ -126,7 +100,7 @@ fn invariant_pick_model_keeps_the_physics_and_drops_the_start_goal_relations() {
     assert!(inv.modes[4].w.len() < p.modes[4].w.len());
     assert!(inv.modes[3].w.len() > p.modes[3].w.len());
     // The grasp: the carried block moves with the gripper.
-    let truth = carry_relation();
+    let truth = crate::common::pick_carry_relation();
     let ang = principal_angles(&truth, &inv.modes[2].w);
     assert!(ang.iter().all(|a| a.to_degrees() < 5.0), "{ang:?}");
     // A bad group is refused.

@@ -97,36 +97,6 @@ fn held_out_selection_explains_realistic_pick_demos_and_respects_translation() {
     assert_eq!(train(&set, &settings).unwrap().selection, Some(r));
 }
 
-/// `(b_{t+1} - b_t) - (g_{t+1} - g_t) = 0` on each axis of Pick's
-/// features: the carried block moves with the gripper.
-fn carry_relation() -> Vec<Vec<f64>> {
-    (0..3)
-        .map(|a| {
-            let mut r = vec![0.0; 14];
-            r[a] = 1.0;
-            r[3 + a] = -1.0;
-            r[7 + a] = -1.0;
-            r[10 + a] = 1.0;
-            r
-        })
-        .collect()
-}
-
-/// Mean per-step distance (all 7 features, metres) between held-out
-/// demonstrations and the model's reconstructions of them.
-fn mean_step_error(m: &modeplan::learn::ModeModel, held: &DemoSet) -> f64 {
-    let reg = TrainSettings::default().regularization;
-    let per_demo = held.demos.iter().map(|d| {
-        let r = modeplan::learn::reconstruct(m, d, &held.cost, reg).unwrap();
-        r.iter()
-            .zip(&d.states)
-            .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt())
-            .sum::<f64>()
-            / r.len() as f64
-    });
-    per_demo.sum::<f64>() / held.demos.len() as f64
-}
-
 /// The default learner on realistic pick demonstrations under three noise
 /// seeds (what `reproduce` trains Pick on: automatic segmentation, the
 /// defaults), judged on 10 held-out realistic demonstrations reconstructed
@@ -151,13 +121,14 @@ fn realistic_pick_held_out_reconstruction_and_the_carry_relation_under_three_noi
     for seed in 0..3 {
         let set = modeplan::experiments::training_demos("pick", seed).unwrap();
         let m = train(&set, &TrainSettings::default()).unwrap().model;
-        let err = mean_step_error(&m, &held);
+        let err = crate::common::mean_step_error(&m, &held);
         // The carry mode: the third of the five.
         assert_eq!(m.modes.len(), 5, "seed {seed}");
-        let ang: Vec<f64> = modeplan::linalg::small::principal_angles(&carry_relation(), &m.modes[2].w)
-            .iter()
-            .map(|a| a.to_degrees())
-            .collect();
+        let ang: Vec<f64> =
+            modeplan::linalg::small::principal_angles(&crate::common::pick_carry_relation(), &m.modes[2].w)
+                .iter()
+                .map(|a| a.to_degrees())
+                .collect();
         report.push(format!(
             "seed {seed}: held-out {err:.4} m/step, carry angles {ang:.2?}"
         ));
