@@ -354,28 +354,18 @@ fn a_plan_cache_reuses_first_plans_only_for_the_same_settings() {
 #[test]
 fn every_task_plans_with_one_rule() {
     // The same settings for every test task; only the obstacle form
-    // follows the problem: faces where an obstacle moves with an object.
+    // follows the problem: faces where an obstacle moves with an object
+    // (stacking's gripper and blocks), non-convex otherwise.
     use modeplan::plan::{ObstacleForm, SegmentLengths};
     let reference = experiments::plan_settings(Task::Multireach { goals: 8 }).unwrap();
-    for task in [
-        Task::Multireach { goals: 1 },
-        Task::PickObstacle,
-        Task::Block2dStack,
+    for (task, form) in [
+        (Task::Multireach { goals: 1 }, ObstacleForm::Nonconvex),
+        (Task::PickObstacle, ObstacleForm::Nonconvex),
+        (Task::Block2dStack, ObstacleForm::Faces),
     ] {
         let s = experiments::plan_settings(task).unwrap();
         assert_eq!(s.segment_lengths, SegmentLengths::Demonstrated);
         assert_eq!(s.checks_per_move, 3);
-        let contact = modeplan::envs::sample_trial(task, 0)
-            .unwrap()
-            .problem
-            .obstacles
-            .iter()
-            .any(|o| !o.relative_to().is_empty());
-        let form = if contact {
-            ObstacleForm::Faces
-        } else {
-            ObstacleForm::Nonconvex
-        };
         assert_eq!(s.obstacle_form, form, "{}", task.name());
         assert_eq!(
             PlanSettings {
@@ -387,16 +377,4 @@ fn every_task_plans_with_one_rule() {
             task.name()
         );
     }
-    assert_eq!(
-        experiments::plan_settings(Task::Block2dStack)
-            .unwrap()
-            .obstacle_form,
-        ObstacleForm::Faces
-    );
-    assert_eq!(
-        experiments::plan_settings(Task::PickObstacle)
-            .unwrap()
-            .obstacle_form,
-        ObstacleForm::Nonconvex
-    );
 }
