@@ -19,14 +19,7 @@ fn main() -> std::process::ExitCode {
         let set = experiments::training_demos("pick", 0)?;
         let model = experiments::train(&set, &modeplan::learn::TrainSettings::default())?.model;
         let task = Task::PickObstacle;
-        let c = experiments::evaluate(
-            task,
-            &[model],
-            trials,
-            0,
-            &experiments::plan_settings(task)?,
-            None,
-        )?;
+        let c = experiments::evaluate(task, &[model], trials, 0, &experiments::plan_settings(), None)?;
         Ok(Results {
             format: RESULTS_FORMAT.into(),
             conditions: vec![c],

@@ -10,7 +10,7 @@ use thiserror::Error;
 
 use crate::envs::{self, Task};
 use crate::learn::{self, ModeModel, TrainOutcome, TrainSettings};
-use crate::plan::{self, ObstacleForm, PlanSettings, SegmentLengths};
+use crate::plan::{self, PlanSettings, SegmentLengths};
 use crate::segment::{self, SegmentCount, SegmentSettings};
 use crate::task::DemoSet;
 
@@ -309,47 +309,27 @@ pub fn search_name(task: Task, settings: &PlanSettings) -> Result<String, Experi
     .to_string())
 }
 
-/// The obstacle form's name when the task's problems have obstacles.
+/// The name of the obstacle form the task's problems are solved in
+/// ([`ObstacleForm::for_obstacles`](crate::plan::ObstacleForm::for_obstacles)), when they have obstacles.
 pub fn obstacle_form_name(task: Task, settings: &PlanSettings) -> Result<Option<String>, ExperimentError> {
-    let has = !envs::sample_trial(task, 0)?.problem.obstacles.is_empty();
-    Ok(has.then(|| settings.obstacle_form.name().to_string()))
+    let obstacles = envs::sample_trial(task, 0)?.problem.obstacles;
+    let form = settings.obstacle_form.for_obstacles(&obstacles);
+    Ok((!obstacles.is_empty()).then(|| form.name().to_string()))
 }
 
-/// The planner settings each test task uses: one rule for every task.
-///
-/// - Segments as long as the modes lasted in the demonstrations
-///   ([`SegmentLengths::Demonstrated`]): a 4-step close between two
-///   10-step moves keeps its length (with equal segments it gets 10 steps,
-///   and the rows that encode its rate must go; see the README).
-/// - The quarter points of every move checked against the obstacles
-///   (`checks_per_move` 3): with the midpoints only, fast carrying moves
-///   cut a thin box's corner (stacking: 0.65 on 20 seeds).
-/// - Obstacles in the face form ([`ObstacleForm::Faces`]) when one of
-///   the task's obstacles moves with an object (`relative_to`: a gripper
-///   kept out of a block it pushes or grasps), where plans touch faces
-///   exactly and each node stays one convex QP; otherwise non-convex
-///   (SQP), which finds a way round a fixed obstacle that a local face
-///   choice misses (pick-obstacle in the face form: 0.82 over 100, 1.00
-///   non-convex).
-///
-/// The obstacles are read off the task's first trial; a trial that cannot
-/// be drawn is the error.
-pub fn plan_settings(task: Task) -> Result<PlanSettings, ExperimentError> {
-    let contact = envs::sample_trial(task, 0)?
-        .problem
-        .obstacles
-        .iter()
-        .any(|o| !o.relative_to().is_empty());
-    Ok(PlanSettings {
+/// The planner settings every test task plans with: the planner's
+/// defaults (the obstacle form chosen from each problem's obstacles,
+/// [`ObstacleForm::Auto`](crate::plan::ObstacleForm::Auto); the quarter
+/// points of every move checked), with segments as long as the modes
+/// lasted in the demonstrations ([`SegmentLengths::Demonstrated`]): a
+/// 4-step close between two 10-step moves keeps its length (with equal
+/// segments, FORMATS.md's default, it gets 10 steps, and the rows that
+/// encode its rate must go; see the README).
+pub fn plan_settings() -> PlanSettings {
+    PlanSettings {
         segment_lengths: SegmentLengths::Demonstrated,
-        checks_per_move: 3,
-        obstacle_form: if contact {
-            ObstacleForm::Faces
-        } else {
-            ObstacleForm::Nonconvex
-        },
         ..PlanSettings::default()
-    })
+    }
 }
 
 /// The models a test task plans with, matched to its problems' features

@@ -335,7 +335,10 @@ impl Context<'_> {
                 sol,
                 &l,
                 &self.problem.obstacles,
-                (self.settings.obstacle_form, per_move),
+                (
+                    self.settings.obstacle_form.for_obstacles(&self.problem.obstacles),
+                    per_move,
+                ),
                 &solve,
                 (self.seed.as_deref(), &|x: &[f64]| {
                     qp.mode_residual(x) <= traj::MODE_TOL

@@ -39,7 +39,8 @@ fn with_obstacles(
     for (o, obs) in obstacles.iter().enumerate() {
         for at in active_points(&active[o], &active_mid[o], per_move) {
             match form {
-                ObstacleForm::Nonconvex => {
+                // `impose_lazily` resolves `Auto`; it never reaches here.
+                ObstacleForm::Nonconvex | ObstacleForm::Auto => {
                     traj::add_obstacle_nonconvex_at(&mut p, l, obs, at)?;
                 }
                 ObstacleForm::Disjunctive => {
@@ -218,6 +219,7 @@ pub(super) fn impose_lazily(
     solve: &SolveFn<'_>,
     (seed, modes_hold): (Option<&[f64]>, &ModesHold<'_>),
 ) -> Result<(Problem, Solution), PlanError> {
+    let form = form.for_obstacles(obstacles);
     if form == ObstacleForm::Disjunctive {
         return disjunctive(base, sol, l, obstacles, per_move, solve, (seed, modes_hold));
     }

@@ -7,8 +7,13 @@ use crate::solver::Settings;
 use crate::traj::{self, SegmentLengths};
 
 /// How obstacles enter a node's problem.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ObstacleForm {
+    /// Chosen from each problem's obstacles ([`ObstacleForm::for_obstacles`]):
+    /// [`ObstacleForm::Faces`] when one of them moves with an object,
+    /// [`ObstacleForm::Nonconvex`] otherwise (default).
+    #[default]
+    Auto,
     /// Non-convex quadratic constraints (solved by SQP, warm-started from the obstacle-free solution).
     Nonconvex,
     /// Big-M disjunctions with binaries (solved by branch and bound).
@@ -27,13 +32,37 @@ pub enum ObstacleForm {
 }
 
 impl ObstacleForm {
-    /// The name used on the command line and in results: `nonconvex`,
+    /// The name used on the command line and in results: `auto` (the
+    /// command line only: results name the form it chose), `nonconvex`,
     /// `disjunctive` or `faces`.
     pub fn name(self) -> &'static str {
         match self {
+            ObstacleForm::Auto => "auto",
             ObstacleForm::Nonconvex => "nonconvex",
             ObstacleForm::Disjunctive => "disjunctive",
             ObstacleForm::Faces => "faces",
+        }
+    }
+}
+
+impl ObstacleForm {
+    /// The form a problem with these obstacles is solved in: this one,
+    /// unless it is [`ObstacleForm::Auto`], which takes
+    /// - [`ObstacleForm::Faces`] when an obstacle moves with an object
+    ///   (`relative_to`: a gripper kept out of a block it pushes or
+    ///   grasps). Plans touch those faces exactly, and each node stays one
+    ///   convex QP.
+    /// - [`ObstacleForm::Nonconvex`] (SQP) otherwise: a fixed obstacle to go
+    ///   round, where a local face choice misses the way past the far side
+    ///   (pick-obstacle in the face form: 0.82 over 100 trials, 1.00
+    ///   non-convex; docs/RESULTS.md).
+    pub fn for_obstacles(self, obstacles: &[crate::task::Obstacle]) -> ObstacleForm {
+        match self {
+            ObstacleForm::Auto if obstacles.iter().any(|o| !o.relative_to().is_empty()) => {
+                ObstacleForm::Faces
+            }
+            ObstacleForm::Auto => ObstacleForm::Nonconvex,
+            form => form,
         }
     }
 }
@@ -83,12 +112,15 @@ pub struct PlanSettings {
     pub node_budget: Option<usize>,
     /// Backend for every node; `None`: chosen from each node's attributes.
     pub backend: Option<BackendId>,
-    /// Obstacle formulation.
+    /// Obstacle formulation (default [`ObstacleForm::Auto`]: chosen from
+    /// each problem's obstacles).
     pub obstacle_form: ObstacleForm,
     /// Points checked against the obstacles on every move between two
-    /// steps, evenly spaced (1: the midpoint; 3: the quarter points). A
-    /// move more than `checks_per_move + 1` times longer than an obstacle
-    /// is thick can still pass it with every checked point outside.
+    /// steps, evenly spaced (1: the midpoint; 3, the default: the quarter
+    /// points). A move more than `checks_per_move + 1` times longer than an
+    /// obstacle is thick can still pass it with every checked point
+    /// outside; with the midpoints only, fast carrying moves cut a thin
+    /// box's corner (stacking: 0.65 on 20 seeds, docs/RESULTS.md).
     pub checks_per_move: usize,
     /// Smoothness regulariser weight (as in training).
     pub regularization: f64,
@@ -145,8 +177,8 @@ impl Default for PlanSettings {
             time_budget: None,
             node_budget: None,
             backend: None,
-            obstacle_form: ObstacleForm::Nonconvex,
-            checks_per_move: 1,
+            obstacle_form: ObstacleForm::Auto,
+            checks_per_move: 3,
             regularization: traj::DEFAULT_REGULARIZATION,
             solver: Settings {
                 eps_abs: 1e-6,
@@ -219,6 +251,33 @@ impl PlanSettings {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::task::Obstacle;
+
+    #[test]
+    fn the_automatic_form_follows_the_obstacles() {
+        let fixed = Obstacle::cuboid(vec![0, 1], vec![0.0, 0.0], vec![1.0, 1.0]);
+        let moving = fixed.clone().relative(vec![2, 3]);
+        let auto = ObstacleForm::Auto;
+        assert_eq!(auto.for_obstacles(&[]), ObstacleForm::Nonconvex);
+        assert_eq!(
+            auto.for_obstacles(std::slice::from_ref(&fixed)),
+            ObstacleForm::Nonconvex
+        );
+        assert_eq!(
+            auto.for_obstacles(&[fixed.clone(), moving.clone()]),
+            ObstacleForm::Faces
+        );
+        // A form asked for by name is kept whatever the obstacles.
+        for form in [
+            ObstacleForm::Nonconvex,
+            ObstacleForm::Disjunctive,
+            ObstacleForm::Faces,
+        ] {
+            assert_eq!(form.for_obstacles(std::slice::from_ref(&moving)), form);
+            assert_eq!(form.for_obstacles(&[]), form);
+        }
+        assert_eq!(PlanSettings::default().obstacle_form, ObstacleForm::Auto);
+    }
 
     #[test]
     fn defaults_are_valid_and_bad_values_are_named() {

@@ -1033,6 +1033,9 @@ fn stacking_from_the_command_line_lifts_models_and_finds_the_sequence() {
     assert!(problem.lift.is_some() && problem.features.is_some());
     assert!(matches!(problem.search, Search::Bfs { .. }));
     std::fs::write(dir.join("stack.problem.json"), problem.to_json()).unwrap();
+    // `plan`'s defaults choose the face form (obstacles move with the
+    // blocks) and check 3 points per move; only the segment lengths differ
+    // from FORMATS.md's default.
     ok(
         &dir,
         &[
@@ -1043,12 +1046,8 @@ fn stacking_from_the_command_line_lifts_models_and_finds_the_sequence() {
             "block2d-push.model.json",
             "--problem",
             "stack.problem.json",
-            "--obstacle-form",
-            "faces",
             "--segment-lengths",
             "demonstrated",
-            "--checks-per-move",
-            "3",
             "-o",
             "stack.plan.json",
         ],

@@ -63,15 +63,8 @@ fn headline_table_holds_within_its_bands() {
             .map_err(|e| format!("training failed: {e}"))
             .and_then(|m| experiments::prepare_models(task, &m).map_err(|e| e.to_string()))
             .and_then(|m| {
-                experiments::evaluate(
-                    task,
-                    &m,
-                    trials,
-                    seed,
-                    &experiments::plan_settings(task).unwrap(),
-                    None,
-                )
-                .map_err(|e| e.to_string())
+                experiments::evaluate(task, &m, trials, seed, &experiments::plan_settings(), None)
+                    .map_err(|e| e.to_string())
             })
             .unwrap_or_else(|reason| experiments::failed_condition(task, trials, &reason));
         rows.push((label, floor, r));

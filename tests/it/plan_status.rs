@@ -43,6 +43,18 @@ mod iteration_limit {
         }
     }
 
+    /// The settings the reported case was planned with: the default ones
+    /// with the midpoint of each move checked only. (With the default 3
+    /// points the SQP stalls, locally infeasible, round the taller box of
+    /// [`an_iteration_limited_point_that_fails_the_check_is_not_a_plan`]:
+    /// a local method; docs/RESULTS.md.)
+    fn midpoints_only(s: PlanSettings) -> PlanSettings {
+        PlanSettings {
+            checks_per_move: 1,
+            ..s
+        }
+    }
+
     /// Checks, independently of the planner, that `states` go from the origin
     /// to (2, 0) by `p' = p + v` with every step and every move's midpoint
     /// outside the box of [`around_a_box`].
@@ -106,14 +118,14 @@ mod iteration_limit {
             p.obstacles = vec![Obstacle::cuboid(vec![0, 1], vec![1.0, 0.1], vec![0.5, 1.6])];
             p
         };
-        let e = plan(&m, &around_a_box(), &with_max_iter(Some(1))).unwrap_err();
+        let e = plan(&m, &around_a_box(), &midpoints_only(with_max_iter(Some(1)))).unwrap_err();
         match &e {
             PlanError::NoFeasiblePlan { last, .. } => {
                 assert!(last.contains("inside an obstacle"), "{last}")
             }
             other => panic!("expected no feasible plan, got {other:?}"),
         }
-        let f = plan_best_effort(&m, &around_a_box(), &with_max_iter(Some(1))).unwrap_err();
+        let f = plan_best_effort(&m, &around_a_box(), &midpoints_only(with_max_iter(Some(1)))).unwrap_err();
         assert_eq!(f.error, e);
         let best = f.best_effort.expect("the node returned a trajectory");
         assert_eq!(best.status, PlanStatus::Infeasible);
@@ -122,10 +134,10 @@ mod iteration_limit {
         best.validate().unwrap();
         // Enough iterations: certified, whatever status the solve ended with,
         // and the trajectory really goes around.
-        let ok = plan(&m, &around_a_box(), &PlanSettings::default()).unwrap();
+        let ok = plan(&m, &around_a_box(), &midpoints_only(PlanSettings::default())).unwrap();
         assert!(ok.status.is_certified() && ok.reason.is_none(), "{:?}", ok.status);
         really_around_the_box(&ok.states);
-        let same = plan_best_effort(&m, &around_a_box(), &PlanSettings::default()).unwrap();
+        let same = plan_best_effort(&m, &around_a_box(), &midpoints_only(PlanSettings::default())).unwrap();
         assert_eq!((same.status, same.states), (ok.status, ok.states));
     }
 }

@@ -30,15 +30,14 @@ pub struct Args {
     /// demonstrated].
     #[arg(long, value_enum)]
     segment_lengths: Option<SegmentLengthsArg>,
-    /// Obstacle formulation [default: as `reproduce` chooses it: faces
-    /// when an obstacle moves with an object (block2d-stack), nonconvex
-    /// otherwise].
-    #[arg(long, value_enum)]
-    obstacle_form: Option<crate::flags::ObstacleFormArg>,
+    /// Obstacle formulation: `auto` (faces when an obstacle moves with an
+    /// object, block2d-stack; nonconvex otherwise), as `plan`.
+    #[arg(long, value_enum, default_value_t = crate::flags::ObstacleFormArg::Auto)]
+    obstacle_form: crate::flags::ObstacleFormArg,
     /// Points checked against the obstacles on every move between two
-    /// steps [default: 3, as `reproduce` plans every task].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=16))]
-    checks_per_move: Option<u64>,
+    /// steps, as `plan`.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
+    checks_per_move: u64,
     /// Which mode may follow which in a searched sequence (as `plan`).
     #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Approaches)]
     transitions: crate::flags::TransitionsArg,
@@ -84,16 +83,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let models = load_models(&args.models)?;
     let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
-    let mut settings = experiments::plan_settings(task).map_err(CliError::msg)?;
+    let mut settings = experiments::plan_settings();
     if let Some(l) = args.segment_lengths {
         settings.segment_lengths = l.into();
     }
-    if let Some(f) = args.obstacle_form {
-        settings.obstacle_form = f.into();
-    }
-    if let Some(n) = args.checks_per_move {
-        settings.checks_per_move = n as usize;
-    }
+    settings.obstacle_form = args.obstacle_form.into();
+    settings.checks_per_move = args.checks_per_move as usize;
     settings.transitions = args.transitions.into();
     args.search.apply(&mut settings);
     let disturbance = args

@@ -8,6 +8,8 @@ use crate::common::{CliError, SegmentLengthsArg};
 /// `--obstacle-form`: how obstacles enter a node's problem.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ObstacleFormArg {
+    /// Faces when an obstacle moves with an object, non-convex otherwise.
+    Auto,
     /// Non-convex quadratic constraints, solved by SQP.
     Nonconvex,
     /// Big-M disjunctions with binaries, solved by branch and bound.
@@ -19,6 +21,7 @@ pub enum ObstacleFormArg {
 impl From<ObstacleFormArg> for ObstacleForm {
     fn from(a: ObstacleFormArg) -> Self {
         match a {
+            ObstacleFormArg::Auto => ObstacleForm::Auto,
             ObstacleFormArg::Nonconvex => ObstacleForm::Nonconvex,
             ObstacleFormArg::Disjunctive => ObstacleForm::Disjunctive,
             ObstacleFormArg::Faces => ObstacleForm::Faces,
@@ -32,11 +35,12 @@ pub struct PlanFlags {
     /// Backend for every node [default: chosen from each node's attributes].
     #[arg(long)]
     backend: Option<String>,
-    /// How obstacles enter a node: non-convex constraints (SQP),
-    /// disjunctions with binaries (branch and bound), or the face each point
-    /// is nearest to leaving through (one convex QP per round; the stacking
-    /// experiment's form).
-    #[arg(long, value_enum, default_value_t = ObstacleFormArg::Nonconvex)]
+    /// How obstacles enter a node: chosen from the problem's obstacles
+    /// (default: faces when one moves with an object, non-convex
+    /// otherwise), non-convex constraints (SQP), disjunctions with
+    /// binaries (branch and bound), or the face each point is nearest to
+    /// leaving through (one convex QP per round).
+    #[arg(long, value_enum, default_value_t = ObstacleFormArg::Auto)]
     obstacle_form: ObstacleFormArg,
     /// Shorthand for `--obstacle-form disjunctive`.
     #[arg(long, conflicts_with_all = ["face_obstacles", "obstacle_form"])]
@@ -59,9 +63,8 @@ pub struct PlanFlags {
     #[arg(long, value_enum, default_value_t = TransitionsArg::Approaches)]
     transitions: TransitionsArg,
     /// Points checked against the obstacles between two steps, evenly
-    /// spaced (a straight move between two clear steps can cut a corner);
-    /// `reproduce` checks 3.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
+    /// spaced (a straight move between two clear steps can cut a corner).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
     checks_per_move: u64,
     #[command(flatten)]
     search: SearchFlags,
