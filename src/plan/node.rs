@@ -338,6 +338,7 @@ impl Context<'_> {
                 (
                     self.settings.obstacle_form.for_obstacles(&self.problem.obstacles),
                     per_move,
+                    self.settings.disjunctive_fallback,
                 ),
                 &solve,
                 (self.seed.as_deref(), &|x: &[f64]| {

@@ -210,51 +210,77 @@ pub(super) type SolveFn<'a> = dyn Fn(&Problem, Option<&WarmStart>) -> Result<Sol
 /// convex QP per round, exact on those faces); only when its point is not
 /// clear of the obstacles, breaks a constraint or breaks the modes
 /// (`modes_hold` false) does it run its own rounds, from the seed.
+///
+/// With `fallback` ([`PlanSettings::disjunctive_fallback`](super::PlanSettings::disjunctive_fallback)),
+/// when the non-convex rounds end without a point that would be certified
+/// (the SQP is local: round a box across the path it can stall, locally
+/// infeasible, where the way round is far from its start), the node is
+/// solved again in the disjunctive form (branch and bound over the
+/// faces); its point is taken only if it would be certified, and
+/// otherwise the SQP's point, with its reason, stands.
 pub(super) fn impose_lazily(
     base: &Problem,
     sol: Solution,
     l: &traj::Layout,
     obstacles: &[Obstacle],
-    (form, per_move): (ObstacleForm, usize),
+    (form, per_move, fallback): (ObstacleForm, usize, bool),
     solve: &SolveFn<'_>,
     (seed, modes_hold): (Option<&[f64]>, &ModesHold<'_>),
 ) -> Result<(Problem, Solution), PlanError> {
     let form = form.for_obstacles(obstacles);
-    if form == ObstacleForm::Disjunctive {
-        return disjunctive(base, sol, l, obstacles, per_move, solve, (seed, modes_hold));
+    match form {
+        ObstacleForm::Disjunctive => {
+            return disjunctive(base, sol, l, obstacles, per_move, solve, (seed, modes_hold));
+        }
+        ObstacleForm::Faces => {
+            return rounds(
+                base,
+                sol,
+                l,
+                obstacles,
+                (form, per_move),
+                solve,
+                (seed, modes_hold),
+            );
+        }
+        ObstacleForm::Nonconvex | ObstacleForm::Auto => {}
     }
-    let Some(x) = seed.filter(|x| form == ObstacleForm::Nonconvex && x.len() >= l.len()) else {
-        return rounds(
+    if let Some(x) = seed.filter(|x| x.len() >= l.len()) {
+        let faces = (ObstacleForm::Faces, per_move);
+        let (p, s) = rounds(
             base,
-            sol,
+            sol.clone(),
             l,
             obstacles,
-            (form, per_move),
+            faces,
             solve,
-            (seed, modes_hold),
-        );
-    };
+            (Some(x), modes_hold),
+        )?;
+        if passes(&p, &s, l, obstacles, per_move, modes_hold) {
+            return Ok((p, s));
+        }
+    }
+    let nonconvex = (ObstacleForm::Nonconvex, per_move);
     let (p, s) = rounds(
         base,
         sol.clone(),
         l,
         obstacles,
-        (ObstacleForm::Faces, per_move),
+        nonconvex,
         solve,
-        (Some(x), modes_hold),
+        (seed, modes_hold),
     )?;
-    if passes(&p, &s, l, obstacles, per_move, modes_hold) {
+    if !fallback || passes(&p, &s, l, obstacles, per_move, modes_hold) {
         return Ok((p, s));
     }
-    rounds(
-        base,
-        sol,
-        l,
-        obstacles,
-        (form, per_move),
-        solve,
-        (Some(x), modes_hold),
-    )
+    // The SQP is local: it can stall, locally infeasible, where the
+    // way round an obstacle is far from where it started. Branch and
+    // bound over the faces is not; its plan is taken only if it passes,
+    // and otherwise the SQP's point (and its reason) stands.
+    match disjunctive(base, sol, l, obstacles, per_move, solve, (seed, modes_hold)) {
+        Ok((pd, sd)) if passes(&pd, &sd, l, obstacles, per_move, modes_hold) => Ok((pd, sd)),
+        _ => Ok((p, s)),
+    }
 }
 
 /// Whether `s` (a solve of `p`) would be certified: a status that leaves a

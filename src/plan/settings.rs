@@ -141,6 +141,12 @@ pub struct PlanSettings {
     /// Most relaxations branch and bound solves per node problem (default
     /// 200); a stopped tree returns its incumbent with status `node_limit`.
     pub mip_node_limit: usize,
+    /// When the non-convex form's SQP ends a node without a point that
+    /// passes the planner's check, solve the node again in the disjunctive
+    /// form (branch and bound over the obstacles' faces, global where the
+    /// SQP is local) and take its point if that one passes (default on).
+    /// Off: the SQP's point and its reason stand.
+    pub disjunctive_fallback: bool,
     /// Which mode may follow which in a searched sequence (default: as the
     /// demonstrations went, and any approach after an approach,
     /// [`Transitions::Approaches`]; [`Transitions::Any`] is the paper's search).
@@ -190,6 +196,7 @@ impl Default for PlanSettings {
             segment_lengths: SegmentLengths::Equal,
             mip_gap: 0.01,
             mip_node_limit: 200,
+            disjunctive_fallback: true,
             transitions: Transitions::Approaches,
             order: SearchOrder::BestFirst,
             screen: true,

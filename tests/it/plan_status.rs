@@ -43,23 +43,34 @@ mod iteration_limit {
         }
     }
 
-    /// The settings the reported case was planned with: the default ones
-    /// with the midpoint of each move checked only. (With the default 3
-    /// points the SQP stalls, locally infeasible, round the taller box of
-    /// [`an_iteration_limited_point_that_fails_the_check_is_not_a_plan`]:
-    /// a local method; docs/RESULTS.md.)
-    fn midpoints_only(s: PlanSettings) -> PlanSettings {
+    /// The settings the reported case was planned with: the SQP alone
+    /// (no branch and bound after it) with the midpoint of each move
+    /// checked only.
+    fn sqp_only(s: PlanSettings) -> PlanSettings {
         PlanSettings {
             checks_per_move: 1,
+            disjunctive_fallback: false,
             ..s
         }
+    }
+
+    /// The box of [`around_a_box`] twice as tall, `(1, 0.1)` ± `(0.5, 1.6)`.
+    fn around_a_tall_box() -> PlanningProblem {
+        let mut p = around_a_box();
+        p.obstacles = vec![Obstacle::cuboid(vec![0, 1], vec![1.0, 0.1], vec![0.5, 1.6])];
+        p
     }
 
     /// Checks, independently of the planner, that `states` go from the origin
     /// to (2, 0) by `p' = p + v` with every step and every move's midpoint
     /// outside the box of [`around_a_box`].
     fn really_around_the_box(states: &[Vec<f64>]) {
-        let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.5 - 1e-5 || (y - 0.1).abs() >= 0.8 - 1e-5;
+        really_around(states, 0.8)
+    }
+
+    /// The same for the box centred at `(1, 0.1)` with half extents `(0.5, h)`.
+    fn really_around(states: &[Vec<f64>], h: f64) {
+        let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.5 - 1e-5 || (y - 0.1).abs() >= h - 1e-5;
         assert!(states[0].iter().all(|v| v.abs() < 1e-9), "{:?}", states[0]);
         let last = &states[states.len() - 1];
         assert!((last[0] - 2.0).abs() < 1e-5 && last[1].abs() < 1e-5, "{last:?}");
@@ -113,19 +124,15 @@ mod iteration_limit {
         let m = [free_point()];
         // A box twice as tall: round the original one, the warm start
         // moved off its centre already clears it in one iteration.
-        let around_a_box = || {
-            let mut p = around_a_box();
-            p.obstacles = vec![Obstacle::cuboid(vec![0, 1], vec![1.0, 0.1], vec![0.5, 1.6])];
-            p
-        };
-        let e = plan(&m, &around_a_box(), &midpoints_only(with_max_iter(Some(1)))).unwrap_err();
+        let around_a_box = around_a_tall_box;
+        let e = plan(&m, &around_a_box(), &sqp_only(with_max_iter(Some(1)))).unwrap_err();
         match &e {
             PlanError::NoFeasiblePlan { last, .. } => {
                 assert!(last.contains("inside an obstacle"), "{last}")
             }
             other => panic!("expected no feasible plan, got {other:?}"),
         }
-        let f = plan_best_effort(&m, &around_a_box(), &midpoints_only(with_max_iter(Some(1)))).unwrap_err();
+        let f = plan_best_effort(&m, &around_a_box(), &sqp_only(with_max_iter(Some(1)))).unwrap_err();
         assert_eq!(f.error, e);
         let best = f.best_effort.expect("the node returned a trajectory");
         assert_eq!(best.status, PlanStatus::Infeasible);
@@ -134,11 +141,48 @@ mod iteration_limit {
         best.validate().unwrap();
         // Enough iterations: certified, whatever status the solve ended with,
         // and the trajectory really goes around.
-        let ok = plan(&m, &around_a_box(), &midpoints_only(PlanSettings::default())).unwrap();
+        let ok = plan(&m, &around_a_box(), &sqp_only(PlanSettings::default())).unwrap();
         assert!(ok.status.is_certified() && ok.reason.is_none(), "{:?}", ok.status);
         really_around_the_box(&ok.states);
-        let same = plan_best_effort(&m, &around_a_box(), &midpoints_only(PlanSettings::default())).unwrap();
+        let same = plan_best_effort(&m, &around_a_box(), &sqp_only(PlanSettings::default())).unwrap();
         assert_eq!((same.status, same.states), (ok.status, ok.states));
+    }
+
+    /// The SQP is local: with 3 points checked per move it stalls, locally
+    /// infeasible, round the tall box (its circumscribed ellipse pushes the
+    /// points sideways, and the move across cannot follow). The node is
+    /// then solved again by branch and bound over the faces, whose plan
+    /// really goes round; without that fallback there is no plan.
+    #[test]
+    fn a_node_the_sqp_cannot_solve_is_solved_by_branch_and_bound() {
+        let m = [free_point()];
+        let s = PlanSettings::default();
+        assert_eq!((s.checks_per_move, s.disjunctive_fallback), (3, true));
+        let alone = PlanSettings {
+            disjunctive_fallback: false,
+            ..s.clone()
+        };
+        match plan(&m, &around_a_tall_box(), &alone).unwrap_err() {
+            PlanError::NoFeasiblePlan { .. } => {}
+            other => panic!("expected no feasible plan, got {other:?}"),
+        }
+        let p = plan(&m, &around_a_tall_box(), &s).unwrap();
+        assert!(p.status.is_certified(), "{:?}", p.status);
+        assert_eq!(p.stats.backend.to_string(), "bnb");
+        really_around(&p.states, 1.6);
+        // At every checked quarter point too, not only the midpoints.
+        for w in p.states.windows(2) {
+            for q in [0.25, 0.75] {
+                let (x, y) = (
+                    w[0][0] + q * (w[1][0] - w[0][0]),
+                    w[0][1] + q * (w[1][1] - w[0][1]),
+                );
+                assert!(
+                    (x - 1.0).abs() >= 0.5 - 1e-5 || (y - 0.1).abs() >= 1.6 - 1e-5,
+                    "{w:?}"
+                );
+            }
+        }
     }
 }
 

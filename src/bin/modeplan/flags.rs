@@ -66,6 +66,11 @@ pub struct PlanFlags {
     /// spaced (a straight move between two clear steps can cut a corner).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
     checks_per_move: u64,
+    /// When the non-convex form's SQP leaves a node without a plan that
+    /// passes the check, solve it again by branch and bound over the
+    /// obstacles' faces: on (default) or off.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    disjunctive_fallback: OnOff,
     #[command(flatten)]
     search: SearchFlags,
 }
@@ -166,6 +171,7 @@ impl PlanFlags {
             obstacle_form: self.obstacle_form().into(),
             transitions: self.transitions.into(),
             checks_per_move: self.checks_per_move as usize,
+            disjunctive_fallback: self.disjunctive_fallback == OnOff::On,
             ..PlanSettings::default()
         };
         self.search.apply(&mut settings);
