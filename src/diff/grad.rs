@@ -1,7 +1,7 @@
 //! Backward pass ([`DiffQp::backward`]) and forward-mode directional
 //! derivative ([`DiffQp::forward`]) on the IR's own structure.
 use super::qp::{Active, DiffQp, Side};
-use super::{DiffError, BACKWARD_TOL};
+use super::DiffError;
 use crate::linalg::eqp::inf_norm;
 
 /// Gradient with respect to one linear constraint `l <= a'x <= u`.
@@ -139,7 +139,7 @@ impl DiffQp {
         let s = self.system.solve(rx, ry)?;
         let scale = 1.0 + inf_norm(rx).max(inf_norm(ry));
         let residual = s.res_x.max(s.res_y);
-        if residual.is_nan() || residual > BACKWARD_TOL * scale {
+        if residual.is_nan() || residual > self.backward_tol * scale {
             return Err(DiffError::NotUnique { residual });
         }
         Ok((s.x, s.y))

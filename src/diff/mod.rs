@@ -67,8 +67,10 @@
 //! still gives finite gradients (the adjoint `w` is the regularised,
 //! minimum-norm one) and [`DiffQp::rank`] reports the rank found. A solution
 //! that is not optimal is an error ([`DiffError::NotOptimal`]); so is a
-//! backward system that cannot be solved to `BACKWARD_TOL` (the solution is
-//! not unique along a direction the loss sees: [`DiffError::NotUnique`]).
+//! backward system that cannot be solved to `BACKWARD_TOL` (or the
+//! tolerance given by [`DiffQp::with_backward_tol`]; the solution is not
+//! unique along a direction the loss sees, or the system is too
+//! ill-conditioned to tell: [`DiffError::NotUnique`]).
 //!
 //! # Example: a batch of equality QPs and the gradient of a shared row
 //!

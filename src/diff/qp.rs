@@ -113,6 +113,9 @@ pub struct DiffQp {
     pub(crate) y: Vec<f64>,
     pub(crate) num_linear: usize,
     pub(crate) p_pattern: Vec<(usize, usize)>,
+    /// Relative residual above which a backward or forward-mode solve is
+    /// refused ([`super::BACKWARD_TOL`] unless set otherwise).
+    pub(crate) backward_tol: f64,
 }
 
 /// How many violated sides [`DiffQp::from_solution`] adds to an active set
@@ -333,7 +336,21 @@ impl DiffQp {
             y: e.y,
             num_linear: problem.linear().len(),
             p_pattern: p_pattern(problem),
+            backward_tol: super::BACKWARD_TOL,
         }
+    }
+
+    /// The same solution with the residual of its backward and
+    /// forward-mode solves held to `tol` (relative to `1 + ‖rhs‖∞`) instead
+    /// of [`super::BACKWARD_TOL`]: a caller whose forward solve is accepted
+    /// at a looser residual (an ill-conditioned KKT matrix, such as one with
+    /// stiff penalty terms) holds its derivatives to the same standard. A
+    /// `tol` that is not finite and positive leaves the default.
+    pub fn with_backward_tol(mut self, tol: f64) -> DiffQp {
+        if tol.is_finite() && tol > 0.0 {
+            self.backward_tol = tol;
+        }
+        self
     }
 
     /// The (polished) solution.

@@ -40,7 +40,7 @@ pub(super) fn fit_acceleration(
     for &w in &WEIGHTS {
         let trial = prob.with_acceleration(w);
         match trial.total(modes, false) {
-            Ok((l, _)) => losses.push(Some(l)),
+            Ok((l, ..)) => losses.push(Some(l)),
             Err(LearnError::Infeasible { .. }) => losses.push(None),
             Err(e) => return Err(e),
         }

@@ -148,5 +148,5 @@ fn replanned_residuals(
         .with_weight(weight);
     let (p, _) = qp.build()?;
     let sol = solve_equality(&p)?;
-    Ok(qp.row_residuals(&sol.z))
+    Ok(qp.row_residuals(sol.x()))
 }

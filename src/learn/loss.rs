@@ -4,13 +4,15 @@
 //! trajectory QP, with its gradient with respect to every mode's rows.
 use rayon::prelude::*;
 
-use super::qp::solve_equality;
+use super::qp::{gradients, solve_equality};
 use super::LearnError;
 use crate::task::{Demo, DemoSet};
 use crate::traj::{Layout, Segment, TrajectoryQp};
 
-/// A loss and its gradient per mode (rows of `W`).
-type LossGrad = (f64, Vec<Vec<Vec<f64>>>);
+/// A loss, its gradient per mode (rows of `W`), and how many
+/// demonstrations' gradients the diff layer could not certify and were left
+/// out of it ([`super::qp::gradients`]).
+type LossGrad = (f64, Vec<Vec<Vec<f64>>>, usize);
 
 /// The training problem: the demonstrations, their segments and what every
 /// trajectory QP of them shares.
@@ -57,13 +59,17 @@ impl<'a> Problem<'a> {
             .with_weight(self.weight);
         let (p, rows) = qp.build()?;
         let sol = solve_equality(&p)?;
+        let z = sol.x();
         let target: Vec<f64> = demo.states.iter().flatten().copied().collect();
-        let diff: Vec<f64> = sol.z.iter().zip(&target).map(|(a, b)| a - b).collect();
+        let diff: Vec<f64> = z.iter().zip(&target).map(|(a, b)| a - b).collect();
         let loss = crate::linalg::small::norm(&diff);
         let mut g: Vec<Vec<Vec<f64>>> = modes.iter().map(|w| vec![vec![0.0; 2 * k]; w.len()]).collect();
         if grad && loss > 0.0 {
             let dl: Vec<f64> = diff.iter().map(|v| v / loss).collect();
-            let (dz, dnu) = sol.adjoint(&dl)?;
+            let Some(gr) = gradients(&sol, &dl)? else {
+                return Ok((loss, g, 1));
+            };
+            let dz = &gr.dz;
             if let Some(rho) = self.weight {
                 // P gains 2 rho S_t' W'W S_t per pair (the objective is 1/2 z'Pz);
                 // dL/dP = (dz z' + z dz') / 2 gives
@@ -71,7 +77,7 @@ impl<'a> Problem<'a> {
                 for (si, seg) in self.segs[d].iter().enumerate() {
                     let w = &modes[seg.mode];
                     for t in qp.split(si).0 {
-                        let u = &sol.z[t * k..(t + 2) * k];
+                        let u = &z[t * k..(t + 2) * k];
                         let du = &dz[t * k..(t + 2) * k];
                         for (c, row) in w.iter().enumerate() {
                             if qp.observes_only(row, t) {
@@ -86,17 +92,17 @@ impl<'a> Problem<'a> {
                     }
                 }
             }
-            // dL/dA[r, col] = dnu[r] z[col] + nu[r] dz[col]; row (mode m, row c, pair t)
-            // has columns t*k .. t*k + 2k, i.e. W's columns in order.
+            // dL/dA[r, col] (the diff layer's row gradient); row (mode m,
+            // row c, pair t) has columns t*k .. t*k + 2k, i.e. W's columns
+            // in order.
             for &(m, c, t, r) in &rows.rows {
                 let base = t * k;
-                let gr = &mut g[m][c];
-                for (j, gj) in gr.iter_mut().enumerate() {
-                    *gj += dnu[r] * sol.z[base + j] + sol.nu[r] * dz[base + j];
+                for (j, gj) in g[m][c].iter_mut().enumerate() {
+                    *gj += gr.row_coeff(r, base + j);
                 }
             }
         }
-        Ok((loss, g))
+        Ok((loss, g, 0))
     }
 
     pub(super) fn total(&self, modes: &[Vec<Vec<f64>>], grad: bool) -> Result<LossGrad, LearnError> {
@@ -105,14 +111,16 @@ impl<'a> Problem<'a> {
             .map(|d| self.demo_loss(d, modes, grad))
             .collect();
         let mut loss = 0.0;
+        let mut uncertified = 0;
         let mut g: Vec<Vec<Vec<f64>>> = modes
             .iter()
             .map(|w| w.iter().map(|r| vec![0.0; r.len()]).collect())
             .collect();
         // Summed in demo order: deterministic whatever the thread count.
         for part in parts {
-            let (l, gd) = part?;
+            let (l, gd, u) = part?;
             loss += l;
+            uncertified += u;
             for (gm, dm) in g.iter_mut().zip(gd) {
                 for (gr, dr) in gm.iter_mut().zip(dm) {
                     for (a, b) in gr.iter_mut().zip(dr) {
@@ -121,6 +129,6 @@ impl<'a> Problem<'a> {
                 }
             }
         }
-        Ok((loss, g))
+        Ok((loss, g, uncertified))
     }
 }

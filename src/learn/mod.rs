@@ -70,10 +70,10 @@ pub enum LearnError {
     #[error(transparent)]
     Traj(#[from] crate::traj::TrajError),
     /// A training QP has no solution (its constraints contradict each other).
-    #[error("training QP infeasible (constraint residual {residual:.2e})")]
+    #[error("training QP infeasible ({detail})")]
     Infeasible {
-        /// Residual of the equality rows.
-        residual: f64,
+        /// How it showed.
+        detail: String,
     },
     /// The linear algebra failed.
     #[error("numerical failure: {0}")]

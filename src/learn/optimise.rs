@@ -69,6 +69,9 @@ pub(super) struct Descent {
     pub(super) loss: f64,
     /// Starting loss, then the loss of each iteration's iterate.
     pub(super) curve: Vec<f64>,
+    /// Demonstration gradients the diff layer could not certify, left out
+    /// of the steps they were asked for (summed over the descent).
+    pub(super) uncertified: usize,
 }
 
 /// The training loss as argmin sees it.
@@ -82,6 +85,8 @@ struct Loss<'a, 'b> {
     best: &'a Mutex<(f64, Param)>,
     /// The first error that is not an infeasible QP (reported as such).
     failure: &'a Mutex<Option<LearnError>>,
+    /// Demonstration gradients left out, uncertified.
+    uncertified: &'a Mutex<usize>,
 }
 
 impl Loss<'_, '_> {
@@ -115,7 +120,8 @@ impl Loss<'_, '_> {
         }
         let unscaled: Vec<Vec<Vec<f64>>> = rows.iter().map(|w| unscale(w, &self.prob.scales)).collect();
         match self.prob.total(&unscaled, grad) {
-            Ok((l, g)) if l.is_finite() => {
+            Ok((l, g, u)) if l.is_finite() => {
+                *self.uncertified.lock().unwrap_or_else(|e| e.into_inner()) += u;
                 let mut best = self.best.lock().unwrap_or_else(|e| e.into_inner());
                 if l < best.0 {
                     *best = (l, p.to_vec());
@@ -328,13 +334,17 @@ fn adam(
     let mut curve = Vec::new();
     let mut best = (f64::INFINITY, w_s.clone());
     let mut since_best = 0;
+    let mut uncertified = 0;
     let mut lr = settings.learning_rate;
     for epoch in 0..=settings.epochs {
         let (loss, g) = if epoch == 0 && settings.epochs == 0 {
             (start_loss, Vec::new())
         } else {
             match prob.total(&unscaled(&w_s), epoch < settings.epochs) {
-                Ok(v) => v,
+                Ok((l, g, u)) => {
+                    uncertified += u;
+                    (l, g)
+                }
                 Err(LearnError::Infeasible { .. }) if epoch > 0 => {
                     w_s = best.1.clone();
                     lr *= 0.1;
@@ -390,6 +400,7 @@ fn adam(
         rows: best.1,
         loss: best.0,
         curve,
+        uncertified,
     })
 }
 
@@ -423,16 +434,19 @@ fn lbfgs(
             rows: unit(start),
             loss: start_loss,
             curve: vec![start_loss],
+            uncertified: 0,
         });
     }
     let best = Mutex::new((start_loss, x0.clone()));
     let failure = Mutex::new(None);
+    let uncertified = Mutex::new(0);
     let loss = Loss {
         prob,
         shape,
         width,
         best: &best,
         failure: &failure,
+        uncertified: &uncertified,
     };
     let curve = Arc::new(Mutex::new(vec![start_loss]));
     let line = BacktrackingLineSearch::new(ArmijoCondition::new(ARMIJO_C).map_err(argmin_error)?)
@@ -471,6 +485,7 @@ fn lbfgs(
         rows,
         loss: best_loss,
         curve,
+        uncertified: uncertified.into_inner().unwrap_or_else(|e| e.into_inner()),
     })
 }
 

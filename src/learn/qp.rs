@@ -1,9 +1,16 @@
-//! The solution of a training QP (the trajectory QP of [`crate::traj::TrajectoryQp`]
-//! on a demonstration's segments) and the adjoint solve that differentiates
-//! it with respect to the mode constraint matrices (one KKT factorisation
-//! serves both).
+//! The training QP (the trajectory QP of [`crate::traj::TrajectoryQp`] on a
+//! demonstration's segments), solved and differentiated by the diff layer
+//! ([`crate::diff`]): one KKT factorisation serves the solution and the
+//! OptNet adjoint.
+//!
+//! A backward pass the diff layer refuses (the solution is not unique along
+//! a direction the loss sees: [`DiffError::NotUnique`]) is no gradient:
+//! [`gradients`] says so with `None`, and the learner leaves that
+//! demonstration out of the step and counts it
+//! ([`super::TrainOutcome::uncertified_gradients`]).
+use crate::diff::{DenseMode, DiffError, DiffQp, DiffSettings, Gradients};
 use crate::ir::Problem;
-use crate::linalg::{KktSettings, KktSystem};
+use crate::solver::Settings;
 
 use super::LearnError;
 
@@ -14,50 +21,45 @@ use super::LearnError;
 /// still far below any physical tolerance (0.1 mm on metre-scale data).
 pub const EQUALITY_RESIDUAL_TOL: f64 = 1e-4;
 
-/// A solved equality trajectory QP, ready for adjoint solves.
-pub struct SolvedQp {
-    system: KktSystem,
-    /// The solution `z`.
-    pub z: Vec<f64>,
-    /// The equality duals `nu` (crate sign convention: `Pz + q + A'nu = 0`).
-    pub nu: Vec<f64>,
-    /// Rank of the equality rows.
-    pub rank: usize,
-}
-
-/// Solves an equality-only QP through one KKT factorisation.
-pub fn solve_equality(p: &Problem) -> Result<SolvedQp, LearnError> {
-    p.validate().map_err(|e| LearnError::Invalid(e.to_string()))?;
-    let a = p.linear_csc();
-    let b: Vec<f64> = p.linear().iter().map(|r| r.upper).collect();
-    let system = KktSystem::new(&p.p_upper_csc(), &a, &KktSettings::default())
-        .map_err(|e| LearnError::Numerical(e.to_string()))?;
-    let mq: Vec<f64> = p.objective().q.iter().map(|v| -v).collect();
-    let s = system
-        .solve(&mq, &b)
-        .map_err(|e| LearnError::Numerical(e.to_string()))?;
-    let scale = 1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if s.res_y.is_nan() || s.res_y > EQUALITY_RESIDUAL_TOL * scale || s.x.iter().any(|v| !v.is_finite()) {
-        return Err(LearnError::Infeasible { residual: s.res_y });
+/// The diff layer's settings for training QPs: solved (equality-only, one
+/// sparse KKT factorisation) to [`EQUALITY_RESIDUAL_TOL`].
+fn settings() -> DiffSettings {
+    DiffSettings {
+        solver: Settings {
+            eps_abs: EQUALITY_RESIDUAL_TOL,
+            eps_rel: EQUALITY_RESIDUAL_TOL,
+            ..Settings::default()
+        },
+        dense: DenseMode::Never,
+        ..DiffSettings::default()
     }
-    let rank = system.rank();
-    Ok(SolvedQp {
-        system,
-        z: s.x,
-        nu: s.y,
-        rank,
-    })
 }
 
-impl SolvedQp {
-    /// Solves `K [dz; dnu] = -[g; 0]` (the OptNet adjoint) with the forward factorisation.
-    pub fn adjoint(&self, g: &[f64]) -> Result<(Vec<f64>, Vec<f64>), LearnError> {
-        let mg: Vec<f64> = g.iter().map(|v| -v).collect();
-        let zeros = vec![0.0; self.nu.len()];
-        let s = self
-            .system
-            .solve(&mg, &zeros)
-            .map_err(|e| LearnError::Numerical(e.to_string()))?;
-        Ok((s.x, s.y))
+/// Solves an equality-only training QP, keeping its factorisation for
+/// [`gradients`]. A QP whose rows contradict each other beyond
+/// [`EQUALITY_RESIDUAL_TOL`] is [`LearnError::Infeasible`].
+pub fn solve_equality(p: &Problem) -> Result<DiffQp, LearnError> {
+    p.validate().map_err(|e| LearnError::Invalid(e.to_string()))?;
+    let qp = DiffQp::solve(p, &settings()).map_err(|e| match e {
+        DiffError::NotOptimal(status) => LearnError::Infeasible {
+            detail: format!("its KKT solve ended {}", status.as_str()),
+        },
+        e => LearnError::Numerical(e.to_string()),
+    })?;
+    if qp.x().iter().any(|v| !v.is_finite()) {
+        return Err(LearnError::Numerical("training QP solution is not finite".into()));
+    }
+    // The stiff penalty terms of the mode rows make the KKT matrix
+    // ill-conditioned: the adjoint is held to the forward solve's residual.
+    Ok(qp.with_backward_tol(EQUALITY_RESIDUAL_TOL))
+}
+
+/// The gradients of a loss with `dl_dz = ∂ℓ/∂z` at the solution of `qp`;
+/// `None` when the diff layer cannot certify them (module docs).
+pub fn gradients(qp: &DiffQp, dl_dz: &[f64]) -> Result<Option<Gradients>, LearnError> {
+    match qp.backward(dl_dz) {
+        Ok(g) => Ok(Some(g)),
+        Err(DiffError::NotUnique { .. }) => Ok(None),
+        Err(e) => Err(LearnError::Numerical(e.to_string())),
     }
 }

@@ -61,5 +61,5 @@ pub fn reconstruct_with(
         .with_weight(weight);
     let (p, _) = qp.build()?;
     let sol = solve_equality(&p)?;
-    Ok(Layout::new(t_len, k).to_rows(&sol.z))
+    Ok(Layout::new(t_len, k).to_rows(sol.x()))
 }

@@ -157,7 +157,7 @@ pub(super) fn select_counts(
                     .map(|(cands, &cj)| unscale(&cands[..cj], &prob.scales))
                     .collect();
                 match prob.demo_loss(d, &modes, false) {
-                    Ok((l, _)) => Ok(l),
+                    Ok((l, ..)) => Ok(l),
                     // Rows that contradict the goals of an unseen demo
                     // (hard rows only) explain nothing.
                     Err(LearnError::Infeasible { .. }) => Ok(f64::INFINITY),

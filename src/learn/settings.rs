@@ -194,4 +194,9 @@ pub struct TrainOutcome {
     /// could with the starting rows (the model then keeps the starting
     /// rows and loss; see [`TrainSettings::plan_compatible`]).
     pub rejected_loss: Option<f64>,
+    /// Demonstration gradients the diff layer could not certify (the
+    /// training QP's solution is not unique along a direction the loss
+    /// sees), left out of the steps they were asked for, summed over the
+    /// descent; 0 when every step used every demonstration.
+    pub uncertified_gradients: usize,
 }

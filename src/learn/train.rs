@@ -332,7 +332,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     };
     // The starting loss (a start whose training QPs are infeasible is an
     // error), then L-BFGS through the argmin ([`super::optimise`]).
-    let (start_loss, _) = prob.total(&unscaled(&w_s), false)?;
+    let (start_loss, ..) = prob.total(&unscaled(&w_s), false)?;
     let start = super::optimise::Start {
         prob: &prob,
         rows: w_s,
@@ -341,6 +341,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     let start_rows = start.rows.clone();
     let descent = super::optimise::descend(start, settings, progress_bar(settings))?;
     let curve = descent.curve;
+    let uncertified_gradients = descent.uncertified;
     let mut best = (descent.loss, descent.rows);
     // The descent lowers the demonstrations' loss, also by bending a
     // relation to their time law (a carried block moving at 0.96 of the
@@ -401,6 +402,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
         selection,
         acceleration,
         rejected_loss,
+        uncertified_gradients,
     })
 }
 
@@ -464,7 +466,8 @@ mod tests {
             boundary: Vec::new(),
         };
         let mut modes = vec![random_rows(2, 2 * k, 3), random_rows(1, 2 * k, 4)];
-        let (_, g) = prob.total(&modes, true).unwrap();
+        let (_, g, uncertified) = prob.total(&modes, true).unwrap();
+        assert_eq!(uncertified, 0, "{weight:?}: every gradient certified");
         let h = 1e-6;
         let mut worst = 0.0f64;
         for m in 0..modes.len() {

@@ -46,8 +46,15 @@ fn held_out_error(set: &DemoSet, held: &DemoSet, base: &TrainSettings, init: Ini
 /// compared more loosely (within a factor of 2): its figure depends on
 /// where the epochs stop, and the point is only that it stays in the
 /// centimetres.
+///
+/// Reach's random figure was 26 cm while the learner had its own adjoint
+/// solve, which returned a regularised step where the training QP's
+/// solution is not unique along a direction the loss sees. Through the
+/// diff layer no gradient from Reach's random rows is certified (the
+/// adjoint's residual is 6–8 %), so the descent leaves them as they are:
+/// 129 cm ([`a_gradient_that_is_not_certified_is_left_out_and_counted`]).
 const DOCUMENTED: [(&str, f64, f64); 4] = [
-    ("reach", 0.00017, 0.26),
+    ("reach", 0.00017, 1.29),
     ("pick", 0.0080, 0.29),
     ("block2d-pick", 0.0069, 0.087),
     ("block2d-push", 0.0125, 0.031),
@@ -97,4 +104,33 @@ fn data_driven_start_beats_random_at_the_documented_held_out_errors() {
     }
     eprintln!("{}", report.join("\n"));
     assert!(ok, "held-out errors left their bands:\n{}", report.join("\n"));
+}
+
+#[test]
+fn a_gradient_that_is_not_certified_is_left_out_and_counted() {
+    // From random rows, Reach's training QPs have solutions that are not
+    // unique along a direction the loss sees: the diff layer refuses every
+    // backward pass, the learner leaves those demonstrations out of the
+    // step, counts them, and the rows (and the loss) stay where they
+    // started. From the data-driven start every gradient is certified.
+    let from_random = |set: &DemoSet| {
+        let settings = TrainSettings {
+            init: Init::Random,
+            ..TrainSettings::default()
+        };
+        experiments::train(set, &settings).unwrap()
+    };
+    let set = experiments::demos("reach", 5, 0, Some(1), &modeplan::envs::ExpertStyle::default()).unwrap();
+    let random = from_random(&set);
+    assert!(random.uncertified_gradients > 0);
+    let c = &random.loss_curve;
+    assert!(c.len() > 1 && c.iter().all(|&l| l == c[0]), "{c:?}");
+    let default = experiments::train(&set, &TrainSettings::default()).unwrap();
+    assert_eq!(default.uncertified_gradients, 0);
+    // Pick from random rows: certified gradients, and the descent lowers
+    // the loss.
+    let pick = experiments::demos("pick", 5, 0, None, &modeplan::envs::ExpertStyle::default()).unwrap();
+    let p = from_random(&pick);
+    assert_eq!(p.uncertified_gradients, 0);
+    assert!(p.model.training.as_ref().unwrap().final_loss < 0.9 * p.loss_curve[0]);
 }

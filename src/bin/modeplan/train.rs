@@ -178,6 +178,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
         out.loss_curve.first().copied().unwrap_or(f64::NAN),
         out.model.training.as_ref().map_or(f64::NAN, |t| t.final_loss)
     );
+    if out.uncertified_gradients > 0 {
+        eprintln!(
+            "{} demonstration gradients were not certified (a training QP's solution is not unique along a direction the loss sees) and were left out of their steps",
+            out.uncertified_gradients
+        );
+    }
     if let Some(l) = out.rejected_loss {
         eprintln!(
             "the descent reached loss {l:.5} with rows the demonstrations cannot be re-planned with; kept the starting rows"
