@@ -148,6 +148,24 @@ mod iteration_limit {
         assert_eq!((same.status, same.states), (ok.status, ok.states));
     }
 
+    /// The same through the command line: `modeplan plan` falls back by
+    /// default and writes a certified plan; `--disjunctive-fallback off`
+    /// writes none and fails with one line.
+    #[test]
+    fn cli_falls_back_to_branch_and_bound_unless_told_not_to() {
+        let dir = files("fallback", &free_point(), &around_a_tall_box());
+        let (code, _, err) = plan_cli(&dir, &["--disjunctive-fallback", "off", "-o", "off.json"]);
+        assert_eq!(code, Some(2), "{err}");
+        one_error_line(&err, "no feasible plan");
+        assert!(!dir.join("off.json").exists());
+        let (code, _, err) = plan_cli(&dir, &["-o", "on.json"]);
+        assert_eq!(code, Some(0), "{err}");
+        let p = Plan::from_path(dir.join("on.json")).unwrap();
+        assert!(p.status.is_certified(), "{:?}", p.status);
+        assert_eq!(p.stats.backend.to_string(), "bnb");
+        really_around(&p.states, 1.6);
+    }
+
     /// The SQP is local: with 3 points checked per move it stalls, locally
     /// infeasible, round the tall box (its circumscribed ellipse pushes the
     /// points sideways, and the move across cannot follow). The node is

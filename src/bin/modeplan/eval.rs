@@ -38,6 +38,10 @@ pub struct Args {
     /// steps, as `plan`.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
     checks_per_move: u64,
+    /// After a non-convex node the SQP leaves without a plan, branch and
+    /// bound over the faces (as `plan`).
+    #[arg(long, value_enum, default_value_t = crate::flags::OnOff::On)]
+    disjunctive_fallback: crate::flags::OnOff,
     /// Which mode may follow which in a searched sequence (as `plan`).
     #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Approaches)]
     transitions: crate::flags::TransitionsArg,
@@ -89,6 +93,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     settings.obstacle_form = args.obstacle_form.into();
     settings.checks_per_move = args.checks_per_move as usize;
+    settings.disjunctive_fallback = args.disjunctive_fallback == crate::flags::OnOff::On;
     settings.transitions = args.transitions.into();
     args.search.apply(&mut settings);
     let disturbance = args
