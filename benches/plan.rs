@@ -1,7 +1,7 @@
 //! Planning time on the learned models, trained once outside the timed loop
 //! exactly as `modeplan reproduce` trains them (`experiments::train_all(0)`)
 //! and prepared for each task by `experiments::prepare_models` with
-//! `experiments::plan_settings`: Multireach with 8 goals, Pick with an
+//! `PlanSettings::demonstrated`: Multireach with 8 goals, Pick with an
 //! obstacle (SQP per node, best-first search to depth 5) and Pick+Push
 //! stacking (lifted models, best-first search with the screens over
 //! sequences of up to 5 modes, obstacles in the face form: convex QPs).
@@ -78,7 +78,7 @@ fn bench(c: &mut Criterion) {
                 continue;
             }
         };
-        let settings = experiments::plan_settings();
+        let settings = PlanSettings::demonstrated();
         g.measurement_time(Duration::from_secs(match task {
             Task::Block2dStack => 30,
             Task::PickObstacle => 5,
@@ -158,7 +158,7 @@ fn bench_replan(c: &mut Criterion) {
         };
         let settings = PlanSettings {
             time_budget: Some(experiments::REPLAN_BUDGET),
-            ..experiments::plan_settings()
+            ..PlanSettings::demonstrated()
         };
         let trial = envs::sample_trial(task, 0).expect("trial 0");
         let Ok(first) = plan::plan(&models, &trial.problem, &settings) else {

@@ -19,7 +19,14 @@ fn main() -> std::process::ExitCode {
         let set = experiments::training_demos("pick", 0)?;
         let model = experiments::train(&set, &modeplan::learn::TrainSettings::default())?.model;
         let task = Task::PickObstacle;
-        let c = experiments::evaluate(task, &[model], trials, 0, &experiments::plan_settings(), None)?;
+        let c = experiments::evaluate(
+            task,
+            &[model],
+            trials,
+            0,
+            &modeplan::plan::PlanSettings::demonstrated(),
+            None,
+        )?;
         Ok(Results {
             format: RESULTS_FORMAT.into(),
             conditions: vec![c],

@@ -29,7 +29,14 @@ fn main() -> std::process::ExitCode {
         ];
         let task = Task::Block2dStack;
         let lifted = experiments::prepare_models(task, &models)?;
-        let c = experiments::evaluate(task, &lifted, trials, 0, &experiments::plan_settings(), None)?;
+        let c = experiments::evaluate(
+            task,
+            &lifted,
+            trials,
+            0,
+            &modeplan::plan::PlanSettings::demonstrated(),
+            None,
+        )?;
         Ok(Results {
             format: RESULTS_FORMAT.into(),
             conditions: vec![c],

@@ -229,7 +229,7 @@ pub fn closed_loop_png(
     path: &std::path::Path,
 ) -> Result<bool, ExperimentError> {
     let task = Task::Multireach { goals: 8 };
-    let settings = super::plan_settings();
+    let settings = PlanSettings::demonstrated();
     let replan_settings = PlanSettings {
         time_budget: Some(REPLAN_BUDGET),
         ..settings.clone()

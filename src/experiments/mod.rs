@@ -10,7 +10,7 @@ use thiserror::Error;
 
 use crate::envs::{self, Task};
 use crate::learn::{self, ModeModel, TrainOutcome, TrainSettings};
-use crate::plan::{self, PlanSettings, SegmentLengths};
+use crate::plan::{self, PlanSettings};
 use crate::segment::{self, SegmentCount, SegmentSettings};
 use crate::task::DemoSet;
 
@@ -315,21 +315,6 @@ pub fn obstacle_form_name(task: Task, settings: &PlanSettings) -> Result<Option<
     let obstacles = envs::sample_trial(task, 0)?.problem.obstacles;
     let form = settings.obstacle_form.for_obstacles(&obstacles);
     Ok((!obstacles.is_empty()).then(|| form.name().to_string()))
-}
-
-/// The planner settings every test task plans with: the planner's
-/// defaults (the obstacle form chosen from each problem's obstacles,
-/// [`ObstacleForm::Auto`](crate::plan::ObstacleForm::Auto); the quarter
-/// points of every move checked), with segments as long as the modes
-/// lasted in the demonstrations ([`SegmentLengths::Demonstrated`]): a
-/// 4-step close between two 10-step moves keeps its length (with equal
-/// segments, FORMATS.md's default, it gets 10 steps, and the rows that
-/// encode its rate must go; see the README).
-pub fn plan_settings() -> PlanSettings {
-    PlanSettings {
-        segment_lengths: SegmentLengths::Demonstrated,
-        ..PlanSettings::default()
-    }
 }
 
 /// The models a test task plans with, matched to its problems' features

@@ -336,7 +336,7 @@ impl Context<'_> {
                 &l,
                 &self.problem.obstacles,
                 (
-                    self.settings.obstacle_form.for_obstacles(&self.problem.obstacles),
+                    self.settings.obstacle_form,
                     per_move,
                     self.settings.disjunctive_fallback,
                 ),

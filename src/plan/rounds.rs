@@ -261,18 +261,11 @@ pub(super) fn impose_lazily(
         }
     }
     let nonconvex = (ObstacleForm::Nonconvex, per_move);
-    let (p, s) = rounds(
-        base,
-        sol.clone(),
-        l,
-        obstacles,
-        nonconvex,
-        solve,
-        (seed, modes_hold),
-    )?;
-    if !fallback || passes(&p, &s, l, obstacles, per_move, modes_hold) {
+    let again = fallback.then(|| sol.clone());
+    let (p, s) = rounds(base, sol, l, obstacles, nonconvex, solve, (seed, modes_hold))?;
+    let Some(sol) = again.filter(|_| !passes(&p, &s, l, obstacles, per_move, modes_hold)) else {
         return Ok((p, s));
-    }
+    };
     // The SQP is local: it can stall, locally infeasible, where the
     // way round an obstacle is far from where it started. Branch and
     // bound over the faces is not; its plan is taken only if it passes,

@@ -18,7 +18,7 @@ fn multireach_pipeline_succeeds_in_simulation() {
             std::slice::from_ref(&model),
             5,
             3,
-            &experiments::plan_settings(),
+            &PlanSettings::demonstrated(),
             None,
         )
         .unwrap();
@@ -210,7 +210,7 @@ fn block2d_stack_pipeline_runs_in_simulation() {
     // the pink one.
     let trial = modeplan::envs::sample_trial(task, 0).unwrap();
     assert!(matches!(trial.problem.search, Search::Bfs { max_depth: 5 }));
-    let settings = experiments::plan_settings();
+    let settings = PlanSettings::demonstrated();
     let r = experiments::evaluate(task, &lifted, 5, 0, &settings, None).unwrap();
     assert_eq!(r.trials, 5);
     assert_eq!(r.success, 1.0, "{:?}", r.failures);
@@ -236,7 +236,7 @@ fn parallel_search_returns_the_sequential_plan() {
     let models = experiments::train_all(0);
     let (pick, push) = models.block2d.unwrap();
     let both = [push, pick];
-    let stack = experiments::plan_settings();
+    let stack = PlanSettings::demonstrated();
     let papers = PlanSettings {
         transitions: Transitions::Any,
         order: SearchOrder::BreadthFirst,
@@ -334,7 +334,7 @@ fn a_plan_cache_reuses_first_plans_only_for_the_same_settings() {
     let models = experiments::train_all(0);
     let task = Task::Multireach { goals: 4 };
     let reach = experiments::prepare_models(task, &[models.reach.unwrap()]).unwrap();
-    let settings = experiments::plan_settings();
+    let settings = PlanSettings::demonstrated();
     let cache = experiments::PlanCache::new();
     let a = experiments::evaluate_cached(task, &reach, (6, 0), &settings, None, Some(&cache)).unwrap();
     assert_eq!(cache.len(), 6);
@@ -359,7 +359,7 @@ fn every_task_plans_with_one_rule() {
     // object (stacking's gripper and blocks), non-convex otherwise; the
     // results name the form chosen.
     use modeplan::plan::{ObstacleForm, SegmentLengths};
-    let s = experiments::plan_settings();
+    let s = PlanSettings::demonstrated();
     assert_eq!(s.segment_lengths, SegmentLengths::Demonstrated);
     assert_eq!(s.checks_per_move, 3);
     assert_eq!(s.obstacle_form, ObstacleForm::Auto);

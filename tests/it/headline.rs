@@ -1,7 +1,7 @@
 //! The headline table of docs/RESULTS.md as a regression test: the
 //! conditions of `modeplan reproduce`, trained and evaluated with the same
 //! library calls (`experiments::train_all`, `conditions`,
-//! `prepare_models`, `evaluate` with `plan_settings`), each success held to
+//! `prepare_models`, `evaluate` with `PlanSettings::demonstrated`), each success held to
 //! a band around its recorded 100-trial value.
 //!
 //! # The trials
@@ -63,8 +63,15 @@ fn headline_table_holds_within_its_bands() {
             .map_err(|e| format!("training failed: {e}"))
             .and_then(|m| experiments::prepare_models(task, &m).map_err(|e| e.to_string()))
             .and_then(|m| {
-                experiments::evaluate(task, &m, trials, seed, &experiments::plan_settings(), None)
-                    .map_err(|e| e.to_string())
+                experiments::evaluate(
+                    task,
+                    &m,
+                    trials,
+                    seed,
+                    &modeplan::plan::PlanSettings::demonstrated(),
+                    None,
+                )
+                .map_err(|e| e.to_string())
             })
             .unwrap_or_else(|reason| experiments::failed_condition(task, trials, &reason));
         rows.push((label, floor, r));

@@ -65,11 +65,12 @@ mod iteration_limit {
     /// to (2, 0) by `p' = p + v` with every step and every move's midpoint
     /// outside the box of [`around_a_box`].
     fn really_around_the_box(states: &[Vec<f64>]) {
-        really_around(states, 0.8)
+        really_around(states, 0.8, 1)
     }
 
-    /// The same for the box centred at `(1, 0.1)` with half extents `(0.5, h)`.
-    fn really_around(states: &[Vec<f64>], h: f64) {
+    /// The same for the box centred at `(1, 0.1)` with half extents
+    /// `(0.5, h)`, at the `per_move` evenly spaced points of every move.
+    fn really_around(states: &[Vec<f64>], h: f64, per_move: usize) {
         let outside = |x: f64, y: f64| (x - 1.0).abs() >= 0.5 - 1e-5 || (y - 0.1).abs() >= h - 1e-5;
         assert!(states[0].iter().all(|v| v.abs() < 1e-9), "{:?}", states[0]);
         let last = &states[states.len() - 1];
@@ -81,10 +82,13 @@ mod iteration_limit {
                 "{w:?}"
             );
             assert!(outside(b[0], b[1]), "a step inside the box: {states:?}");
-            assert!(
-                outside(0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])),
-                "a move through the box: {states:?}"
-            );
+            for q in 1..=per_move {
+                let f = q as f64 / (per_move + 1) as f64;
+                assert!(
+                    outside(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])),
+                    "a move through the box: {states:?}"
+                );
+            }
         }
     }
 
@@ -163,7 +167,7 @@ mod iteration_limit {
         let p = Plan::from_path(dir.join("on.json")).unwrap();
         assert!(p.status.is_certified(), "{:?}", p.status);
         assert_eq!(p.stats.backend.to_string(), "bnb");
-        really_around(&p.states, 1.6);
+        really_around(&p.states, 1.6, 3);
     }
 
     /// The SQP is local: with 3 points checked per move it stalls, locally
@@ -187,20 +191,8 @@ mod iteration_limit {
         let p = plan(&m, &around_a_tall_box(), &s).unwrap();
         assert!(p.status.is_certified(), "{:?}", p.status);
         assert_eq!(p.stats.backend.to_string(), "bnb");
-        really_around(&p.states, 1.6);
-        // At every checked quarter point too, not only the midpoints.
-        for w in p.states.windows(2) {
-            for q in [0.25, 0.75] {
-                let (x, y) = (
-                    w[0][0] + q * (w[1][0] - w[0][0]),
-                    w[0][1] + q * (w[1][1] - w[0][1]),
-                );
-                assert!(
-                    (x - 1.0).abs() >= 0.5 - 1e-5 || (y - 0.1).abs() >= 1.6 - 1e-5,
-                    "{w:?}"
-                );
-            }
-        }
+        // Every step and every checked quarter point outside the box.
+        really_around(&p.states, 1.6, 3);
     }
 }
 

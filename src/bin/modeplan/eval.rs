@@ -30,18 +30,8 @@ pub struct Args {
     /// demonstrated].
     #[arg(long, value_enum)]
     segment_lengths: Option<SegmentLengthsArg>,
-    /// Obstacle formulation: `auto` (faces when an obstacle moves with an
-    /// object, block2d-stack; nonconvex otherwise), as `plan`.
-    #[arg(long, value_enum, default_value_t = crate::flags::ObstacleFormArg::Auto)]
-    obstacle_form: crate::flags::ObstacleFormArg,
-    /// Points checked against the obstacles on every move between two
-    /// steps, as `plan`.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
-    checks_per_move: u64,
-    /// After a non-convex node the SQP leaves without a plan, branch and
-    /// bound over the faces (as `plan`).
-    #[arg(long, value_enum, default_value_t = crate::flags::OnOff::On)]
-    disjunctive_fallback: crate::flags::OnOff,
+    #[command(flatten)]
+    obstacles: crate::flags::ObstacleFlags,
     /// Which mode may follow which in a searched sequence (as `plan`).
     #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Approaches)]
     transitions: crate::flags::TransitionsArg,
@@ -87,13 +77,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let models = load_models(&args.models)?;
     let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
-    let mut settings = experiments::plan_settings();
+    let mut settings = modeplan::plan::PlanSettings::demonstrated();
     if let Some(l) = args.segment_lengths {
         settings.segment_lengths = l.into();
     }
-    settings.obstacle_form = args.obstacle_form.into();
-    settings.checks_per_move = args.checks_per_move as usize;
-    settings.disjunctive_fallback = args.disjunctive_fallback == crate::flags::OnOff::On;
+    args.obstacles.apply(&mut settings);
     settings.transitions = args.transitions.into();
     args.search.apply(&mut settings);
     let disturbance = args

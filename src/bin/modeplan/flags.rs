@@ -35,19 +35,6 @@ pub struct PlanFlags {
     /// Backend for every node [default: chosen from each node's attributes].
     #[arg(long)]
     backend: Option<String>,
-    /// How obstacles enter a node: chosen from the problem's obstacles
-    /// (default: faces when one moves with an object, non-convex
-    /// otherwise), non-convex constraints (SQP), disjunctions with
-    /// binaries (branch and bound), or the face each point is nearest to
-    /// leaving through (one convex QP per round).
-    #[arg(long, value_enum, default_value_t = ObstacleFormArg::Auto)]
-    obstacle_form: ObstacleFormArg,
-    /// Shorthand for `--obstacle-form disjunctive`.
-    #[arg(long, conflicts_with_all = ["face_obstacles", "obstacle_form"])]
-    disjunctive_obstacles: bool,
-    /// Shorthand for `--obstacle-form faces`.
-    #[arg(long, conflicts_with = "obstacle_form")]
-    face_obstacles: bool,
     /// Time budget of the search for one problem, in seconds.
     #[arg(long)]
     time_budget: Option<f64>,
@@ -62,6 +49,30 @@ pub struct PlanFlags {
     /// paper's search).
     #[arg(long, value_enum, default_value_t = TransitionsArg::Approaches)]
     transitions: TransitionsArg,
+    #[command(flatten)]
+    obstacles: ObstacleFlags,
+    #[command(flatten)]
+    search: SearchFlags,
+}
+
+/// How obstacles enter a node: `--obstacle-form` (or a shorthand),
+/// `--checks-per-move` and `--disjunctive-fallback`, shared by `plan`,
+/// `serve` and `eval`.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct ObstacleFlags {
+    /// How obstacles enter a node: chosen from the problem's obstacles
+    /// (default: faces when one moves with an object, non-convex
+    /// otherwise), non-convex constraints (SQP), disjunctions with
+    /// binaries (branch and bound), or the face each point is nearest to
+    /// leaving through (one convex QP per round).
+    #[arg(long, value_enum, default_value_t = ObstacleFormArg::Auto)]
+    obstacle_form: ObstacleFormArg,
+    /// Shorthand for `--obstacle-form disjunctive`.
+    #[arg(long, conflicts_with_all = ["face_obstacles", "obstacle_form"])]
+    disjunctive_obstacles: bool,
+    /// Shorthand for `--obstacle-form faces`.
+    #[arg(long, conflicts_with = "obstacle_form")]
+    face_obstacles: bool,
     /// Points checked against the obstacles between two steps, evenly
     /// spaced (a straight move between two clear steps can cut a corner).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=16))]
@@ -71,8 +82,25 @@ pub struct PlanFlags {
     /// obstacles' faces: on (default) or off.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     disjunctive_fallback: OnOff,
-    #[command(flatten)]
-    search: SearchFlags,
+}
+
+impl ObstacleFlags {
+    /// Sets the obstacle form, the checks per move and the fallback of
+    /// `settings`.
+    pub fn apply(self, settings: &mut PlanSettings) {
+        // clap refuses a shorthand together with `--obstacle-form` or the
+        // other shorthand.
+        let form = if self.disjunctive_obstacles {
+            ObstacleFormArg::Disjunctive
+        } else if self.face_obstacles {
+            ObstacleFormArg::Faces
+        } else {
+            self.obstacle_form
+        };
+        settings.obstacle_form = form.into();
+        settings.checks_per_move = self.checks_per_move as usize;
+        settings.disjunctive_fallback = self.disjunctive_fallback == OnOff::On;
+    }
 }
 
 /// `--order`, `--screen` and `--merge-same-modes`, shared by `plan`, `serve` and `eval`.
@@ -168,25 +196,11 @@ impl PlanFlags {
             backend,
             time_budget,
             segment_lengths: self.segment_lengths.into(),
-            obstacle_form: self.obstacle_form().into(),
             transitions: self.transitions.into(),
-            checks_per_move: self.checks_per_move as usize,
-            disjunctive_fallback: self.disjunctive_fallback == OnOff::On,
             ..PlanSettings::default()
         };
+        self.obstacles.apply(&mut settings);
         self.search.apply(&mut settings);
         Ok(settings)
-    }
-
-    /// `--obstacle-form`, or the shorthand given instead (clap refuses
-    /// a shorthand together with `--obstacle-form` or the other shorthand).
-    fn obstacle_form(&self) -> ObstacleFormArg {
-        if self.disjunctive_obstacles {
-            ObstacleFormArg::Disjunctive
-        } else if self.face_obstacles {
-            ObstacleFormArg::Faces
-        } else {
-            self.obstacle_form
-        }
     }
 }
