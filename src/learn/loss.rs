@@ -14,6 +14,10 @@ use crate::traj::{Layout, Segment, TrajectoryQp};
 /// out of it ([`super::qp::gradients`]).
 type LossGrad = (f64, Vec<Vec<Vec<f64>>>, usize);
 
+/// Relative residual below which a row holds exactly ([`Problem::exact_rows`]):
+/// far above rounding, far below any observation noise.
+pub(super) const EXACT: f64 = 1e-9;
+
 /// The training problem: the demonstrations, their segments and what every
 /// trajectory QP of them shares.
 #[derive(Clone)]
@@ -38,6 +42,49 @@ impl<'a> Problem<'a> {
             acceleration,
             ..self.clone()
         }
+    }
+
+    /// Which rows (unscaled, per mode) the demonstrations satisfy exactly:
+    /// on every pair of the mode, `|w . [x_t; x_{t+1}]|` at most [`EXACT`]
+    /// of `|w| |[x_t; x_{t+1}]|`, in scaled features. Such a row is an
+    /// identity of the recording (velocities that are differences of
+    /// positions, a constant feature), not a relation that holds to noise
+    /// level: no loss can improve it, and the descent holds it.
+    pub(super) fn exact_rows(&self, modes: &[Vec<Vec<f64>>]) -> Vec<Vec<bool>> {
+        let k = self.scales.len();
+        let scaled_norm = |v: &[f64], f: &dyn Fn(f64, f64) -> f64| {
+            v.iter()
+                .enumerate()
+                .map(|(i, &x)| f(x, self.scales[i % k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mut exact: Vec<Vec<bool>> = modes
+            .iter()
+            .map(|w| vec![!self.demos.is_empty(); w.len()])
+            .collect();
+        for (demo, segs) in self.demos.iter().zip(&self.segs) {
+            for seg in segs {
+                let Some(w) = modes.get(seg.mode) else { continue };
+                for t in seg.pairs.clone() {
+                    let u: Vec<f64> = demo.states[t]
+                        .iter()
+                        .chain(&demo.states[t + 1])
+                        .copied()
+                        .collect();
+                    // The unscaled row on unscaled states is the scaled row
+                    // on scaled states.
+                    let un = scaled_norm(&u, &|x, s| x / s);
+                    for (c, row) in w.iter().enumerate() {
+                        let r: f64 = row.iter().zip(&u).map(|(a, b)| a * b).sum();
+                        if r.abs() > EXACT * scaled_norm(row, &|x, s| x * s) * un {
+                            exact[seg.mode][c] = false;
+                        }
+                    }
+                }
+            }
+        }
+        exact
     }
 
     /// Loss of one demo and, if asked, its gradient w.r.t. each mode's (unscaled) W.

@@ -79,6 +79,8 @@ struct Loss<'a, 'b> {
     prob: &'a Problem<'b>,
     /// Rows per mode.
     shape: Vec<usize>,
+    /// Per mode and row: held where it is.
+    frozen: Vec<Vec<bool>>,
     /// `2k`.
     width: usize,
     /// The best point evaluated and its loss.
@@ -155,11 +157,12 @@ impl Gradient for Loss<'_, '_> {
     type Gradient = Param;
 
     fn gradient(&self, p: &Param) -> Result<Param, Error> {
-        let Some((_, g)) = self.eval(p, true)? else {
+        let Some((_, mut g)) = self.eval(p, true)? else {
             return Err(Error::msg(
                 "the gradient was asked where a training QP is infeasible",
             ));
         };
+        freeze(&mut g, &self.frozen);
         let k = self.width / 2;
         let scales = &self.prob.scales;
         let mut out = Vec::with_capacity(p.len());
@@ -300,6 +303,19 @@ pub(super) struct Start<'p, 'a> {
     pub(super) prob: &'p Problem<'a>,
     pub(super) rows: Rows,
     pub(super) loss: f64,
+    /// Per mode and row: held where it is ([`Problem::exact_rows`]).
+    pub(super) frozen: Vec<Vec<bool>>,
+}
+
+/// Zeroes the gradient of every frozen row.
+fn freeze(g: &mut Rows, frozen: &[Vec<bool>]) {
+    for (gm, fm) in g.iter_mut().zip(frozen) {
+        for (gr, &f) in gm.iter_mut().zip(fm) {
+            if f {
+                gr.iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
+    }
 }
 
 /// Descends from `start` with the settings' optimiser.
@@ -320,7 +336,7 @@ fn adam(
     settings: &TrainSettings,
     bar: Option<ProgressBar>,
 ) -> Result<Descent, LearnError> {
-    let (prob, start, start_loss) = (start.prob, start.rows, start.loss);
+    let (prob, frozen, start, start_loss) = (start.prob, start.frozen, start.rows, start.loss);
     let scales = &prob.scales;
     let k = scales.len();
     let unscaled = |w_s: &[Vec<Vec<f64>>]| -> Rows { w_s.iter().map(|w| unscale(w, scales)).collect() };
@@ -341,8 +357,9 @@ fn adam(
             (start_loss, Vec::new())
         } else {
             match prob.total(&unscaled(&w_s), epoch < settings.epochs) {
-                Ok((l, g, u)) => {
+                Ok((l, mut g, u)) => {
                     uncertified += u;
+                    freeze(&mut g, &frozen);
                     (l, g)
                 }
                 Err(LearnError::Infeasible { .. }) if epoch > 0 => {
@@ -424,7 +441,7 @@ fn lbfgs(
     settings: &TrainSettings,
     bar: Option<ProgressBar>,
 ) -> Result<Descent, LearnError> {
-    let (prob, start, start_loss) = (start.prob, start.rows, start.loss);
+    let (prob, frozen, start, start_loss) = (start.prob, start.frozen, start.rows, start.loss);
     let width = 2 * prob.scales.len();
     let shape: Vec<usize> = start.iter().map(|w| w.len()).collect();
     let x0: Param = start.iter().flatten().flatten().copied().collect();
@@ -443,6 +460,7 @@ fn lbfgs(
     let loss = Loss {
         prob,
         shape,
+        frozen,
         width,
         best: &best,
         failure: &failure,

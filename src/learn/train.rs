@@ -335,6 +335,7 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Le
     let (start_loss, ..) = prob.total(&unscaled(&w_s), false)?;
     let start = super::optimise::Start {
         prob: &prob,
+        frozen: prob.exact_rows(&unscaled(&w_s)),
         rows: w_s,
         loss: start_loss,
     };
@@ -440,6 +441,26 @@ mod tests {
         DemoSet::from_json(&j.to_string()).unwrap()
     }
 
+    /// The training problem of `set` on `segs`, no fixed or boundary rows.
+    fn problem(
+        set: &DemoSet,
+        segs: Vec<Vec<Segment>>,
+        weight: Option<f64>,
+        acceleration: f64,
+    ) -> Problem<'_> {
+        Problem {
+            demos: &set.demos,
+            segs,
+            set,
+            scales: feature_scales(&set.demos, set.features.len()),
+            fixed: Vec::new(),
+            reg: 1e-3,
+            weight,
+            acceleration,
+            boundary: Vec::new(),
+        }
+    }
+
     fn check_gradient(weight: Option<f64>, acceleration: f64) {
         let set = set();
         let k = 3;
@@ -454,17 +475,7 @@ mod tests {
                     .collect()
             })
             .collect();
-        let prob = Problem {
-            demos: &set.demos,
-            segs,
-            set: &set,
-            scales: feature_scales(&set.demos, k),
-            fixed: Vec::new(),
-            reg: 1e-3,
-            weight,
-            acceleration,
-            boundary: Vec::new(),
-        };
+        let prob = problem(&set, segs, weight, acceleration);
         let mut modes = vec![random_rows(2, 2 * k, 3), random_rows(1, 2 * k, 4)];
         let (_, g, uncertified) = prob.total(&modes, true).unwrap();
         assert_eq!(uncertified, 0, "{weight:?}: every gradient certified");
@@ -576,6 +587,41 @@ mod tests {
         let o = train(&set(), &given).unwrap();
         assert!(o.acceleration.is_none());
         assert_eq!(o.model.acceleration, Some(2.0));
+    }
+
+    #[test]
+    fn exact_rows_are_the_ones_the_demonstrations_hold_to_rounding() {
+        // Feature b held at 2 in every demonstration: "b stays" is exact;
+        // "a stays" is not, nor is "b stays" bent by 1e-7 towards it.
+        let mut set = set();
+        for d in &mut set.demos {
+            d.states.iter_mut().for_each(|r| r[1] = 2.0);
+        }
+        let k = 3;
+        let segs: Vec<Vec<Segment>> = set
+            .demos
+            .iter()
+            .map(|d| {
+                vec![Segment {
+                    mode: 0,
+                    pairs: 0..d.states.len() - 1,
+                }]
+            })
+            .collect();
+        let prob = problem(&set, segs, None, 0.0);
+        let stays = |i: usize, c: f64| {
+            let mut r = vec![0.0; 2 * k];
+            r[i] = c;
+            r[k + i] = -c;
+            r
+        };
+        let bent: Vec<f64> = stays(1, 3.0)
+            .iter()
+            .zip(stays(0, 1e-7))
+            .map(|(a, b)| a + b)
+            .collect();
+        let exact = prob.exact_rows(&[vec![stays(1, 3.0), stays(0, 1.0), bent]]);
+        assert_eq!(exact, vec![vec![true, false, false]]);
     }
 
     #[test]

@@ -29,11 +29,14 @@ fn held_out_error(set: &DemoSet, held: &DemoSet, base: &TrainSettings, init: Ini
 }
 
 /// Held-out error per step of each start, as docs/RESULTS.md states them
-/// (data-driven 0.17 / 8.0 / 6.9 / 12.5 mm, random 26 / 29 / 8.7 / 3.1 cm).
+/// (data-driven 0.17 / 8.0 / 6.9 / 9.9 mm, random 26 / 29 / 8.7 / 3.1 cm).
 /// Measured when written: 1.65, 8.00, 6.90 and 17.2 mm; 26.0, 28.6, 8.68
 /// and 3.05 cm; Reach's and 2-D push's data-driven figures then fell to
 /// 0.17 and 12.5 mm with the fitted acceleration term (the reach world's
-/// lag ramps each reach's speed; the 2-D gripper's speed saturates).
+/// lag ramps each reach's speed; the 2-D gripper's speed saturates), and
+/// 2-D push's to 9.85 mm when the descent began to hold the rows the
+/// demonstrations satisfy exactly (on idealised data the data-driven rows
+/// hold to rounding, and the descent had bent them).
 ///
 /// The data-driven band is the documented figure to within 25 % either
 /// way. Demonstrations and held-out demonstrations are seeded, so on an
@@ -57,7 +60,7 @@ const DOCUMENTED: [(&str, f64, f64); 4] = [
     ("reach", 0.00017, 1.29),
     ("pick", 0.0080, 0.29),
     ("block2d-pick", 0.0069, 0.087),
-    ("block2d-push", 0.0125, 0.031),
+    ("block2d-push", 0.0099, 0.031),
 ];
 
 #[test]

@@ -13,6 +13,19 @@ fn per_step_error(a: &[Vec<f64>], b: &[Vec<f64>], feats: &[usize]) -> f64 {
     e / a.len() as f64
 }
 
+/// Continuity `p_{t+1} - p_t - v_t = 0` on each axis.
+fn continuity() -> Vec<Vec<f64>> {
+    (0..3)
+        .map(|a| {
+            let mut r = vec![0.0; 12];
+            r[a] = 1.0;
+            r[3 + a] = 1.0;
+            r[6 + a] = -1.0;
+            r
+        })
+        .collect()
+}
+
 #[test]
 fn reach_learns_continuity_and_reconstructs_held_out_demos() {
     let set = experiments::demos("reach", 5, 0, Some(1), &modeplan::envs::ExpertStyle::ideal()).unwrap();
@@ -27,16 +40,7 @@ fn reach_learns_continuity_and_reconstructs_held_out_demos() {
         .unwrap();
         let m = &out.model;
         let w = &m.modes[0].w;
-        // Continuity p_{t+1} - p_t - v_t = 0 on each axis.
-        let truth: Vec<Vec<f64>> = (0..3)
-            .map(|a| {
-                let mut r = vec![0.0; 12];
-                r[a] = 1.0;
-                r[3 + a] = 1.0;
-                r[6 + a] = -1.0;
-                r
-            })
-            .collect();
+        let truth = continuity();
         let ang: Vec<f64> = principal_angles(&truth, w)
             .iter()
             .map(|a| a.to_degrees())
@@ -143,4 +147,35 @@ fn one_long_demonstration_generalises_worse_than_five_short_ones() {
     eprintln!("five demos of {STEPS_PER_GOAL} steps: C = {c5}, held-out error {e5:.4} m/step; one of {steps}: C = {c1}, {e1:.4} m/step");
     assert!(e5 < 0.01, "{e5}");
     assert!(e1 > 3.0 * e5 && e1 > 0.01, "one long demo: {e1}, five: {e5}");
+}
+
+/// Rows the demonstrations satisfy exactly (continuity: the recorded
+/// velocities are differences of the positions) are identities, not
+/// relations the descent may bend to the demonstrations' time law. With an
+/// acceleration term the loss of realistic reaches falls when the descent
+/// rotates continuity towards speed laws (measured before the descent held
+/// exact rows: with weight 100 the loss fell from 0.66 to 0.45 and the rows
+/// ended 36, 71 and 81 degrees from continuity, and plans through them
+/// missed their goals in execution).
+#[test]
+fn the_descent_holds_the_rows_the_demonstrations_satisfy_exactly() {
+    let set = experiments::training_demos("reach", 0).unwrap();
+    let out = experiments::train(
+        &set,
+        &TrainSettings {
+            acceleration: Some(100.0),
+            ..TrainSettings::default()
+        },
+    )
+    .unwrap();
+    // The descent ran (it is not what keeps the rows).
+    assert!(out.loss_curve.len() > 2, "{:?}", out.loss_curve);
+    let truth = continuity();
+    let w = &out.model.modes[0].w;
+    assert_eq!(w.len(), 3);
+    let ang: Vec<f64> = principal_angles(&truth, w)
+        .iter()
+        .map(|a| a.to_degrees())
+        .collect();
+    assert!(ang.iter().all(|&a| a < 0.01), "continuity bent: {ang:?} deg");
 }
