@@ -162,6 +162,7 @@ pub fn evaluate_loop_cached(
         disturbance: disturbance.map(|d| d.name().to_string()),
         plans: Vec::new(),
         median_mip_gap: None,
+        backends: Default::default(),
     };
     let [mut a, mut b] = per;
     Ok(LoopComparison {

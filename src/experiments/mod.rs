@@ -96,6 +96,12 @@ pub struct ConditionResult {
     /// ([`crate::task::PlanStats::mip_gap`]), when some plan has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub median_mip_gap: Option<f64>,
+    /// The backend that solved each plan's last node (`stats.backend`:
+    /// `sqp`, or `bnb` where the non-convex form fell back to branch and
+    /// bound), with how many trials' plans it solved; open-loop conditions
+    /// that plan only.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub backends: std::collections::BTreeMap<String, usize>,
 }
 
 /// A mode sequence and how many trials' plans took it.
@@ -191,9 +197,12 @@ pub fn train(set: &DemoSet, settings: &TrainSettings) -> Result<TrainOutcome, Ex
     Ok(learn::train(set, settings)?)
 }
 
+/// What a trial's plan was: its sequence, branch-and-bound gap and backend.
+type PlanRecord = (Vec<usize>, Option<f64>, &'static str);
+
 /// One trial: score, planning ms, nodes expanded, failure reason, and the
-/// plan's sequence and branch-and-bound gap.
-type TrialRun = (f64, f64, f64, Option<String>, Option<(Vec<usize>, Option<f64>)>);
+/// plan's record.
+type TrialRun = (f64, f64, f64, Option<String>, Option<PlanRecord>);
 
 /// Plans and executes `trials` seeded trials of `task` (seeds `seed`,
 /// `seed + 1`, ...) with the given models, deterministically. With
@@ -235,7 +244,7 @@ pub fn evaluate_cached(
         let out = match cache::first_plan(scope.as_ref(), s, models, &trial.problem, settings) {
             (Ok(p), ms) => {
                 let o = envs::execute(&trial, &p.states)?;
-                let plan = Some((p.mode_sequence.clone(), p.stats.mip_gap));
+                let plan = Some((p.mode_sequence.clone(), p.stats.mip_gap, p.stats.backend.name()));
                 (o.score, ms, p.stats.nodes_expanded as f64, None, plan)
             }
             (Err(e), ms) => (0.0, ms, f64::NAN, Some(format!("{s}: {e}")), None),
@@ -256,11 +265,13 @@ pub fn evaluate_cached(
     let mut failures = Vec::new();
     let mut sequences = Vec::new();
     let mut gaps = Vec::new();
+    let mut backends = std::collections::BTreeMap::new();
     for r in runs {
         let (sc, t, n, f, plan) = r?;
-        if let Some((seq, gap)) = plan {
+        if let Some((seq, gap, backend)) = plan {
             sequences.push(seq);
             gaps.extend(gap);
+            *backends.entry(backend.to_string()).or_insert(0) += 1;
         }
         scores.push(sc);
         ms.push(t);
@@ -287,6 +298,7 @@ pub fn evaluate_cached(
         disturbance: None,
         plans: count_sequences(sequences),
         median_mip_gap: (!gaps.is_empty()).then(|| median(&mut gaps)),
+        backends,
     })
 }
 
@@ -461,6 +473,7 @@ pub fn failed_condition(task: Task, trials: usize, reason: &str) -> ConditionRes
         disturbance: None,
         plans: Vec::new(),
         median_mip_gap: None,
+        backends: Default::default(),
     }
 }
 
@@ -502,6 +515,12 @@ pub fn table(results: &Results) -> String {
     {
         s += &format!("{task}: median branch-and-bound gap {:.1} %\n", 100.0 * gap);
     }
+    // Where more than one backend solved a condition's plans (the
+    // non-convex form's fallback to branch and bound), how many each.
+    for c in results.conditions.iter().filter(|c| c.backends.len() > 1) {
+        let counts: Vec<String> = c.backends.iter().map(|(b, n)| format!("{b} {n}")).collect();
+        s += &format!("{}: plans solved by {}\n", c.task, counts.join(", "));
+    }
     s
 }
 
@@ -530,6 +549,7 @@ mod tests {
                 failures: Vec::new(),
                 plans: Vec::new(),
                 median_mip_gap: Some(0.5089),
+                backends: Default::default(),
             }],
         };
         assert!(
@@ -539,6 +559,15 @@ mod tests {
         );
         r.conditions[0].median_mip_gap = None;
         assert!(!table(&r).contains("gap"), "{}", table(&r));
+        // One backend for every plan: no line; two: their counts.
+        r.conditions[0].backends = [("sqp".to_string(), 20)].into();
+        assert!(!table(&r).contains("solved by"), "{}", table(&r));
+        r.conditions[0].backends = [("sqp".to_string(), 17), ("bnb".to_string(), 3)].into();
+        assert!(
+            table(&r).contains("block2d-stack: plans solved by bnb 3, sqp 17"),
+            "{}",
+            table(&r)
+        );
     }
 
     #[test]

@@ -216,6 +216,10 @@ fn block2d_stack_pipeline_runs_in_simulation() {
     assert_eq!(r.success, 1.0, "{:?}", r.failures);
     assert!(r.failures.is_empty(), "{:?}", r.failures);
     assert_eq!(r.search.as_deref(), Some("best-first"));
+    // Every plan is counted under the backend of its last node (the face
+    // form's rounds are QPs).
+    assert_eq!(r.backends.values().sum::<usize>(), 5, "{:?}", r.backends);
+    assert!(!r.backends.contains_key("bnb"), "{:?}", r.backends);
     // No plan of up to 3 modes exists (the block must come out first).
     assert!(r.median_nodes > 10.0, "{}", r.median_nodes);
     let plan = modeplan::plan::plan(&lifted, &trial.problem, &settings).unwrap();

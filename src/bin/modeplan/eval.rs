@@ -32,9 +32,6 @@ pub struct Args {
     segment_lengths: Option<SegmentLengthsArg>,
     #[command(flatten)]
     obstacles: crate::flags::ObstacleFlags,
-    /// Which mode may follow which in a searched sequence (as `plan`).
-    #[arg(long, value_enum, default_value_t = crate::flags::TransitionsArg::Approaches)]
-    transitions: crate::flags::TransitionsArg,
     #[command(flatten)]
     search: crate::flags::SearchFlags,
     /// Replan from the observed state while executing (see `--replan-every`).
@@ -82,7 +79,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
         settings.segment_lengths = l.into();
     }
     args.obstacles.apply(&mut settings);
-    settings.transitions = args.transitions.into();
     args.search.apply(&mut settings);
     let disturbance = args
         .disturbance

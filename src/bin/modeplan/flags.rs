@@ -42,13 +42,6 @@ pub struct PlanFlags {
     /// it lasted in the demonstrations (models trained with durations).
     #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
     segment_lengths: SegmentLengthsArg,
-    /// Which mode may follow which in a searched sequence: as the
-    /// demonstrations went (each model's training order, one model's last
-    /// mode before any model's first) and any approach after an approach
-    /// (default), as the demonstrations went only, or any other mode (the
-    /// paper's search).
-    #[arg(long, value_enum, default_value_t = TransitionsArg::Approaches)]
-    transitions: TransitionsArg,
     #[command(flatten)]
     obstacles: ObstacleFlags,
     #[command(flatten)]
@@ -120,10 +113,18 @@ pub struct SearchFlags {
     /// search).
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     merge_same_modes: OnOff,
+    /// Which mode may follow which in a searched sequence: as the
+    /// demonstrations went (each model's training order, one model's last
+    /// mode before any model's first) and any approach after an approach
+    /// (default), as the demonstrations went only, or any other mode (the
+    /// paper's search).
+    #[arg(long, value_enum, default_value_t = TransitionsArg::Approaches)]
+    transitions: TransitionsArg,
 }
 
 impl SearchFlags {
-    /// Sets the order and the screen of `settings`.
+    /// Sets the order, the screen, the merging and the transitions of
+    /// `settings`.
     pub fn apply(self, settings: &mut PlanSettings) {
         settings.order = match self.order {
             OrderArg::BreadthFirst => SearchOrder::BreadthFirst,
@@ -131,6 +132,7 @@ impl SearchFlags {
         };
         settings.screen = self.screen == OnOff::On;
         settings.merge_same_modes = self.merge_same_modes == OnOff::On;
+        settings.transitions = self.transitions.into();
     }
 }
 
@@ -196,7 +198,6 @@ impl PlanFlags {
             backend,
             time_budget,
             segment_lengths: self.segment_lengths.into(),
-            transitions: self.transitions.into(),
             ..PlanSettings::default()
         };
         self.obstacles.apply(&mut settings);
