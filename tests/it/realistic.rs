@@ -104,10 +104,15 @@ fn held_out_selection_explains_realistic_pick_demos_and_respects_translation() {
 ///
 /// The held-out error is 2.5 to 2.6 cm per step (docs/RESULTS.md,
 /// "Held-out reconstruction"), above the 1 cm the method should reach: the
-/// controller's lag puts each phase's motion about one step after the
-/// expert's switch, and the reconstruction leaves one constant velocity
-/// where the demonstrations ramp. The bound here is the measured level,
-/// so that a regression fails; it is not the target.
+/// controller's lag puts each phase's motion about two thirds of a step
+/// after the expert's switch, and the reconstruction leaves one constant
+/// velocity where the demonstrations ramp (with the experts' own tracking
+/// gain and rests in the acceleration term it is 0.8 to 1.0 cm; neither is
+/// learned from the demonstrations, docs/RESULTS.md, "the controller's lag
+/// and the rests"). With each held-out demonstration's switch times found
+/// by the same segmentation as the training ones (where its motion
+/// changes) it is 2.1 cm. The bounds here are the measured levels, so that
+/// a regression fails; they are not the target.
 #[test]
 fn realistic_pick_held_out_reconstruction_and_the_carry_relation_under_three_noise_seeds() {
     let held = {
@@ -117,11 +122,21 @@ fn realistic_pick_held_out_reconstruction_and_the_carry_relation_under_three_noi
         }
         h
     };
+    let segmented = {
+        let mut h = make_demos("pick", 10, 1000).unwrap();
+        let settings = modeplan::segment::SegmentSettings {
+            count: modeplan::segment::SegmentCount::Fixed(5),
+            ..modeplan::segment::SegmentSettings::default()
+        };
+        modeplan::segment::segment_demos(&mut h, &settings).unwrap();
+        h
+    };
     let mut report = Vec::new();
     for seed in 0..3 {
         let set = modeplan::experiments::training_demos("pick", seed).unwrap();
         let m = train(&set, &TrainSettings::default()).unwrap().model;
         let err = crate::common::mean_step_error(&m, &held);
+        let seg_err = crate::common::mean_step_error(&m, &segmented);
         // The carry mode: the third of the five.
         assert_eq!(m.modes.len(), 5, "seed {seed}");
         let ang: Vec<f64> =
@@ -130,10 +145,11 @@ fn realistic_pick_held_out_reconstruction_and_the_carry_relation_under_three_noi
                 .map(|a| a.to_degrees())
                 .collect();
         report.push(format!(
-            "seed {seed}: held-out {err:.4} m/step, carry angles {ang:.2?}"
+            "seed {seed}: held-out {err:.4} m/step ({seg_err:.4} segmented), carry angles {ang:.2?}"
         ));
         assert!(ang.len() == 3 && ang.iter().all(|&a| a < 5.0), "{report:?}");
         assert!(err < 0.03, "{report:?}");
+        assert!(seg_err < 0.025, "{report:?}");
     }
     eprintln!("{}", report.join("\n"));
 }
