@@ -1,5 +1,8 @@
 //! Gradient descent through the argmin of the trajectory QPs
 //! ([`Optimiser`]): Adam (the default), or L-BFGS on argmin's executor.
+//! Either way a starting row the demonstrations hold exactly
+//! ([`Problem::exact_rows`]: an identity of the recording) gets no
+//! gradient and stays where it is.
 //!
 //! # Adam
 //!
