@@ -78,7 +78,7 @@ fn bench(c: &mut Criterion) {
                 continue;
             }
         };
-        let settings = PlanSettings::demonstrated();
+        let settings = PlanSettings::default();
         g.measurement_time(Duration::from_secs(match task {
             Task::Block2dStack => 30,
             Task::PickObstacle => 5,
@@ -158,7 +158,7 @@ fn bench_replan(c: &mut Criterion) {
         };
         let settings = PlanSettings {
             time_budget: Some(experiments::REPLAN_BUDGET),
-            ..PlanSettings::demonstrated()
+            ..PlanSettings::default()
         };
         let trial = envs::sample_trial(task, 0).expect("trial 0");
         let Ok(first) = plan::plan(&models, &trial.problem, &settings) else {

@@ -27,7 +27,7 @@ fn main() -> std::process::ExitCode {
                 std::slice::from_ref(&model),
                 trials,
                 0,
-                &modeplan::plan::PlanSettings::demonstrated(),
+                &modeplan::plan::PlanSettings::default(),
                 None,
             )?);
         }

@@ -24,7 +24,7 @@ fn main() -> std::process::ExitCode {
             &[model],
             trials,
             0,
-            &modeplan::plan::PlanSettings::demonstrated(),
+            &modeplan::plan::PlanSettings::default(),
             None,
         )?;
         Ok(Results {

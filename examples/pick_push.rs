@@ -34,7 +34,7 @@ fn main() -> std::process::ExitCode {
             &lifted,
             trials,
             0,
-            &modeplan::plan::PlanSettings::demonstrated(),
+            &modeplan::plan::PlanSettings::default(),
             None,
         )?;
         Ok(Results {

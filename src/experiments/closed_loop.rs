@@ -230,7 +230,7 @@ pub fn closed_loop_png(
     path: &std::path::Path,
 ) -> Result<bool, ExperimentError> {
     let task = Task::Multireach { goals: 8 };
-    let settings = PlanSettings::demonstrated();
+    let settings = PlanSettings::default();
     let replan_settings = PlanSettings {
         time_budget: Some(REPLAN_BUDGET),
         ..settings.clone()

@@ -206,20 +206,6 @@ impl Default for PlanSettings {
 }
 
 impl PlanSettings {
-    /// The defaults with every mode's segment as long as the mode lasted in
-    /// the demonstrations ([`SegmentLengths::Demonstrated`], for models
-    /// trained with durations): a 4-step close between two 10-step moves
-    /// keeps its length (with equal segments, FORMATS.md's default, it gets
-    /// 10 steps, and the rows that encode its rate must go; see the
-    /// README). Every built-in evaluation (`reproduce`, `eval`) plans with
-    /// these settings, the same for every task.
-    pub fn demonstrated() -> PlanSettings {
-        PlanSettings {
-            segment_lengths: SegmentLengths::Demonstrated,
-            ..PlanSettings::default()
-        }
-    }
-
     /// The paper's search: every transition, breadth-first order, no
     /// screen, every sequence solved; everything else as
     /// [`PlanSettings::default`].

@@ -18,7 +18,7 @@ fn multireach_pipeline_succeeds_in_simulation() {
             std::slice::from_ref(&model),
             5,
             3,
-            &PlanSettings::demonstrated(),
+            &PlanSettings::default(),
             None,
         )
         .unwrap();
@@ -136,6 +136,8 @@ fn eval_and_reproduce_reject_bad_arguments_with_one_line() {
             old.display().to_string(),
             "--trials".into(),
             "2".into(),
+            "--segment-lengths".into(),
+            "demonstrated".into(),
         ],
     ];
     for c in cases {
@@ -210,7 +212,7 @@ fn block2d_stack_pipeline_runs_in_simulation() {
     // the pink one.
     let trial = modeplan::envs::sample_trial(task, 0).unwrap();
     assert!(matches!(trial.problem.search, Search::Bfs { max_depth: 5 }));
-    let settings = PlanSettings::demonstrated();
+    let settings = PlanSettings::default();
     let r = experiments::evaluate(task, &lifted, 5, 0, &settings, None).unwrap();
     assert_eq!(r.trials, 5);
     assert_eq!(r.success, 1.0, "{:?}", r.failures);
@@ -220,8 +222,10 @@ fn block2d_stack_pipeline_runs_in_simulation() {
     // form's rounds are QPs).
     assert_eq!(r.backends.values().sum::<usize>(), 5, "{:?}", r.backends);
     assert!(!r.backends.contains_key("bnb"), "{:?}", r.backends);
-    // No plan of up to 3 modes exists (the block must come out first).
-    assert!(r.median_nodes > 10.0, "{}", r.median_nodes);
+    // No plan of up to 3 modes exists (the block must come out first):
+    // every trial's plan has 4 modes or more, found past the first node.
+    assert!(r.plans.iter().all(|p| p.sequence.len() >= 4), "{:?}", r.plans);
+    assert!(r.median_nodes > 1.0, "{}", r.median_nodes);
     let plan = modeplan::plan::plan(&lifted, &trial.problem, &settings).unwrap();
     assert!(plan.mode_sequence.len() >= 4, "{:?}", plan.mode_sequence);
     assert!(plan.stats.nodes_screened > 0);
@@ -240,7 +244,7 @@ fn parallel_search_returns_the_sequential_plan() {
     let models = experiments::train_all(0);
     let (pick, push) = models.block2d.unwrap();
     let both = [push, pick];
-    let stack = PlanSettings::demonstrated();
+    let stack = PlanSettings::default();
     let papers = PlanSettings {
         transitions: Transitions::Any,
         order: SearchOrder::BreadthFirst,
@@ -338,7 +342,7 @@ fn a_plan_cache_reuses_first_plans_only_for_the_same_settings() {
     let models = experiments::train_all(0);
     let task = Task::Multireach { goals: 4 };
     let reach = experiments::prepare_models(task, &[models.reach.unwrap()]).unwrap();
-    let settings = PlanSettings::demonstrated();
+    let settings = PlanSettings::default();
     let cache = experiments::PlanCache::new();
     let a = experiments::evaluate_cached(task, &reach, (6, 0), &settings, None, Some(&cache)).unwrap();
     assert_eq!(cache.len(), 6);
@@ -357,23 +361,16 @@ fn a_plan_cache_reuses_first_plans_only_for_the_same_settings() {
 
 #[test]
 fn every_task_plans_with_one_rule() {
-    // One setting for every test task: the planner's defaults with the
-    // demonstrated segment lengths. Only the obstacle form follows each
+    // One setting for every test task: the planner's defaults (equal
+    // segments, as FORMATS.md says). Only the obstacle form follows each
     // problem, in the planner: faces where an obstacle moves with an
     // object (stacking's gripper and blocks), non-convex otherwise; the
     // results name the form chosen.
     use modeplan::plan::{ObstacleForm, SegmentLengths};
-    let s = PlanSettings::demonstrated();
-    assert_eq!(s.segment_lengths, SegmentLengths::Demonstrated);
+    let s = PlanSettings::default();
+    assert_eq!(s.segment_lengths, SegmentLengths::Equal);
     assert_eq!(s.checks_per_move, 3);
     assert_eq!(s.obstacle_form, ObstacleForm::Auto);
-    assert_eq!(
-        PlanSettings {
-            segment_lengths: SegmentLengths::Equal,
-            ..s.clone()
-        },
-        PlanSettings::default()
-    );
     for (task, form) in [
         (Task::Multireach { goals: 1 }, None),
         (Task::PickObstacle, Some(ObstacleForm::Nonconvex)),

@@ -68,7 +68,7 @@ fn headline_table_holds_within_its_bands() {
                     &m,
                     trials,
                     seed,
-                    &modeplan::plan::PlanSettings::demonstrated(),
+                    &modeplan::plan::PlanSettings::default(),
                     None,
                 )
                 .map_err(|e| e.to_string())

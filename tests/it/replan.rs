@@ -26,7 +26,7 @@ fn models(task: Task) -> Vec<ModeModel> {
 fn first_plan(task: Task, seed: u64) -> (Vec<ModeModel>, PlanningProblem, Plan, PlanSettings) {
     let models = models(task);
     let trial = envs::sample_trial(task, seed).unwrap();
-    let settings = PlanSettings::demonstrated();
+    let settings = PlanSettings::default();
     let p = plan::plan(&models, &trial.problem, &settings).unwrap();
     (models, trial.problem, p, settings)
 }
@@ -149,7 +149,7 @@ fn the_closed_loop_recovers_from_pushes_the_open_loop_does_not() {
         task,
         &models(task),
         (20, 0),
-        &PlanSettings::demonstrated(),
+        &PlanSettings::default(),
         Some(Disturbance::Push),
         &LoopSettings::for_task(task),
         None,
@@ -174,7 +174,7 @@ fn the_closed_loop_follows_the_moved_mat() {
         task,
         &models(task),
         (6, 0),
-        &PlanSettings::demonstrated(),
+        &PlanSettings::default(),
         Some(Disturbance::MatShift),
         &LoopSettings::for_task(task),
         None,

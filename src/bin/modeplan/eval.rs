@@ -6,7 +6,7 @@ use modeplan::envs::{Disturbance, LoopSettings, Task};
 use modeplan::experiments::{self, Results, RESULTS_FORMAT};
 use modeplan::learn::ModeModel;
 
-use crate::common::{load_models, progress, write_output, CliError, SegmentLengthsArg};
+use crate::common::{load_models, progress, write_output, CliError};
 
 /// Arguments of `modeplan eval`.
 #[derive(clap::Args)]
@@ -26,10 +26,6 @@ pub struct Args {
     /// Seed of the first trial.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Segment lengths [default: as `reproduce` plans every task:
-    /// demonstrated].
-    #[arg(long, value_enum)]
-    segment_lengths: Option<SegmentLengthsArg>,
     #[command(flatten)]
     obstacles: crate::flags::ObstacleFlags,
     #[command(flatten)]
@@ -74,10 +70,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let models = load_models(&args.models)?;
     let models = experiments::prepare_models(task, &models).map_err(CliError::msg)?;
-    let mut settings = modeplan::plan::PlanSettings::demonstrated();
-    if let Some(l) = args.segment_lengths {
-        settings.segment_lengths = l.into();
-    }
+    let mut settings = modeplan::plan::PlanSettings::default();
     args.obstacles.apply(&mut settings);
     args.search.apply(&mut settings);
     let disturbance = args

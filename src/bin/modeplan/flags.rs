@@ -38,10 +38,6 @@ pub struct PlanFlags {
     /// Time budget of the search for one problem, in seconds.
     #[arg(long)]
     time_budget: Option<f64>,
-    /// Segment lengths: equal (as FORMATS.md says), or each mode as long as
-    /// it lasted in the demonstrations (models trained with durations).
-    #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
-    segment_lengths: SegmentLengthsArg,
     #[command(flatten)]
     obstacles: ObstacleFlags,
     #[command(flatten)]
@@ -120,11 +116,15 @@ pub struct SearchFlags {
     /// paper's search).
     #[arg(long, value_enum, default_value_t = TransitionsArg::Approaches)]
     transitions: TransitionsArg,
+    /// Segment lengths: equal (as FORMATS.md says), or each mode as long as
+    /// it lasted in the demonstrations (models trained with durations).
+    #[arg(long, value_enum, default_value_t = SegmentLengthsArg::Equal)]
+    segment_lengths: SegmentLengthsArg,
 }
 
 impl SearchFlags {
-    /// Sets the order, the screen, the merging and the transitions of
-    /// `settings`.
+    /// Sets the order, the screen, the merging, the transitions and the
+    /// segment lengths of `settings`.
     pub fn apply(self, settings: &mut PlanSettings) {
         settings.order = match self.order {
             OrderArg::BreadthFirst => SearchOrder::BreadthFirst,
@@ -133,6 +133,7 @@ impl SearchFlags {
         settings.screen = self.screen == OnOff::On;
         settings.merge_same_modes = self.merge_same_modes == OnOff::On;
         settings.transitions = self.transitions.into();
+        settings.segment_lengths = self.segment_lengths.into();
     }
 }
 
@@ -197,7 +198,6 @@ impl PlanFlags {
         let mut settings = PlanSettings {
             backend,
             time_budget,
-            segment_lengths: self.segment_lengths.into(),
             ..PlanSettings::default()
         };
         self.obstacles.apply(&mut settings);

@@ -86,7 +86,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             task,
             &prepared,
             (args.trials, args.seed),
-            &modeplan::plan::PlanSettings::demonstrated(),
+            &modeplan::plan::PlanSettings::default(),
             &format!("{label:<18}"),
             Some(&cache),
         )?;
@@ -120,7 +120,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         }
         Err(_) => Vec::new(),
     };
-    let settings = modeplan::plan::PlanSettings::demonstrated();
+    let settings = modeplan::plan::PlanSettings::default();
     let tries = if stack.is_empty() {
         0
     } else {
@@ -164,7 +164,7 @@ fn disturbed(
             task,
             models,
             (args.trials, args.seed),
-            &modeplan::plan::PlanSettings::demonstrated(),
+            &modeplan::plan::PlanSettings::default(),
             (Some(d), &modeplan::envs::LoopSettings::for_task(task)),
             bar.as_ref(),
             Some(cache),
